@@ -1,0 +1,158 @@
+//! The stepping API: one arm, one task, one integrator. The trainers, the Python env and the
+//! vector env all drive the arm through this type, so the physics and the task exist once.
+
+use crate::actions::{ActionSet, clip_torque};
+use crate::dynamics::Dynamics;
+use crate::error::Result;
+use crate::integrator::Integrator;
+use crate::params::ArmParams;
+use crate::state::ArmState;
+use crate::task::{Outcome, TaskParams};
+
+/// What one step produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// Classification of the new state (Table 3).
+    pub outcome: Outcome,
+    /// Reward of the step: +100, −100 or 0.
+    pub reward: f64,
+    /// The trial reached `max_steps` without success or failure (a time limit, not a
+    /// termination; assumption A4).
+    pub truncated: bool,
+}
+
+impl Step {
+    /// The trial ends here, by termination or truncation.
+    #[inline(always)]
+    pub const fn done(&self) -> bool {
+        self.truncated || self.outcome.is_terminal()
+    }
+}
+
+/// A two-link arm running the paper's task.
+///
+/// ```
+/// use twolink_env_core::{Arm, ArmParams, Integrator, Outcome, TaskParams};
+/// // The evolved body of the paper (Table 7) reaches the target with no torque at all.
+/// let body = ArmParams::default().with_dampers(0.7, 0.8).with_springs(0.4, 0.5);
+/// let mut arm = Arm::new(body, TaskParams::default(), Integrator::default()).unwrap();
+/// let mut last = arm.step([0.0, 0.0]);
+/// while !last.done() {
+///     last = arm.step([0.0, 0.0]);
+/// }
+/// assert_eq!(last.outcome, Outcome::Success);
+/// assert_eq!(arm.steps(), 2800);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arm {
+    params: ArmParams,
+    dynamics: Dynamics,
+    task: TaskParams,
+    integrator: Integrator,
+    state: ArmState,
+    steps: u32,
+}
+
+impl Arm {
+    /// Validates the parameters and places the arm at the task's start state.
+    pub fn new(params: ArmParams, task: TaskParams, integrator: Integrator) -> Result<Self> {
+        task.validate()?;
+        let dynamics = Dynamics::new(&params)?;
+        Ok(Self {
+            params,
+            dynamics,
+            task,
+            integrator,
+            state: task.start,
+            steps: 0,
+        })
+    }
+
+    /// Back to the task's start state at step 0.
+    #[inline]
+    pub fn reset(&mut self) -> ArmState {
+        self.state = self.task.start;
+        self.steps = 0;
+        self.state
+    }
+
+    /// Starts a trial from `state` (validated: every variable finite) at step 0.
+    pub fn reset_to(&mut self, state: ArmState) -> Result<()> {
+        state.validate()?;
+        self.state = state;
+        self.steps = 0;
+        Ok(())
+    }
+
+    /// Integrates one `dt` under torques `tau` (N·m), then classifies the new state.
+    ///
+    /// The torques are used as given; discrete sets and [`clip_torque`] keep them in range.
+    /// Stepping on after a trial ended continues the physics; callers reset instead.
+    #[inline(always)]
+    pub fn step(&mut self, tau: [f64; 2]) -> Step {
+        self.integrator
+            .step(&self.dynamics, &mut self.state, tau, self.task.dt);
+        self.steps += 1;
+        let outcome = Outcome::of(&self.state);
+        Step {
+            outcome,
+            reward: outcome.reward(),
+            truncated: !outcome.is_terminal() && self.steps >= self.task.max_steps,
+        }
+    }
+
+    /// One step with action `a` of `set`; an index outside the set is an error.
+    pub fn step_action(&mut self, set: ActionSet, a: i64) -> Result<Step> {
+        Ok(self.step(set.torque(a)?))
+    }
+
+    /// One step with continuous torques, checked finite and clipped to ±0.5 N·m.
+    pub fn step_continuous(&mut self, tau: [f64; 2]) -> Result<Step> {
+        Ok(self.step(clip_torque(tau)?))
+    }
+
+    /// Replaces the body (springs, dampers, masses…) keeping state and step count.
+    pub fn set_params(&mut self, params: ArmParams) -> Result<()> {
+        self.dynamics = Dynamics::new(&params)?;
+        self.params = params;
+        Ok(())
+    }
+
+    /// The current state.
+    #[inline(always)]
+    pub const fn state(&self) -> &ArmState {
+        &self.state
+    }
+
+    /// Steps since the last reset.
+    #[inline(always)]
+    pub const fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// Simulated time since the last reset (s).
+    #[inline]
+    pub fn time(&self) -> f64 {
+        f64::from(self.steps) * self.task.dt
+    }
+
+    /// The body.
+    pub const fn params(&self) -> &ArmParams {
+        &self.params
+    }
+
+    /// The task settings.
+    pub const fn task(&self) -> &TaskParams {
+        &self.task
+    }
+
+    /// The integrator.
+    pub const fn integrator(&self) -> Integrator {
+        self.integrator
+    }
+
+    /// The equations of motion of this body.
+    pub const fn dynamics(&self) -> &Dynamics {
+        &self.dynamics
+    }
+}

@@ -1,0 +1,84 @@
+//! Errors of the arm and its task. Every variant names the value that was wrong and what
+//! was expected, so that a message can be shown to a user as it is.
+
+use thiserror::Error;
+
+/// What can go wrong when building or driving the arm.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum EnvError {
+    /// A physical or task parameter is out of its range (or NaN / infinite).
+    #[error("invalid parameter `{name}` = {value}: expected {expected}")]
+    InvalidParameter {
+        /// Field name, as in [`crate::ArmParams`] or [`crate::TaskParams`].
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range in words.
+        expected: &'static str,
+    },
+    /// A state variable is NaN or infinite.
+    #[error("invalid state variable `{name}` = {value}: expected a finite number")]
+    InvalidState {
+        /// `q1`, `q2`, `dq1` or `dq2`.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A discrete action index outside the action set.
+    #[error("invalid action {action}: expected an integer in 0..{n} for the {set} action set")]
+    InvalidAction {
+        /// The index given.
+        action: i64,
+        /// Number of actions of the set.
+        n: usize,
+        /// Name of the action set.
+        set: &'static str,
+    },
+    /// A continuous torque that is NaN or infinite.
+    #[error("invalid torque tau{joint} = {value}: expected a finite number (N·m)")]
+    InvalidTorque {
+        /// 1 or 2.
+        joint: u8,
+        /// The value given.
+        value: f64,
+    },
+    /// An unknown name for an enumerated option (integrator, action set, …).
+    #[error("unknown {what} `{given}`: expected one of {expected}")]
+    UnknownName {
+        /// What the name was for.
+        what: &'static str,
+        /// The name given.
+        given: String,
+        /// The accepted names.
+        expected: &'static str,
+    },
+}
+
+/// Shorthand for results of this crate.
+pub type Result<T, E = EnvError> = std::result::Result<T, E>;
+
+/// Checks that `value` is finite and at least zero.
+pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(EnvError::InvalidParameter {
+            name,
+            value,
+            expected: "a finite number >= 0",
+        })
+    }
+}
+
+/// Checks that `value` is finite and strictly positive.
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(EnvError::InvalidParameter {
+            name,
+            value,
+            expected: "a finite number > 0",
+        })
+    }
+}

@@ -1,0 +1,98 @@
+//! Time integration of the arm over one sampling step, with the torque held (SPEC §1).
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::Dynamics;
+use crate::error::EnvError;
+use crate::state::ArmState;
+
+/// How one step of `dt` seconds is integrated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Semi-implicit (symplectic) Euler, the default (assumption A3): q̈ from the current
+    /// state, then q̇ ← q̇ + q̈·dt, then q ← q + q̇·dt with the new rate.
+    #[default]
+    #[serde(alias = "euler")]
+    SemiImplicitEuler,
+    /// Classic fourth-order Runge–Kutta on (q, q̇).
+    Rk4,
+}
+
+impl Integrator {
+    /// Accepted names, as shown in error messages.
+    pub const NAMES: &'static str = "\"semi-implicit-euler\" (or \"euler\"), \"rk4\"";
+
+    /// The canonical name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Integrator::SemiImplicitEuler => "semi-implicit-euler",
+            Integrator::Rk4 => "rk4",
+        }
+    }
+
+    /// Advances `s` by `dt` seconds under torques `tau` (N·m).
+    #[inline(always)]
+    pub fn step(self, dynamics: &Dynamics, s: &mut ArmState, tau: [f64; 2], dt: f64) {
+        match self {
+            Integrator::SemiImplicitEuler => {
+                let a = dynamics.acceleration(s, tau);
+                s.dq1 += a.x * dt;
+                s.dq2 += a.y * dt;
+                s.q1 += s.dq1 * dt;
+                s.q2 += s.dq2 * dt;
+            }
+            Integrator::Rk4 => rk4(dynamics, s, tau, dt),
+        }
+    }
+}
+
+fn rk4(dynamics: &Dynamics, s: &mut ArmState, tau: [f64; 2], dt: f64) {
+    // Derivative of (q1, q2, q̇1, q̇2).
+    let f = |x: &ArmState| {
+        let a = dynamics.acceleration(x, tau);
+        [x.dq1, x.dq2, a.x, a.y]
+    };
+    let shift = |x: &ArmState, d: [f64; 4], h: f64| {
+        ArmState::from_array([
+            x.q1 + h * d[0],
+            x.q2 + h * d[1],
+            x.dq1 + h * d[2],
+            x.dq2 + h * d[3],
+        ])
+    };
+    let k1 = f(s);
+    let k2 = f(&shift(s, k1, 0.5 * dt));
+    let k3 = f(&shift(s, k2, 0.5 * dt));
+    let k4 = f(&shift(s, k3, dt));
+    let mut x = s.to_array();
+    for i in 0..4 {
+        x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+    *s = ArmState::from_array(x);
+}
+
+impl fmt::Display for Integrator {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Integrator {
+    type Err = EnvError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "semi-implicit-euler" | "euler" => Ok(Integrator::SemiImplicitEuler),
+            "rk4" => Ok(Integrator::Rk4),
+            _ => Err(EnvError::UnknownName {
+                what: "integrator",
+                given: s.to_owned(),
+                expected: Self::NAMES,
+            }),
+        }
+    }
+}

@@ -1,0 +1,35 @@
+//! # twolink-env-core
+//!
+//! The planar two-link arm of Yoshioka & Ito with evolvable joint springs and dampers, and
+//! the paper's reaching task: start state, success and failure regions, rewards, the
+//! discretised observation of Table 4 and the action sets of Tables 5 and 8.
+//!
+//! This crate knows nothing of learning or of Python. [`Arm`] is the one stepping API that
+//! the trainers, the Gymnasium env and the vector env share.
+//!
+//! Numbers and assumptions follow the project's model page (SPEC): the spring acts on the
+//! angle (C1), the inertia matrix is symmetric (C2), links are uniform rods (A1, A2),
+//! semi-implicit Euler is the default integrator (A3), trials are truncated at 10 s (A4)
+//! and observed bins form a base-10 state index (A5).
+
+mod actions;
+mod arm;
+mod dynamics;
+mod error;
+mod integrator;
+mod observation;
+mod params;
+mod state;
+mod task;
+
+pub use actions::{
+    ActionSet, TABLE5_PAIRS, TABLE5_TORQUES, TABLE8_TORQUES, TORQUE_LIMIT, clip_torque,
+};
+pub use arm::{Arm, Step};
+pub use dynamics::Dynamics;
+pub use error::{EnvError, Result};
+pub use integrator::Integrator;
+pub use observation::{BIN_EDGES, N_BINS, Observed, bin};
+pub use params::ArmParams;
+pub use state::ArmState;
+pub use task::{FAILURE_BOX, FAILURE_REWARD, Outcome, SUCCESS_BOX, SUCCESS_REWARD, TaskParams};

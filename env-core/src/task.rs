@@ -1,0 +1,112 @@
+//! The paper's reaching task: start, success and failure regions, rewards (SPEC §2, Table 3).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{EnvError, Result, positive};
+use crate::state::ArmState;
+
+/// Reward for reaching the target region (Table 3).
+pub const SUCCESS_REWARD: f64 = 100.0;
+/// Reward for leaving the allowed region (Table 3).
+pub const FAILURE_REWARD: f64 = -100.0;
+
+/// Half-open target box for every variable: `−0.1 ≤ x < 0.1` (rad or rad/s, Table 3).
+pub const SUCCESS_BOX: (f64, f64) = (-0.1, 0.1);
+/// Allowed box for every variable: failure when `x < −0.9` or `x ≥ 0.7` (rad or rad/s,
+/// Table 3). The box is asymmetric as the paper prints it.
+pub const FAILURE_BOX: (f64, f64) = (-0.9, 0.7);
+
+/// How a state is classified after a step (Table 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Outcome {
+    /// Neither target nor failure: the trial goes on.
+    Running,
+    /// All four variables are in the target box: reward +100, the trial ends.
+    Success,
+    /// Some variable left the allowed box: reward −100, the trial ends.
+    Failure,
+}
+
+impl Outcome {
+    /// Classifies a state by Table 3. The two regions are disjoint.
+    #[inline(always)]
+    pub fn of(s: &ArmState) -> Self {
+        let (lo, hi) = FAILURE_BOX;
+        let bad = |x: f64| x < lo || x >= hi;
+        if bad(s.q1) | bad(s.q2) | bad(s.dq1) | bad(s.dq2) {
+            return Outcome::Failure;
+        }
+        let (lo, hi) = SUCCESS_BOX;
+        let good = |x: f64| (lo..hi).contains(&x);
+        if good(s.q1) & good(s.q2) & good(s.dq1) & good(s.dq2) {
+            Outcome::Success
+        } else {
+            Outcome::Running
+        }
+    }
+
+    /// The reward of Table 3: +100, −100 or 0.
+    #[inline(always)]
+    pub const fn reward(self) -> f64 {
+        match self {
+            Outcome::Running => 0.0,
+            Outcome::Success => SUCCESS_REWARD,
+            Outcome::Failure => FAILURE_REWARD,
+        }
+    }
+
+    /// Whether the trial ends here (a termination in Gymnasium's sense).
+    #[inline(always)]
+    pub const fn is_terminal(self) -> bool {
+        !matches!(self, Outcome::Running)
+    }
+
+    /// `"running"`, `"success"` or `"failure"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Outcome::Running => "running",
+            Outcome::Success => "success",
+            Outcome::Failure => "failure",
+        }
+    }
+}
+
+/// Settings of one trial.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TaskParams {
+    /// Sampling time: the torque is held and the state integrated over this step
+    /// (s, default: 0.001, Table 2).
+    pub dt: f64,
+    /// Steps after which a trial that reached neither region is truncated
+    /// (steps, default: 10 000 = 10 s at dt = 1 ms, assumption A4).
+    pub max_steps: u32,
+    /// State at the start of every trial (default: q1 = q2 = π/6 rad, at rest; Table 2).
+    pub start: ArmState,
+}
+
+impl Default for TaskParams {
+    fn default() -> Self {
+        Self {
+            dt: 0.001,
+            max_steps: 10_000,
+            start: ArmState::PAPER_START,
+        }
+    }
+}
+
+impl TaskParams {
+    /// Checks `dt` (finite, > 0), `max_steps` (≥ 1) and the start state (finite).
+    pub fn validate(&self) -> Result<()> {
+        positive("dt", self.dt)?;
+        if self.max_steps == 0 {
+            return Err(EnvError::InvalidParameter {
+                name: "max_steps",
+                value: 0.0,
+                expected: "an integer >= 1",
+            });
+        }
+        self.start.validate()
+    }
+}
