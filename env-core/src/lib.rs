@@ -14,11 +14,13 @@
 
 mod actions;
 mod arm;
+mod batch;
 mod dynamics;
 mod error;
 mod integrator;
 mod observation;
 mod params;
+mod render;
 mod state;
 mod task;
 
@@ -26,10 +28,15 @@ pub use actions::{
     ActionSet, TABLE5_PAIRS, TABLE5_TORQUES, TABLE8_TORQUES, TORQUE_LIMIT, clip_torque,
 };
 pub use arm::{Arm, Step};
+pub use batch::{
+    ActionMode, Actions, Batch, BatchError, Env, EnvConfig, ObsBuf, ObsMode, Outputs, PARALLEL_MIN,
+    SplitMix64,
+};
 pub use dynamics::Dynamics;
 pub use error::{EnvError, Result};
 pub use integrator::Integrator;
 pub use observation::{BIN_EDGES, N_BINS, Observed, bin};
 pub use params::ArmParams;
+pub use render::{Frame, render};
 pub use state::ArmState;
 pub use task::{FAILURE_BOX, FAILURE_REWARD, Outcome, SUCCESS_BOX, SUCCESS_REWARD, TaskParams};

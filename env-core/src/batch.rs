@@ -1,0 +1,1125 @@
+//! Gymnasium-style environments on the arm: one [`Env`] (observation and action modes, frame
+//! skip, start noise) and a [`Batch`] of them stepped in one call, writing into caller-owned
+//! buffers with Gymnasium 1.x next-step autoreset. The Python env and the native vector env
+//! are thin wrappers over these two types, so a single env and a sub-env of a batch run the
+//! same code.
+
+use std::fmt;
+use std::str::FromStr;
+
+use rayon::prelude::*;
+use thiserror::Error;
+
+use crate::actions::{ActionSet, TORQUE_LIMIT, clip_torque};
+use crate::arm::{Arm, Step};
+use crate::error::{EnvError, Result};
+use crate::integrator::Integrator;
+use crate::observation::{N_BINS, Observed};
+use crate::params::ArmParams;
+use crate::state::ArmState;
+use crate::task::{FAILURE_BOX, Outcome, TaskParams};
+
+/// How an observation is presented.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum ObsMode {
+    /// The Table 4 bins (0..=9) of the observed variables, one integer each.
+    #[default]
+    Discrete,
+    /// The tabular state index of SPEC §3 (assumption A5), one integer.
+    Index,
+    /// The raw observed variables (rad, rad/s) as `f32`.
+    Continuous,
+}
+
+impl ObsMode {
+    /// Accepted names, as shown in error messages.
+    pub const NAMES: &'static str = "\"discrete\", \"index\", \"continuous\"";
+
+    /// The canonical name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ObsMode::Discrete => "discrete",
+            ObsMode::Index => "index",
+            ObsMode::Continuous => "continuous",
+        }
+    }
+
+    /// Values per observation. With nothing observed, `Discrete` and `Continuous` still write
+    /// one constant 0 so that every space has a non-empty shape.
+    pub const fn width(self, observed: Observed) -> usize {
+        match self {
+            ObsMode::Index => 1,
+            ObsMode::Discrete | ObsMode::Continuous => {
+                let n = observed.n_vars();
+                if n == 0 { 1 } else { n }
+            }
+        }
+    }
+
+    /// Whether observations are integers (`Discrete`, `Index`) rather than floats.
+    pub const fn is_integer(self) -> bool {
+        !matches!(self, ObsMode::Continuous)
+    }
+}
+
+impl fmt::Display for ObsMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for ObsMode {
+    type Err = EnvError;
+
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "discrete" => Ok(ObsMode::Discrete),
+            "index" => Ok(ObsMode::Index),
+            "continuous" => Ok(ObsMode::Continuous),
+            _ => Err(EnvError::UnknownName {
+                what: "observation mode",
+                given: s.to_owned(),
+                expected: Self::NAMES,
+            }),
+        }
+    }
+}
+
+/// How actions are given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ActionMode {
+    /// An index into a discrete torque set.
+    Discrete(ActionSet),
+    /// Two torques (N·m), checked finite and clipped to ±[`TORQUE_LIMIT`].
+    Continuous,
+}
+
+impl Default for ActionMode {
+    fn default() -> Self {
+        ActionMode::Discrete(ActionSet::Table8)
+    }
+}
+
+impl ActionMode {
+    /// Accepted names, as shown in error messages.
+    pub const NAMES: &'static str = "\"table8\", \"table5\", \"none\", \"continuous\"";
+
+    /// The canonical name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ActionMode::Discrete(set) => set.name(),
+            ActionMode::Continuous => "continuous",
+        }
+    }
+
+    /// Number of discrete actions, or `None` for continuous torques.
+    pub const fn n_actions(self) -> Option<usize> {
+        match self {
+            ActionMode::Discrete(set) => Some(set.len()),
+            ActionMode::Continuous => None,
+        }
+    }
+}
+
+impl fmt::Display for ActionMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for ActionMode {
+    type Err = EnvError;
+
+    fn from_str(s: &str) -> Result<Self> {
+        if s == "continuous" {
+            return Ok(ActionMode::Continuous);
+        }
+        ActionSet::from_str(s)
+            .map(ActionMode::Discrete)
+            .map_err(|_| EnvError::UnknownName {
+                what: "action mode",
+                given: s.to_owned(),
+                expected: Self::NAMES,
+            })
+    }
+}
+
+/// Everything that defines one environment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvConfig {
+    /// The body (default: the bare arm of the paper's comparison).
+    pub params: ArmParams,
+    /// Time step, time limit and start state (default: the paper's).
+    pub task: TaskParams,
+    /// Integration scheme (default: semi-implicit Euler, assumption A3).
+    pub integrator: Integrator,
+    /// Which variables the observation holds (default: all four).
+    pub observed: Observed,
+    /// How the observation is presented (default: Table 4 bins).
+    pub obs_mode: ObsMode,
+    /// How actions are given (default: Table 8, 9 actions).
+    pub action_mode: ActionMode,
+    /// Simulation steps per env step, the action held throughout (steps, default: 1).
+    pub frame_skip: u32,
+    /// Half-width of the uniform noise added to each start variable at reset
+    /// (rad and rad/s, default: 0.0: the paper's exact start).
+    pub start_noise: f64,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            params: ArmParams::default(),
+            task: TaskParams::default(),
+            integrator: Integrator::default(),
+            observed: Observed::ALL,
+            obs_mode: ObsMode::Discrete,
+            action_mode: ActionMode::default(),
+            frame_skip: 1,
+            start_noise: 0.0,
+        }
+    }
+}
+
+impl EnvConfig {
+    /// Checks body, task, frame skip (≥ 1) and start noise (finite, ≥ 0).
+    pub fn validate(&self) -> Result<()> {
+        self.params.validate()?;
+        self.task.validate()?;
+        if self.frame_skip == 0 {
+            return Err(EnvError::InvalidParameter {
+                name: "frame_skip",
+                value: 0.0,
+                expected: "an integer >= 1",
+            });
+        }
+        if !(self.start_noise.is_finite() && self.start_noise >= 0.0) {
+            return Err(EnvError::InvalidParameter {
+                name: "start_noise",
+                value: self.start_noise,
+                expected: "a finite number >= 0",
+            });
+        }
+        Ok(())
+    }
+
+    /// Values per observation (see [`ObsMode::width`]).
+    pub const fn obs_width(&self) -> usize {
+        self.obs_mode.width(self.observed)
+    }
+
+    /// Upper bounds (exclusive) of each integer observation: 10 per bin, `10^n` for the index.
+    pub fn obs_nvec(&self) -> Vec<u64> {
+        match self.obs_mode {
+            ObsMode::Index => vec![self.observed.n_states() as u64],
+            ObsMode::Discrete if self.observed.n_vars() == 0 => vec![1],
+            _ => vec![N_BINS as u64; self.obs_width()],
+        }
+    }
+
+    /// Names of the observed raw variables, in observation order.
+    pub fn observed_names(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        if self.observed.angles {
+            v.extend(&ArmState::NAMES[..2]);
+        }
+        if self.observed.rates {
+            v.extend(&ArmState::NAMES[2..]);
+        }
+        v
+    }
+}
+
+/// The SplitMix64 generator (Steele, Lea & Flood 2014): a small, fast, seedable generator
+/// for start noise, enough for this one use and free of dependencies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SplitMix64(u64);
+
+impl SplitMix64 {
+    /// A generator started from `seed`.
+    pub const fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    /// The next 64 random bits.
+    #[inline]
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// A uniform number in `[−1, 1)`.
+    #[inline]
+    pub fn symmetric(&mut self) -> f64 {
+        let u = (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        2.0 * u - 1.0
+    }
+}
+
+/// One environment: an [`Arm`] on the paper's task with an observation and action mode,
+/// frame skip and seeded start noise.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Env {
+    arm: Arm,
+    cfg: EnvConfig,
+    rng: SplitMix64,
+}
+
+impl Env {
+    /// Validates `cfg` and places the arm at the start state (no noise until [`Env::reset`]).
+    pub fn new(cfg: EnvConfig) -> Result<Self> {
+        cfg.validate()?;
+        Ok(Self {
+            arm: Arm::new(cfg.params, cfg.task, cfg.integrator)?,
+            cfg,
+            rng: SplitMix64::default(),
+        })
+    }
+
+    /// Reseeds the start-noise generator.
+    pub fn seed(&mut self, seed: u64) {
+        self.rng = SplitMix64::new(seed);
+    }
+
+    /// Starts a trial: the task's start state plus uniform noise of half-width `start_noise`
+    /// on each variable. With no noise the generator is not advanced.
+    #[inline]
+    pub fn reset(&mut self) -> &ArmState {
+        self.arm.reset();
+        let noise = self.cfg.start_noise;
+        if noise > 0.0 {
+            let mut s = self.cfg.task.start.to_array();
+            for x in &mut s {
+                *x += noise * self.rng.symmetric();
+            }
+            // Finite start plus finite noise is finite: this cannot fail.
+            let _ = self.arm.reset_to(ArmState::from_array(s));
+        }
+        self.arm.state()
+    }
+
+    /// Starts a trial from `state`: finite, and inside the allowed box of Table 3
+    /// (`−0.9 ≤ x < 0.7`), since a start outside it is a failure before the first step.
+    pub fn reset_to(&mut self, state: ArmState) -> Result<()> {
+        state.validate()?;
+        let (lo, hi) = FAILURE_BOX;
+        for (name, value) in ArmState::NAMES.iter().zip(state.to_array()) {
+            if !(lo..hi).contains(&value) {
+                return Err(EnvError::InvalidParameter {
+                    name,
+                    value,
+                    expected: "a start inside the allowed box, -0.9 <= x < 0.7",
+                });
+            }
+        }
+        self.arm.reset_to(state)
+    }
+
+    /// The torques of a discrete action, or an error naming it and the valid range. For a
+    /// continuous action mode this is an error too.
+    #[inline]
+    pub fn discrete_torque(&self, a: i64) -> Result<[f64; 2]> {
+        match self.cfg.action_mode {
+            ActionMode::Discrete(set) => set.torque(a),
+            ActionMode::Continuous => Err(EnvError::UnknownName {
+                what: "action kind",
+                given: "a discrete action".to_owned(),
+                expected: "two torques for the continuous action mode",
+            }),
+        }
+    }
+
+    /// Checked, clipped continuous torques (N·m, ±[`TORQUE_LIMIT`]).
+    #[inline]
+    pub fn continuous_torque(&self, tau: [f64; 2]) -> Result<[f64; 2]> {
+        clip_torque(tau)
+    }
+
+    /// Holds `tau` for up to `frame_skip` simulation steps, stopping at the first success,
+    /// failure or truncation; the reward is the sum over the steps taken.
+    #[inline]
+    pub fn step(&mut self, tau: [f64; 2]) -> Step {
+        let mut total = 0.0;
+        let mut last = self.arm.step(tau);
+        total += last.reward;
+        for _ in 1..self.cfg.frame_skip {
+            if last.done() {
+                break;
+            }
+            last = self.arm.step(tau);
+            total += last.reward;
+        }
+        Step {
+            reward: total,
+            ..last
+        }
+    }
+
+    /// Writes an integer observation (`Discrete` or `Index` mode) into `out`
+    /// (`obs_width()` values).
+    #[inline(always)]
+    pub fn write_int_obs(&self, out: &mut [i64]) {
+        let s = self.arm.state();
+        match self.cfg.obs_mode {
+            ObsMode::Index => out[0] = self.cfg.observed.index(s) as i64,
+            _ => {
+                let (b, n) = self.cfg.observed.bins(s);
+                if n == 0 {
+                    out[0] = 0;
+                }
+                for (o, &v) in out.iter_mut().zip(&b[..n]) {
+                    *o = i64::from(v);
+                }
+            }
+        }
+    }
+
+    /// Writes the observed raw variables as `f32` into `out` (`obs_width()` values).
+    #[inline(always)]
+    pub fn write_float_obs(&self, out: &mut [f32]) {
+        let s = self.arm.state().to_array();
+        let o = self.cfg.observed;
+        match (o.angles, o.rates) {
+            (true, true) => {
+                for (o, v) in out.iter_mut().zip(s) {
+                    *o = v as f32;
+                }
+            }
+            (true, false) => {
+                out[0] = s[0] as f32;
+                out[1] = s[1] as f32;
+            }
+            (false, true) => {
+                out[0] = s[2] as f32;
+                out[1] = s[3] as f32;
+            }
+            (false, false) => out[0] = 0.0,
+        }
+    }
+
+    /// The arm (state, step count, time, body).
+    pub const fn arm(&self) -> &Arm {
+        &self.arm
+    }
+
+    /// The configuration.
+    pub const fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+
+    /// Replaces the body, keeping state and step count.
+    pub fn set_params(&mut self, params: ArmParams) -> Result<()> {
+        self.arm.set_params(params)?;
+        self.cfg.params = params;
+        Ok(())
+    }
+}
+
+/// Actions for every sub-env of a [`Batch`], in sub-env order.
+#[derive(Debug, Clone, Copy)]
+pub enum Actions<'a> {
+    /// One discrete action per sub-env.
+    Discrete(&'a [i64]),
+    /// Two torques per sub-env (N·m), `f64`.
+    Continuous(&'a [f64]),
+    /// Two torques per sub-env (N·m), `f32`.
+    Continuous32(&'a [f32]),
+}
+
+impl Actions<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Actions::Discrete(a) => a.len(),
+            Actions::Continuous(a) => a.len() / 2,
+            Actions::Continuous32(a) => a.len() / 2,
+        }
+    }
+}
+
+/// The observation buffer of a batch: integers or floats, `obs_width` values per sub-env.
+#[derive(Debug)]
+pub enum ObsBuf<'a> {
+    /// `Discrete` and `Index` modes.
+    Int(&'a mut [i64]),
+    /// `Continuous` mode.
+    Float(&'a mut [f32]),
+}
+
+/// Caller-owned output buffers of [`Batch::step`], one entry per sub-env (`obs_width`
+/// entries for `obs`).
+#[derive(Debug)]
+pub struct Outputs<'a> {
+    /// Observations.
+    pub obs: ObsBuf<'a>,
+    /// Rewards.
+    pub reward: &'a mut [f64],
+    /// Ended by success or failure.
+    pub terminated: &'a mut [bool],
+    /// Ended by the time limit.
+    pub truncated: &'a mut [bool],
+}
+
+/// An error of one sub-env of a batch. Nothing was stepped when it is returned.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("sub-env {index}: {source}")]
+pub struct BatchError {
+    /// Index of the sub-env.
+    pub index: usize,
+    /// What was wrong.
+    #[source]
+    pub source: EnvError,
+}
+
+/// Batches smaller than this run on the calling thread: below it, waking a second thread
+/// costs more than it saves.
+pub const PARALLEL_MIN: usize = 2048;
+
+/// Many [`Env`]s stepped together with Gymnasium 1.x next-step autoreset: a sub-env whose
+/// trial ended is reset by the following `step` call, which ignores its action and reports
+/// the new start with reward 0, not terminated, not truncated.
+///
+/// Every sub-env has its own body, seed and noise generator, so results are the same on any
+/// number of threads.
+pub struct Batch {
+    envs: Vec<Env>,
+    pending_reset: Vec<bool>,
+    width: usize,
+    obs_mode: ObsMode,
+    action_mode: ActionMode,
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl fmt::Debug for Batch {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Batch")
+            .field("num_envs", &self.envs.len())
+            .field("obs_mode", &self.obs_mode)
+            .field("action_mode", &self.action_mode)
+            .field("threads", &self.threads())
+            .finish()
+    }
+}
+
+fn invalid(name: &'static str, value: f64, expected: &'static str) -> EnvError {
+    EnvError::InvalidParameter {
+        name,
+        value,
+        expected,
+    }
+}
+
+impl Batch {
+    /// `configs.len()` sub-envs (at least one), all with the same observation and action
+    /// modes and observed variables; bodies, tasks and noise may differ. `threads` is the
+    /// number of worker threads for batches of at least [`PARALLEL_MIN`] (1: always serial).
+    pub fn new(configs: &[EnvConfig], threads: usize) -> Result<Self, BatchError> {
+        let first = configs.first().ok_or(BatchError {
+            index: 0,
+            source: invalid("num_envs", 0.0, "an integer >= 1"),
+        })?;
+        if threads == 0 {
+            return Err(BatchError {
+                index: 0,
+                source: invalid("threads", 0.0, "an integer >= 1"),
+            });
+        }
+        let mut envs = Vec::with_capacity(configs.len());
+        for (index, c) in configs.iter().enumerate() {
+            let same = c.obs_mode == first.obs_mode
+                && c.observed == first.observed
+                && c.action_mode == first.action_mode;
+            if !same {
+                return Err(BatchError {
+                    index,
+                    source: EnvError::UnknownName {
+                        what: "sub-env configuration",
+                        given: format!("{}/{}", c.obs_mode, c.action_mode),
+                        expected: "the observation and action modes of sub-env 0",
+                    },
+                });
+            }
+            envs.push(Env::new(*c).map_err(|source| BatchError { index, source })?);
+        }
+        let pool = if threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .map_err(|_| BatchError {
+                        index: 0,
+                        source: invalid("threads", threads as f64, "a thread count the OS grants"),
+                    })?,
+            )
+        } else {
+            None
+        };
+        Ok(Self {
+            pending_reset: vec![false; envs.len()],
+            width: first.obs_width(),
+            obs_mode: first.obs_mode,
+            action_mode: first.action_mode,
+            envs,
+            pool,
+        })
+    }
+
+    /// Number of sub-envs.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Always false: a batch has at least one sub-env.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// Worker threads used for large batches.
+    pub fn threads(&self) -> usize {
+        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+    }
+
+    /// Values per observation.
+    pub const fn obs_width(&self) -> usize {
+        self.width
+    }
+
+    /// The sub-envs.
+    pub fn envs(&self) -> &[Env] {
+        &self.envs
+    }
+
+    /// Replaces the body of sub-env `index`, keeping its state.
+    pub fn set_params(&mut self, index: usize, params: ArmParams) -> Result<(), BatchError> {
+        let env = self.envs.get_mut(index).ok_or(BatchError {
+            index,
+            source: invalid("index", index as f64, "a sub-env index below num_envs"),
+        })?;
+        env.set_params(params)
+            .map_err(|source| BatchError { index, source })
+    }
+
+    fn check_obs(&self, obs: &ObsBuf<'_>) -> Result<(), BatchError> {
+        let want = self.len() * self.width;
+        let ok = match obs {
+            ObsBuf::Int(o) => self.obs_mode.is_integer() && o.len() == want,
+            ObsBuf::Float(o) => !self.obs_mode.is_integer() && o.len() == want,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(BatchError {
+                index: 0,
+                source: invalid(
+                    "obs buffer",
+                    want as f64,
+                    "num_envs * obs_width values of the observation mode's type",
+                ),
+            })
+        }
+    }
+
+    /// Reseeds every sub-env (`seeds.len()` = `len()`) and resets them all, writing the
+    /// start observations.
+    pub fn reset(&mut self, seeds: Option<&[u64]>, mut obs: ObsBuf<'_>) -> Result<(), BatchError> {
+        self.check_obs(&obs)?;
+        if let Some(seeds) = seeds {
+            if seeds.len() != self.len() {
+                return Err(BatchError {
+                    index: 0,
+                    source: invalid("seeds", seeds.len() as f64, "one seed per sub-env"),
+                });
+            }
+            for (e, &s) in self.envs.iter_mut().zip(seeds) {
+                e.seed(s);
+            }
+        }
+        let w = self.width;
+        for (i, e) in self.envs.iter_mut().enumerate() {
+            e.reset();
+            match &mut obs {
+                ObsBuf::Int(o) => e.write_int_obs(&mut o[i * w..(i + 1) * w]),
+                ObsBuf::Float(o) => e.write_float_obs(&mut o[i * w..(i + 1) * w]),
+            }
+        }
+        self.pending_reset.fill(false);
+        Ok(())
+    }
+
+    /// Starts sub-env `index` from `state` (see [`Env::reset_to`]); its pending autoreset,
+    /// if any, is cancelled. The caller reads the new observation from the next step.
+    pub fn reset_to(&mut self, index: usize, state: ArmState) -> Result<(), BatchError> {
+        let env = self.envs.get_mut(index).ok_or(BatchError {
+            index,
+            source: invalid("index", index as f64, "a sub-env index below num_envs"),
+        })?;
+        env.reset_to(state)
+            .map_err(|source| BatchError { index, source })?;
+        self.pending_reset[index] = false;
+        Ok(())
+    }
+
+    /// Checks every action before anything moves: the right count, in range, finite.
+    fn check_actions(&self, actions: &Actions<'_>) -> Result<(), BatchError> {
+        let bad_len = |given: usize| BatchError {
+            index: 0,
+            source: invalid(
+                "actions",
+                given as f64,
+                "one action per sub-env (two torques each when continuous)",
+            ),
+        };
+        match (actions, self.action_mode) {
+            (Actions::Discrete(a), ActionMode::Discrete(set)) => {
+                if a.len() != self.len() {
+                    return Err(bad_len(a.len()));
+                }
+                let n = set.len() as i64;
+                if let Some(index) = a.iter().position(|&x| !(0..n).contains(&x)) {
+                    let source = set.torque(a[index]).unwrap_err();
+                    return Err(BatchError { index, source });
+                }
+            }
+            (Actions::Continuous(a), ActionMode::Continuous) => {
+                if a.len() != 2 * self.len() {
+                    return Err(bad_len(a.len()));
+                }
+                if let Some(j) = a.iter().position(|x| !x.is_finite()) {
+                    let index = j / 2;
+                    let source = clip_torque([a[2 * index], a[2 * index + 1]]).unwrap_err();
+                    return Err(BatchError { index, source });
+                }
+            }
+            (Actions::Continuous32(a), ActionMode::Continuous) => {
+                if a.len() != 2 * self.len() {
+                    return Err(bad_len(a.len()));
+                }
+                if let Some(j) = a.iter().position(|x| !x.is_finite()) {
+                    let index = j / 2;
+                    let pair = [f64::from(a[2 * index]), f64::from(a[2 * index + 1])];
+                    let source = clip_torque(pair).unwrap_err();
+                    return Err(BatchError { index, source });
+                }
+            }
+            _ => {
+                return Err(BatchError {
+                    index: 0,
+                    source: EnvError::UnknownName {
+                        what: "action kind",
+                        given: match actions {
+                            Actions::Discrete(_) => "discrete actions".to_owned(),
+                            _ => "continuous torques".to_owned(),
+                        },
+                        expected: "actions of the batch's action mode",
+                    },
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Steps every sub-env once (autoresetting those whose trial ended at the previous call)
+    /// and writes observations, rewards and end flags. Bad input is reported before any
+    /// sub-env moves.
+    pub fn step(&mut self, actions: Actions<'_>, out: Outputs<'_>) -> Result<(), BatchError> {
+        let n = self.len();
+        debug_assert_eq!(actions.len(), n);
+        self.check_actions(&actions)?;
+        self.check_obs(&out.obs)?;
+        if out.reward.len() != n || out.terminated.len() != n || out.truncated.len() != n {
+            return Err(BatchError {
+                index: 0,
+                source: invalid("output buffers", n as f64, "num_envs entries each"),
+            });
+        }
+        let w = self.width;
+        let threads = self.threads();
+        let chunk = if threads > 1 && n >= PARALLEL_MIN {
+            n.div_ceil(threads)
+        } else {
+            n
+        };
+        let Outputs {
+            obs,
+            reward,
+            terminated,
+            truncated,
+        } = out;
+        let actions = &actions;
+        let envs = &mut self.envs;
+        let pend = &mut self.pending_reset;
+        macro_rules! parallel {
+            ($pool:expr, $o:expr, $variant:ident) => {
+                $pool.install(|| {
+                    envs.par_chunks_mut(chunk)
+                        .zip(pend.par_chunks_mut(chunk))
+                        .zip(reward.par_chunks_mut(chunk))
+                        .zip(terminated.par_chunks_mut(chunk))
+                        .zip(truncated.par_chunks_mut(chunk))
+                        .zip($o.par_chunks_mut(chunk * w))
+                        .enumerate()
+                        .for_each(|(c, (((((e, p), r), te), tr), o))| {
+                            let out = ChunkOut {
+                                reward: r,
+                                terminated: te,
+                                truncated: tr,
+                                obs: ObsChunk::$variant(o),
+                            };
+                            step_chunk(e, p, out, w, actions, c * chunk);
+                        })
+                })
+            };
+        }
+        match (&self.pool, obs) {
+            (Some(pool), ObsBuf::Int(o)) if chunk < n => parallel!(pool, o, Int),
+            (Some(pool), ObsBuf::Float(o)) if chunk < n => parallel!(pool, o, Float),
+            (_, obs) => {
+                let out = ChunkOut {
+                    reward,
+                    terminated,
+                    truncated,
+                    obs: match obs {
+                        ObsBuf::Int(o) => ObsChunk::Int(o),
+                        ObsBuf::Float(o) => ObsChunk::Float(o),
+                    },
+                };
+                step_chunk(envs, pend, out, w, actions, 0);
+            }
+        }
+        Ok(())
+    }
+}
+
+enum ObsChunk<'a> {
+    Int(&'a mut [i64]),
+    Float(&'a mut [f32]),
+}
+
+struct ChunkOut<'a> {
+    reward: &'a mut [f64],
+    terminated: &'a mut [bool],
+    truncated: &'a mut [bool],
+    obs: ObsChunk<'a>,
+}
+
+#[inline(always)]
+fn torque_of(actions: &Actions<'_>, mode: ActionMode, i: usize) -> [f64; 2] {
+    match (actions, mode) {
+        // In range: checked by `check_actions`.
+        (Actions::Discrete(a), ActionMode::Discrete(set)) => set.pairs()[a[i] as usize],
+        (Actions::Continuous(a), _) => [
+            a[2 * i].clamp(-TORQUE_LIMIT, TORQUE_LIMIT),
+            a[2 * i + 1].clamp(-TORQUE_LIMIT, TORQUE_LIMIT),
+        ],
+        (Actions::Continuous32(a), _) => [
+            f64::from(a[2 * i]).clamp(-TORQUE_LIMIT, TORQUE_LIMIT),
+            f64::from(a[2 * i + 1]).clamp(-TORQUE_LIMIT, TORQUE_LIMIT),
+        ],
+        (Actions::Discrete(_), ActionMode::Continuous) => [0.0, 0.0],
+    }
+}
+
+#[inline(always)]
+fn step_chunk(
+    envs: &mut [Env],
+    pending: &mut [bool],
+    out: ChunkOut<'_>,
+    w: usize,
+    actions: &Actions<'_>,
+    offset: usize,
+) {
+    let ChunkOut {
+        reward,
+        terminated,
+        truncated,
+        mut obs,
+    } = out;
+    for (i, e) in envs.iter_mut().enumerate() {
+        let (r, term, trunc) = if pending[i] {
+            e.reset();
+            pending[i] = false;
+            (0.0, false, false)
+        } else {
+            let tau = torque_of(actions, e.cfg.action_mode, offset + i);
+            let st = e.step(tau);
+            let term = st.outcome != Outcome::Running;
+            pending[i] = term | st.truncated;
+            (st.reward, term, st.truncated)
+        };
+        reward[i] = r;
+        terminated[i] = term;
+        truncated[i] = trunc;
+        match &mut obs {
+            ObsChunk::Int(o) => e.write_int_obs(&mut o[i * w..(i + 1) * w]),
+            ObsChunk::Float(o) => e.write_float_obs(&mut o[i * w..(i + 1) * w]),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn passive() -> EnvConfig {
+        EnvConfig {
+            params: ArmParams::default()
+                .with_dampers(0.7, 0.8)
+                .with_springs(0.4, 0.5),
+            action_mode: ActionMode::Discrete(ActionSet::None),
+            obs_mode: ObsMode::Index,
+            ..EnvConfig::default()
+        }
+    }
+
+    #[test]
+    fn frame_skip_sums_rewards_and_stops_at_the_end() {
+        let mut one = Env::new(passive()).unwrap();
+        let mut skip = Env::new(EnvConfig {
+            frame_skip: 7,
+            ..passive()
+        })
+        .unwrap();
+        one.reset();
+        skip.reset();
+        let mut n = 0;
+        let last = loop {
+            let s = skip.step([0.0, 0.0]);
+            n += 1;
+            if s.done() {
+                break s;
+            }
+        };
+        // The evolved body succeeds at step 2 800 (SPEC §7); 2 800 = 7·400.
+        assert_eq!(n, 400);
+        assert_eq!(skip.arm().steps(), 2800);
+        assert_eq!(last.outcome, Outcome::Success);
+        assert_eq!(last.reward, 100.0);
+        loop {
+            if one.step([0.0, 0.0]).done() {
+                break;
+            }
+        }
+        assert_eq!(one.arm().state(), skip.arm().state());
+    }
+
+    #[test]
+    fn start_noise_is_seeded_and_bounded() {
+        let cfg = EnvConfig {
+            start_noise: 0.05,
+            ..EnvConfig::default()
+        };
+        let (mut a, mut b) = (Env::new(cfg).unwrap(), Env::new(cfg).unwrap());
+        a.seed(7);
+        b.seed(7);
+        for _ in 0..10 {
+            let (sa, sb) = (*a.reset(), *b.reset());
+            assert_eq!(sa, sb);
+            for (x, x0) in sa.to_array().iter().zip(ArmState::PAPER_START.to_array()) {
+                assert!((x - x0).abs() <= 0.05);
+            }
+        }
+        b.seed(8);
+        assert_ne!(a.reset(), b.reset());
+    }
+
+    #[test]
+    fn reset_to_rejects_a_start_outside_the_box() {
+        let mut e = Env::new(EnvConfig::default()).unwrap();
+        assert!(
+            e.reset_to(ArmState::from_array([0.0, 0.7, 0.0, 0.0]))
+                .is_err()
+        );
+        assert!(
+            e.reset_to(ArmState::from_array([0.0, f64::NAN, 0.0, 0.0]))
+                .is_err()
+        );
+        assert!(
+            e.reset_to(ArmState::from_array([0.0, 0.1, -0.9, 0.0]))
+                .is_ok()
+        );
+    }
+
+    #[test]
+    fn observations_follow_the_mode() {
+        let s = ArmState::from_array([0.0, 0.2, -0.5, 0.69]);
+        let mut obs = [0i64; 4];
+        for (obs_mode, observed, want) in [
+            (ObsMode::Discrete, Observed::ALL, vec![5, 6, 3, 8]),
+            (ObsMode::Index, Observed::ALL, vec![5638]),
+            (ObsMode::Discrete, Observed::NONE, vec![0]),
+            (
+                ObsMode::Discrete,
+                Observed {
+                    angles: false,
+                    rates: true,
+                },
+                vec![3, 8],
+            ),
+        ] {
+            let mut e = Env::new(EnvConfig {
+                obs_mode,
+                observed,
+                ..EnvConfig::default()
+            })
+            .unwrap();
+            e.reset_to(s).unwrap();
+            let w = e.config().obs_width();
+            e.write_int_obs(&mut obs[..w]);
+            assert_eq!(&obs[..w], &want[..]);
+        }
+        let mut e = Env::new(EnvConfig {
+            obs_mode: ObsMode::Continuous,
+            ..EnvConfig::default()
+        })
+        .unwrap();
+        e.reset_to(s).unwrap();
+        let mut f = [0f32; 4];
+        e.write_float_obs(&mut f);
+        assert_eq!(f, [0.0, 0.2, -0.5, 0.69]);
+    }
+
+    fn run_batch(n: usize, threads: usize, steps: usize) -> (Vec<i64>, Vec<f64>, Vec<bool>) {
+        let cfgs: Vec<EnvConfig> = (0..n)
+            .map(|i| EnvConfig {
+                params: ArmParams::default()
+                    .with_springs(0.1 * (i % 10) as f64, 0.5)
+                    .with_dampers(0.8, 0.1 * (i % 7) as f64),
+                start_noise: 0.02,
+                ..EnvConfig::default()
+            })
+            .collect();
+        let mut b = Batch::new(&cfgs, threads).unwrap();
+        let seeds: Vec<u64> = (0..n as u64).collect();
+        let mut obs = vec![0i64; 4 * n];
+        let (mut r, mut te, mut tr) = (vec![0.0; n], vec![false; n], vec![false; n]);
+        b.reset(Some(&seeds), ObsBuf::Int(&mut obs)).unwrap();
+        let mut sum_r = vec![0.0; n];
+        let mut ends = vec![false; n];
+        for t in 0..steps {
+            let acts: Vec<i64> = (0..n).map(|i| ((i + t / 50) % 9) as i64).collect();
+            b.step(
+                Actions::Discrete(&acts),
+                Outputs {
+                    obs: ObsBuf::Int(&mut obs),
+                    reward: &mut r,
+                    terminated: &mut te,
+                    truncated: &mut tr,
+                },
+            )
+            .unwrap();
+            for i in 0..n {
+                sum_r[i] += r[i];
+                ends[i] |= te[i];
+            }
+        }
+        (obs, sum_r, ends)
+    }
+
+    #[test]
+    fn batch_is_the_same_on_any_thread_count() {
+        let n = PARALLEL_MIN + 37;
+        let a = run_batch(n, 1, 600);
+        let b = run_batch(n, 2, 600);
+        assert_eq!(a, b);
+        assert!(a.2.iter().any(|&e| e), "some sub-env should end");
+    }
+
+    #[test]
+    fn batch_matches_single_envs_with_next_step_autoreset() {
+        let cfg = EnvConfig {
+            start_noise: 0.03,
+            ..passive()
+        };
+        let n = 3;
+        let mut b = Batch::new(&[cfg; 3], 1).unwrap();
+        let mut singles: Vec<Env> = (0..n).map(|_| Env::new(cfg).unwrap()).collect();
+        let seeds = [11u64, 12, 13];
+        let mut obs = vec![0i64; n];
+        b.reset(Some(&seeds), ObsBuf::Int(&mut obs)).unwrap();
+        for (e, &s) in singles.iter_mut().zip(&seeds) {
+            e.seed(s);
+            e.reset();
+        }
+        let (mut r, mut te, mut tr) = (vec![0.0; n], vec![false; n], vec![false; n]);
+        let mut need_reset = vec![false; n];
+        let mut resets = 0;
+        for _ in 0..7000 {
+            b.step(
+                Actions::Discrete(&[0, 0, 0]),
+                Outputs {
+                    obs: ObsBuf::Int(&mut obs),
+                    reward: &mut r,
+                    terminated: &mut te,
+                    truncated: &mut tr,
+                },
+            )
+            .unwrap();
+            for i in 0..n {
+                let (rr, tt, uu) = if need_reset[i] {
+                    singles[i].reset();
+                    need_reset[i] = false;
+                    resets += 1;
+                    (0.0, false, false)
+                } else {
+                    let s = singles[i].step([0.0, 0.0]);
+                    need_reset[i] = s.done();
+                    (s.reward, s.outcome.is_terminal(), s.truncated)
+                };
+                assert_eq!((r[i], te[i], tr[i]), (rr, tt, uu));
+                assert_eq!(b.envs()[i].arm().state(), singles[i].arm().state());
+            }
+        }
+        assert!(resets >= 3);
+    }
+
+    #[test]
+    fn bad_actions_are_reported_before_anything_moves() {
+        let mut b = Batch::new(&[EnvConfig::default(); 2], 1).unwrap();
+        let mut obs = vec![0i64; 8];
+        b.reset(None, ObsBuf::Int(&mut obs)).unwrap();
+        let (mut r, mut te, mut tr) = (vec![0.0; 2], vec![false; 2], vec![false; 2]);
+        let err = b
+            .step(
+                Actions::Discrete(&[3, 9]),
+                Outputs {
+                    obs: ObsBuf::Int(&mut obs),
+                    reward: &mut r,
+                    terminated: &mut te,
+                    truncated: &mut tr,
+                },
+            )
+            .unwrap_err();
+        assert_eq!(err.index, 1);
+        assert_eq!(b.envs()[0].arm().steps(), 0);
+        let err = b
+            .step(
+                Actions::Continuous(&[0.0, 0.0, 0.0, 0.0]),
+                Outputs {
+                    obs: ObsBuf::Int(&mut obs),
+                    reward: &mut r,
+                    terminated: &mut te,
+                    truncated: &mut tr,
+                },
+            )
+            .unwrap_err();
+        assert!(err.to_string().contains("action"));
+    }
+
+    #[test]
+    fn names_parse() {
+        assert_eq!("index".parse::<ObsMode>().unwrap(), ObsMode::Index);
+        assert!("bins".parse::<ObsMode>().is_err());
+        assert_eq!(
+            "continuous".parse::<ActionMode>().unwrap(),
+            ActionMode::Continuous
+        );
+        assert_eq!(
+            "table5".parse::<ActionMode>().unwrap(),
+            ActionMode::Discrete(ActionSet::Table5)
+        );
+        let e = "table9".parse::<ActionMode>().unwrap_err().to_string();
+        assert!(e.contains("table9") && e.contains("continuous"), "{e}");
+    }
+}
