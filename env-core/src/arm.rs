@@ -84,6 +84,15 @@ impl Arm {
         Ok(())
     }
 
+    /// Puts the arm in `state` (validated) at step `steps` of a trial: restores a snapshot
+    /// taken with [`Arm::state`] and [`Arm::steps`].
+    pub fn restore(&mut self, state: ArmState, steps: u32) -> Result<()> {
+        state.validate()?;
+        self.state = state;
+        self.steps = steps;
+        Ok(())
+    }
+
     /// Integrates one `dt` under torques `tau` (N·m), then classifies the new state.
     ///
     /// The torques are used as given; discrete sets and [`clip_torque`] keep them in range.

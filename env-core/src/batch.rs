@@ -241,6 +241,11 @@ impl SplitMix64 {
         Self(seed)
     }
 
+    /// The internal state, from which [`SplitMix64::new`] continues the same sequence.
+    pub const fn state(&self) -> u64 {
+        self.0
+    }
+
     /// The next 64 random bits.
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
@@ -398,6 +403,19 @@ impl Env {
             }
             (false, false) => out[0] = 0.0,
         }
+    }
+
+    /// State, step count and noise generator: everything [`Env::restore`] needs to continue
+    /// exactly from here.
+    pub fn snapshot(&self) -> (ArmState, u32, SplitMix64) {
+        (*self.arm.state(), self.arm.steps(), self.rng)
+    }
+
+    /// Continues from a [`Env::snapshot`].
+    pub fn restore(&mut self, state: ArmState, steps: u32, rng: SplitMix64) -> Result<()> {
+        self.arm.restore(state, steps)?;
+        self.rng = rng;
+        Ok(())
     }
 
     /// The arm (state, step count, time, body).
@@ -645,6 +663,20 @@ impl Batch {
             }
         }
         self.pending_reset.fill(false);
+        Ok(())
+    }
+
+    /// Writes every sub-env's current observation without stepping (e.g. after
+    /// [`Batch::reset_to`]).
+    pub fn observe(&self, mut obs: ObsBuf<'_>) -> Result<(), BatchError> {
+        self.check_obs(&obs)?;
+        let w = self.width;
+        for (i, e) in self.envs.iter().enumerate() {
+            match &mut obs {
+                ObsBuf::Int(o) => e.write_int_obs(&mut o[i * w..(i + 1) * w]),
+                ObsBuf::Float(o) => e.write_float_obs(&mut o[i * w..(i + 1) * w]),
+            }
+        }
         Ok(())
     }
 
@@ -922,6 +954,28 @@ mod tests {
         }
         b.seed(8);
         assert_ne!(a.reset(), b.reset());
+    }
+
+    #[test]
+    fn a_snapshot_continues_exactly() {
+        let cfg = EnvConfig {
+            start_noise: 0.01,
+            ..EnvConfig::default()
+        };
+        let mut a = Env::new(cfg).unwrap();
+        a.seed(3);
+        a.reset();
+        for _ in 0..100 {
+            a.step([0.3, -0.3]);
+        }
+        let (s, n, rng) = a.snapshot();
+        let mut b = Env::new(cfg).unwrap();
+        b.restore(s, n, rng).unwrap();
+        for _ in 0..50 {
+            assert_eq!(a.step([0.0, 0.3]), b.step([0.0, 0.3]));
+        }
+        assert_eq!(a.reset(), b.reset());
+        assert_eq!(a.arm().steps(), 0);
     }
 
     #[test]

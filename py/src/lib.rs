@@ -1,0 +1,26 @@
+//! The native module `twolink_ve._core`: thin PyO3 wrappers over `twolink-env-core` (the
+//! arm, the task, batched stepping, rendering) and `twolink-trainers` (genome, Q-learning,
+//! the GA). Conversions, errors and GIL release live here; physics and algorithms do not.
+
+mod config;
+mod env;
+mod errors;
+mod trainers;
+mod vector;
+
+use pyo3::prelude::*;
+
+/// The native core of twolink_ve. Use the package, not this module.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
+    m.add_class::<env::CoreEnv>()?;
+    m.add_class::<vector::CoreBatch>()?;
+    m.add_function(wrap_pyfunction!(config::genome_phenotype, m)?)?;
+    trainers::register(m)?;
+    m.add("TORQUE_LIMIT", twolink_env_core::TORQUE_LIMIT)?;
+    m.add("BIN_EDGES", twolink_env_core::BIN_EDGES.to_vec())?;
+    m.add("PARALLEL_MIN", twolink_env_core::PARALLEL_MIN)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,400 @@
+//! `CoreBatch`: a [`Batch`] behind `twolink_ve.TwoLinkVEVectorEnv`. One call steps every
+//! sub-env with the GIL released, writing into NumPy arrays the caller allocated once.
+
+use numpy::{
+    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use twolink_env_core::{ActionMode, Actions, ArmParams, Batch, EnvConfig, ObsBuf, Outputs, render};
+
+use crate::config::Args;
+use crate::env::state_of;
+use crate::errors::{IntoPy, Kind, err, guard};
+
+/// Many arms stepped together with next-step autoreset.
+#[pyclass(module = "twolink_ve._core", name = "CoreBatch")]
+pub struct CoreBatch {
+    batch: Batch,
+    cfg: EnvConfig,
+}
+
+fn param_err(msg: String) -> PyErr {
+    err(Kind::Parameter, msg)
+}
+
+fn pairs(name: &str, a: &PyReadonlyArray2<'_, f64>, n: usize) -> PyResult<Vec<[f64; 2]>> {
+    if a.shape() != [n, 2] {
+        return Err(param_err(format!(
+            "invalid parameter `{name}` of shape {:?}: expected ({n}, 2)",
+            a.shape()
+        )));
+    }
+    let v = a.as_array();
+    Ok(v.rows().into_iter().map(|r| [r[0], r[1]]).collect())
+}
+
+/// A mutable C-contiguous view of a NumPy array of `T`, or an error naming `what`.
+macro_rules! slice_mut {
+    ($obj:expr, $ty:ty, $what:expr, $guard:ident) => {
+        let arr = $obj.cast::<numpy::PyArrayDyn<$ty>>().map_err(|_| {
+            param_err(format!(
+                "{} must be a NumPy array of {}",
+                $what,
+                stringify!($ty)
+            ))
+        })?;
+        let mut $guard = arr.try_readwrite().map_err(|e| param_err(e.to_string()))?;
+    };
+}
+
+fn contiguous<'a, T>(
+    s: Result<&'a mut [T], numpy::AsSliceError>,
+    what: &str,
+) -> PyResult<&'a mut [T]> {
+    s.map_err(|_| param_err(format!("{what} must be C-contiguous")))
+}
+
+#[pymethods]
+impl CoreBatch {
+    /// `num_envs` sub-envs; `stiffness` and `damping` are `(num_envs, 2)` arrays.
+    #[new]
+    #[pyo3(signature = (num_envs, *, stiffness, damping, angles=true, rates=true,
+        obs_mode="discrete", actions="table8", integrator="semi-implicit-euler", dt=0.001,
+        max_steps=10_000, frame_skip=1, start_noise=0.0, threads=1))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        num_envs: i64,
+        stiffness: PyReadonlyArray2<'_, f64>,
+        damping: PyReadonlyArray2<'_, f64>,
+        angles: bool,
+        rates: bool,
+        obs_mode: &str,
+        actions: &str,
+        integrator: &str,
+        dt: f64,
+        max_steps: i64,
+        frame_skip: i64,
+        start_noise: f64,
+        threads: i64,
+    ) -> PyResult<Self> {
+        guard(|| {
+            let n = usize::try_from(num_envs)
+                .ok()
+                .filter(|&n| (1..=1 << 24).contains(&n))
+                .ok_or_else(|| {
+                    param_err(format!(
+                        "invalid parameter `num_envs` = {num_envs}: expected an integer in 1..=16777216"
+                    ))
+                })?;
+            let threads = usize::try_from(threads)
+                .ok()
+                .filter(|&t| (1..=256).contains(&t))
+                .ok_or_else(|| {
+                    param_err(format!(
+                        "invalid parameter `threads` = {threads}: expected an integer in 1..=256"
+                    ))
+                })?;
+            let ks = pairs("stiffness", &stiffness, n)?;
+            let cs = pairs("damping", &damping, n)?;
+            let base = Args {
+                stiffness: [0.0, 0.0],
+                damping: [0.0, 0.0],
+                angles,
+                rates,
+                obs_mode,
+                actions,
+                integrator,
+                dt,
+                max_steps,
+                frame_skip,
+                start_noise,
+            }
+            .config()?;
+            let configs: Vec<EnvConfig> = ks
+                .iter()
+                .zip(&cs)
+                .map(|(k, c)| EnvConfig {
+                    params: ArmParams::default()
+                        .with_springs(k[0], k[1])
+                        .with_dampers(c[0], c[1]),
+                    ..base
+                })
+                .collect();
+            let batch = Batch::new(&configs, threads).py_err()?;
+            Ok(Self { batch, cfg: base })
+        })
+    }
+
+    /// Reseeds (one uint64 per sub-env, or None) and resets every sub-env, writing the start
+    /// observations into `obs`.
+    #[pyo3(signature = (seeds, obs))]
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        seeds: Option<PyReadonlyArray1<'_, u64>>,
+        obs: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        guard(|| {
+            let seeds = match &seeds {
+                Some(s) => Some(
+                    s.as_slice()
+                        .map_err(|_| param_err("seeds must be C-contiguous".into()))?,
+                ),
+                None => None,
+            };
+            let batch = &mut self.batch;
+            if self.cfg.obs_mode.is_integer() {
+                slice_mut!(obs, i64, "obs", g);
+                let o = contiguous(g.as_slice_mut(), "obs")?;
+                py.detach(|| batch.reset(seeds, ObsBuf::Int(o))).py_err()
+            } else {
+                slice_mut!(obs, f32, "obs", g);
+                let o = contiguous(g.as_slice_mut(), "obs")?;
+                py.detach(|| batch.reset(seeds, ObsBuf::Float(o))).py_err()
+            }
+        })
+    }
+
+    /// Steps every sub-env (next-step autoreset) and writes into the four output arrays.
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        actions: &Bound<'_, PyAny>,
+        obs: &Bound<'_, PyAny>,
+        reward: &Bound<'_, PyAny>,
+        terminated: &Bound<'_, PyAny>,
+        truncated: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        guard(|| {
+            let bad_actions = |what: &str| {
+                err(
+                    Kind::Action,
+                    format!(
+                        "invalid actions: expected {what} (got {})",
+                        actions
+                            .repr()
+                            .map(|r| r.to_string())
+                            .unwrap_or_else(|_| "?".into())
+                    ),
+                )
+            };
+            // Keep the borrow guards alive for the duration of the step.
+            let (i_guard, f_guard, f32_guard);
+            let acts = match self.cfg.action_mode {
+                ActionMode::Discrete(_) => {
+                    let a = actions
+                        .cast::<PyArray1<i64>>()
+                        .map_err(|_| bad_actions("a 1-d int64 array, one action per sub-env"))?;
+                    i_guard = a.readonly();
+                    Actions::Discrete(
+                        i_guard
+                            .as_slice()
+                            .map_err(|_| bad_actions("a C-contiguous array"))?,
+                    )
+                }
+                ActionMode::Continuous => {
+                    if let Ok(a) = actions.cast::<PyArray2<f32>>() {
+                        f32_guard = a.readonly();
+                        if f32_guard.shape()[1] != 2 {
+                            return Err(bad_actions("shape (num_envs, 2)"));
+                        }
+                        Actions::Continuous32(
+                            f32_guard
+                                .as_slice()
+                                .map_err(|_| bad_actions("a C-contiguous array"))?,
+                        )
+                    } else {
+                        let a = actions.cast::<PyArray2<f64>>().map_err(|_| {
+                            bad_actions("a (num_envs, 2) float32 or float64 array of torques")
+                        })?;
+                        f_guard = a.readonly();
+                        if f_guard.shape()[1] != 2 {
+                            return Err(bad_actions("shape (num_envs, 2)"));
+                        }
+                        Actions::Continuous(
+                            f_guard
+                                .as_slice()
+                                .map_err(|_| bad_actions("a C-contiguous array"))?,
+                        )
+                    }
+                }
+            };
+            slice_mut!(reward, f64, "reward", rg);
+            slice_mut!(terminated, bool, "terminated", teg);
+            slice_mut!(truncated, bool, "truncated", trg);
+            let reward = contiguous(rg.as_slice_mut(), "reward")?;
+            let terminated = contiguous(teg.as_slice_mut(), "terminated")?;
+            let truncated = contiguous(trg.as_slice_mut(), "truncated")?;
+            let batch = &mut self.batch;
+            if self.cfg.obs_mode.is_integer() {
+                slice_mut!(obs, i64, "obs", og);
+                let o = contiguous(og.as_slice_mut(), "obs")?;
+                let out = Outputs {
+                    obs: ObsBuf::Int(o),
+                    reward,
+                    terminated,
+                    truncated,
+                };
+                py.detach(|| batch.step(acts, out)).py_err()
+            } else {
+                slice_mut!(obs, f32, "obs", og);
+                let o = contiguous(og.as_slice_mut(), "obs")?;
+                let out = Outputs {
+                    obs: ObsBuf::Float(o),
+                    reward,
+                    terminated,
+                    truncated,
+                };
+                py.detach(|| batch.step(acts, out)).py_err()
+            }
+        })
+    }
+
+    /// Starts every sub-env from its row of `states` (shape `(num_envs, 4)`) and writes the
+    /// observations into `obs`.
+    fn reset_states(
+        &mut self,
+        states: PyReadonlyArray2<'_, f64>,
+        obs: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        guard(|| {
+            let n = self.batch.len();
+            if states.shape() != [n, 4] {
+                return Err(err(
+                    Kind::State,
+                    format!(
+                        "invalid init_state of shape {:?}: expected ({n}, 4)",
+                        states.shape()
+                    ),
+                ));
+            }
+            let v = states.as_array();
+            for (i, r) in v.rows().into_iter().enumerate() {
+                let s = twolink_env_core::ArmState::from_array([r[0], r[1], r[2], r[3]]);
+                self.batch.reset_to(i, s).py_err()?;
+            }
+            if self.cfg.obs_mode.is_integer() {
+                slice_mut!(obs, i64, "obs", g);
+                let o = contiguous(g.as_slice_mut(), "obs")?;
+                self.batch.observe(ObsBuf::Int(o)).py_err()
+            } else {
+                slice_mut!(obs, f32, "obs", g);
+                let o = contiguous(g.as_slice_mut(), "obs")?;
+                self.batch.observe(ObsBuf::Float(o)).py_err()
+            }
+        })
+    }
+
+    /// Starts sub-env `index` from `[q1, q2, dq1, dq2]`; the next `step` moves it from there.
+    fn reset_to(&mut self, index: usize, state: &Bound<'_, PyAny>) -> PyResult<()> {
+        guard(|| {
+            let s = state_of(state)?;
+            self.batch.reset_to(index, s).py_err()
+        })
+    }
+
+    /// Replaces the springs and dampers of sub-env `index`, keeping its state.
+    fn set_body(
+        &mut self,
+        index: usize,
+        stiffness: (f64, f64),
+        damping: (f64, f64),
+    ) -> PyResult<()> {
+        guard(|| {
+            let p = ArmParams::default()
+                .with_springs(stiffness.0, stiffness.1)
+                .with_dampers(damping.0, damping.1);
+            self.batch.set_params(index, p).py_err()
+        })
+    }
+
+    /// The raw states, shape `(num_envs, 4)`, float64 (a new array).
+    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = self
+            .batch
+            .envs()
+            .iter()
+            .flat_map(|e| e.arm().state().to_array())
+            .collect();
+        PyArray1::from_vec(py, flat)
+            .reshape([self.batch.len(), 4])
+            .map_err(|e| err(Kind::Internal, e.to_string()))
+    }
+
+    /// Simulated time of every sub-env since its last reset (s).
+    fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let t: Vec<f64> = self.batch.envs().iter().map(|e| e.arm().time()).collect();
+        PyArray1::from_vec(py, t)
+    }
+
+    /// The bodies, shape `(num_envs, 4)`: k1, k2, c1, c2.
+    fn bodies<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = self
+            .batch
+            .envs()
+            .iter()
+            .flat_map(|e| {
+                let p = e.arm().params();
+                [p.k1, p.k2, p.c1, p.c2]
+            })
+            .collect();
+        PyArray1::from_vec(py, flat)
+            .reshape([self.batch.len(), 4])
+            .map_err(|e| err(Kind::Internal, e.to_string()))
+    }
+
+    /// An RGB image of sub-env `index`, shape `(height, width, 3)`.
+    #[pyo3(signature = (index, width=500, height=500))]
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        index: usize,
+        width: usize,
+        height: usize,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        guard(|| {
+            let e = self.batch.envs().get(index).ok_or_else(|| {
+                param_err(format!(
+                    "invalid sub-env index {index}: expected 0..{}",
+                    self.batch.len()
+                ))
+            })?;
+            let f = render(e.arm().params(), e.arm().state(), width, height).py_err()?;
+            let (h, w) = (f.height, f.width);
+            PyArray1::from_vec(py, f.rgb)
+                .reshape([h, w, 3])
+                .map_err(|e| err(Kind::Internal, e.to_string()))
+        })
+    }
+
+    /// Number of sub-envs.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.batch.len()
+    }
+
+    /// Worker threads for large batches.
+    #[getter]
+    fn threads(&self) -> usize {
+        self.batch.threads()
+    }
+
+    /// Values per observation.
+    #[getter]
+    fn obs_width(&self) -> usize {
+        self.batch.obs_width()
+    }
+
+    /// Exclusive upper bounds of integer observations.
+    #[getter]
+    fn obs_nvec(&self) -> Vec<u64> {
+        self.cfg.obs_nvec()
+    }
+
+    /// Number of discrete actions, or None for continuous torques.
+    #[getter]
+    fn n_actions(&self) -> Option<usize> {
+        self.cfg.action_mode.n_actions()
+    }
+}

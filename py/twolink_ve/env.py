@@ -1,0 +1,322 @@
+"""The Gymnasium environment ``TwoLinkVE-v0``: a thin shell over the native core."""
+
+from __future__ import annotations
+
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from twolink_ve import _args
+from twolink_ve._core import TORQUE_LIMIT, CoreEnv, InvalidParameterError
+
+__all__ = ["TwoLinkVEEnv", "make_spaces"]
+
+
+class TwoLinkVEEnv(gym.Env[Any, Any]):
+    r"""
+    ## Description
+
+    A planar two-link arm moving on a horizontal plane (no gravity), after Yoshioka & Ito,
+    *Role of properties of real world in evolution and learning — verification using
+    two-link manipulator that has viscosity and elasticity*. Each joint may carry a linear
+    spring (stiffness k, rest angle 0) and a linear viscous damper (damping c). The task is
+    to bring both joints from q1 = q2 = π/6 rad, at rest, into the target box around
+    q = q̇ = 0 without leaving the allowed box. The paper evolves the body (k, c), what the
+    learner observes and whether it acts; its best body (genome ``0007845``) reaches the
+    target with no torque at all.
+
+    The default is the paper's *comparison task* (section VII-4): the bare arm (k = c = 0),
+    all four variables observed through the bins of Table 4, and the nine actions of Table 8.
+
+    Dynamics, M(q)·q̈ + h(q, q̇) + K·q + C·q̇ = τ, with M1 = M2 = 3.0 kg, l1 = l2 = 0.1 m,
+    lg = l/2 and I = M·l²/12 about the centre of mass:
+
+        M11 = I1 + M1·lg1² + I2 + M2·(l1² + lg2² + 2·l1·lg2·cos q2)
+        M12 = M21 = I2 + M2·(lg2² + l1·lg2·cos q2),   M22 = I2 + M2·lg2²
+        h1 = −M2·l1·lg2·sin q2·(2·q̇1·q̇2 + q̇2²),     h2 = M2·l1·lg2·sin q2·q̇1²
+
+    integrated with semi-implicit Euler at dt = 0.001 s (RK4 selectable), τ held over a step.
+    All physics and task logic run in Rust (``twolink-env-core``), the same code the native
+    trainers use; this class only converts.
+
+    ## Action Space
+
+    ``actions="table8"`` (default): ``Discrete(9)``, the joint torques (τ1, τ2) of Table 8
+    (N·m):
+
+    | action | τ1   | τ2   |   | action | τ1   | τ2   |   | action | τ1   | τ2   |
+    |--------|------|------|---|--------|------|------|---|--------|------|------|
+    | 0      | 0    | 0    |   | 3      | 0.3  | 0    |   | 6      | −0.3 | 0    |
+    | 1      | 0    | 0.3  |   | 4      | 0.3  | 0.3  |   | 7      | −0.3 | 0.3  |
+    | 2      | 0    | −0.3 |   | 5      | 0.3  | −0.3 |   | 8      | −0.3 | −0.3 |
+
+    ``actions="table5"``: ``Discrete(100)``; action a = 10·i1 + i2 sets τ1 = T[i1],
+    τ2 = T[i2] with the ten levels of Table 5, T = (−0.5, −0.4, −0.3, −0.2, −0.1, 0.0, 0.1,
+    0.2, 0.3, 0.4) N·m (0.5 is absent, as printed).
+
+    ``actions="none"``: ``Discrete(1)``, τ1 = τ2 = 0 (genome gene 3 = 0: the body alone).
+
+    ``actions="continuous"``: ``Box(-0.5, 0.5, (2,), float32)``, the torques (τ1, τ2) in
+    N·m; values outside ±0.5 N·m are clipped, NaN or infinite values are rejected.
+
+    ## Observation Space
+
+    ``observe`` selects the variables among (q1, q2, q̇1, q̇2), in that order: ``"all"``
+    (default), ``"angles"`` (q1, q2), ``"rates"`` (q̇1, q̇2) or ``"none"``. ``obs_mode``
+    selects how they are presented:
+
+    | obs_mode                 | space                                   | content                         |
+    |--------------------------|-----------------------------------------|---------------------------------|
+    | ``"discrete"`` (default) | ``MultiDiscrete([10] * n)``, int64      | the Table 4 bin of each variable |
+    | ``"index"``              | ``Discrete(10 ** n)``                   | the tabular state index          |
+    | ``"continuous"``         | ``Box(-inf, inf, (n,), float32)``       | the raw variables (rad, rad/s)   |
+
+    Table 4 bins, the same for angles (rad) and rates (rad/s), each including its lower edge:
+
+    | bin   | 0      | 1          | 2          | 3          | 4          | 5         | 6         | 7         | 8         | 9     |
+    |-------|--------|------------|------------|------------|------------|-----------|-----------|-----------|-----------|-------|
+    | range | < −0.9 | [−0.9, −0.7) | [−0.7, −0.5) | [−0.5, −0.3) | [−0.3, −0.1) | [−0.1, 0.1) | [0.1, 0.3) | [0.3, 0.5) | [0.5, 0.7) | ≥ 0.7 |
+
+    The state index reads the observed bins, in the order q1, q2, q̇1, q̇2, as the digits of
+    a base-10 number, first variable most significant: with all four observed,
+    s = 1000·b(q1) + 100·b(q2) + 10·b(q̇1) + b(q̇2) ∈ 0..10 000. With nothing observed the
+    index is always 0 (``Discrete(1)``), and the discrete and continuous modes hold one
+    constant 0. The continuous Box is unbounded because the last, terminal observation of a
+    trial lies outside the allowed box by one step; every other observation lies inside it.
+
+    ## Rewards
+
+    Table 3, for the state after each simulation step: +100 when all four variables lie in
+    [−0.1, 0.1) (success); −100 when any q or q̇ is < −0.9 or ≥ 0.7 (failure: the box is
+    asymmetric as printed); 0 otherwise. With ``frame_skip`` > 1 the step's reward is the sum
+    over its simulation steps.
+
+    ## Starting State
+
+    q1 = q2 = π/6 rad, q̇1 = q̇2 = 0 (Table 2). ``start_noise`` = w adds uniform noise in
+    [−w, w] (rad, rad/s) to each of the four, drawn from a native SplitMix64 generator seeded
+    from ``self.np_random``. ``reset(options={"init_state": [q1, q2, q̇1, q̇2]})`` starts from
+    a given state instead (finite, inside the allowed box −0.9 ≤ x < 0.7).
+
+    ## Episode End
+
+    Termination: success or failure (see Rewards). With ``frame_skip`` > 1 the episode ends at
+    the first success or failure inside the skip. Truncation: after ``max_time`` simulated
+    seconds (default 10 s = 10 000 steps, assumption A4); ``gym.make`` also adds a
+    ``TimeLimit`` of 10 000 env steps, which coincides at ``frame_skip=1``.
+
+    ``info`` holds ``"state"`` (the raw state, float64 [q1, q2, q̇1, q̇2], rad and rad/s),
+    ``"time"`` (simulated seconds since reset) and ``"outcome"`` (``"running"``,
+    ``"success"`` or ``"failure"``). Stepping after the end without a reset continues the
+    physics, as in Gymnasium's classic-control envs; ``step`` before the first ``reset``
+    raises ``gymnasium.error.ResetNeeded``.
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym
+    import twolink_ve
+    env = gym.make("TwoLinkVE-v0", genome="0007845", obs_mode="index")
+    ```
+
+    | argument      | type                      | default                 | unit / meaning |
+    |---------------|---------------------------|-------------------------|----------------|
+    | ``render_mode`` | ``str`` or ``None``     | ``None``                | ``"rgb_array"`` or ``"human"`` |
+    | ``stiffness`` | ``(float, float)``        | ``(0.0, 0.0)``          | k1, k2 ≥ 0, N·m/rad |
+    | ``damping``   | ``(float, float)``        | ``(0.0, 0.0)``          | c1, c2 ≥ 0, N·m·s/rad |
+    | ``genome``    | ``str`` or 7 ints         | ``None``                | e.g. ``"0007845"`` or ``"0,0,0,7,8,4,5"``: sets body, ``observe`` and ``actions`` exactly as the GA does (genes 1–3 flags, genes 4–7 c1, c2, k1, k2 = gene/10) |
+    | ``observe``   | ``str``                   | ``"all"``               | ``"all"``, ``"angles"``, ``"rates"``, ``"none"`` |
+    | ``obs_mode``  | ``str``                   | ``"discrete"``          | ``"discrete"``, ``"index"``, ``"continuous"`` |
+    | ``actions``   | ``str``                   | ``"table8"``            | ``"table8"``, ``"table5"``, ``"none"``, ``"continuous"`` |
+    | ``integrator`` | ``str``                  | ``"semi-implicit-euler"`` | or ``"euler"`` (the same), ``"rk4"`` |
+    | ``dt``        | ``float``                 | ``0.001``               | s, > 0 |
+    | ``max_time``  | ``float``                 | ``10.0``                | s, truncation time T_max |
+    | ``frame_skip`` | ``int``                  | ``1``                   | simulation steps per env step, ≥ 1 |
+    | ``start_noise`` | ``float``               | ``0.0``                 | rad and rad/s, ≥ 0 |
+    | ``render_size`` | ``(int, int)``          | ``(500, 500)``          | pixels (width, height), 16..4096 |
+
+    Bad arguments raise :class:`twolink_ve.InvalidParameterError` (a ``ValueError``) naming
+    the value and the allowed range; bad actions raise :class:`twolink_ve.InvalidActionError`.
+
+    ## Assumptions and corrections
+
+    Where the paper is silent or misprints, this env follows the project's model page:
+    **C1** the spring acts on the angle (k·q, printed as k·q̇); **C2** the inertia matrix is
+    symmetric (the q̈1 coefficient of equation (2) is M21, printed with I1); **A1** uniform
+    links, lg = l/2; **A2** I = M·l²/12; **A3** semi-implicit Euler by default; **A4** a
+    trial ends after 10 s as a truncation; **A5** the state index above.
+
+    ## Version History
+
+    * v0: initial release.
+
+    ## References
+
+    * Y. Yoshioka and K. Ito, "Role of properties of real world in evolution and learning —
+      verification using two-link manipulator that has viscosity and elasticity".
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        *,
+        stiffness: tuple[float, float] | None = None,
+        damping: tuple[float, float] | None = None,
+        genome: str | Any | None = None,
+        observe: str | None = None,
+        obs_mode: str = "discrete",
+        actions: str | None = None,
+        integrator: str = "semi-implicit-euler",
+        dt: float = 0.001,
+        max_time: float = 10.0,
+        frame_skip: int = 1,
+        start_noise: float = 0.0,
+        render_size: tuple[int, int] = (500, 500),
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            _args.choice("render_mode", render_mode, self.metadata["render_modes"])
+        kwargs, genes = _args.resolve(
+            stiffness=stiffness,
+            damping=damping,
+            genome=genome,
+            observe=observe,
+            obs_mode=obs_mode,
+            actions=actions,
+            integrator=integrator,
+            dt=dt,
+            max_time=max_time,
+            frame_skip=frame_skip,
+            start_noise=start_noise,
+        )
+        kwargs["stiffness"] = (
+            _args.pair("stiffness", kwargs["stiffness"])
+            if kwargs["stiffness"] is not None
+            else (0.0, 0.0)
+        )
+        kwargs["damping"] = (
+            _args.pair("damping", kwargs["damping"])
+            if kwargs["damping"] is not None
+            else (0.0, 0.0)
+        )
+        self._render_size = _args.size(render_size)
+        self._core_kwargs = kwargs
+        self._core = CoreEnv(**kwargs)
+        self.genome = genes
+        self.obs_mode = kwargs["obs_mode"]
+        self.render_mode = render_mode
+        self.observation_space, self.action_space = make_spaces(self._core, self.obs_mode)
+        self.dt = kwargs["dt"] * kwargs["frame_skip"]
+        self._seeded = False
+        self._renderer: Any = None
+        steps_per_frame = 1.0 / (self.metadata["render_fps"] * self.dt)
+        self._frame_every = max(1, round(steps_per_frame))
+        self._since_frame = 0
+
+    # -- Gymnasium API ---------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        super().reset(seed=seed)
+        if seed is not None or not self._seeded:
+            self._core.seed(int(self.np_random.integers(0, 2**63)))
+            self._seeded = True
+        init = None
+        if options:
+            unknown = set(options) - {"init_state"}
+            if unknown:
+                raise InvalidParameterError(
+                    f"unknown reset options {sorted(unknown)}: expected only 'init_state'"
+                )
+            init = options.get("init_state")
+        obs, info = self._core.reset() if init is None else self._core.reset_to(init)
+        self._since_frame = 0
+        if self.render_mode == "human":
+            self._show()
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        result = self._core.step(action)
+        if self.render_mode == "human":
+            self._since_frame += 1
+            if self._since_frame >= self._frame_every or result[2] or result[3]:
+                self._since_frame = 0
+                self._show()
+        return result
+
+    def render(self) -> np.ndarray | None:
+        """An RGB image (``"rgb_array"``) or a window (``"human"``) of the arm: links, joints,
+        springs (orange zig-zags) and dampers (purple dashpots) where k, c > 0, and the
+        target pose (green, both angles 0)."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                'Pass render_mode="rgb_array" or "human" to gym.make("TwoLinkVE-v0", ...).'
+            )
+            return None
+        frame = self._core.render(*self._render_size)
+        if self.render_mode == "rgb_array":
+            return frame
+        self._show(frame)
+        return None
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- helpers ---------------------------------------------------------------------------
+
+    @property
+    def state(self) -> np.ndarray:
+        """The raw state [q1, q2, q̇1, q̇2] (rad, rad/s), float64 (a copy)."""
+        return self._core.state
+
+    @property
+    def body(self) -> dict[str, float]:
+        """Springs and dampers: k1, k2 (N·m/rad), c1, c2 (N·m·s/rad)."""
+        k1, k2, c1, c2 = self._core.body
+        return {"k1": k1, "k2": k2, "c1": c1, "c2": c2}
+
+    @property
+    def torque_table(self) -> np.ndarray | None:
+        """Torques (τ1, τ2) of each discrete action (N·m), or None when continuous."""
+        t = self._core.torque_table
+        return None if t is None else np.array(t, dtype=np.float64)
+
+    def _show(self, frame: np.ndarray | None = None) -> None:
+        if self._renderer is None:
+            from twolink_ve.render_human import Window
+
+            self._renderer = Window(self._render_size, self.metadata["render_fps"])
+        self._renderer.show(frame if frame is not None else self._core.render(*self._render_size))
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = self.__dict__.copy()
+        d["_core"] = self._core.snapshot()
+        d["_renderer"] = None
+        return d
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        snapshot = d.pop("_core")
+        self.__dict__.update(d)
+        self._core = CoreEnv(**self._core_kwargs)
+        self._core.restore(snapshot)
+
+
+def make_spaces(core: Any, obs_mode: str) -> tuple[spaces.Space, spaces.Space]:
+    if obs_mode == "index":
+        obs: spaces.Space = spaces.Discrete(core.obs_nvec[0])
+    elif obs_mode == "discrete":
+        obs = spaces.MultiDiscrete(np.array(core.obs_nvec, dtype=np.int64), dtype=np.int64)
+    else:
+        obs = spaces.Box(-np.inf, np.inf, shape=(core.obs_width,), dtype=np.float32)
+    if core.n_actions is None:
+        act: spaces.Space = spaces.Box(-TORQUE_LIMIT, TORQUE_LIMIT, shape=(2,), dtype=np.float32)
+    else:
+        act = spaces.Discrete(core.n_actions)
+    return obs, act

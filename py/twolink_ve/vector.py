@@ -1,0 +1,231 @@
+"""The native vector env: every sub-env stepped in Rust in one call per batch."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from twolink_ve import _args
+from twolink_ve._core import (
+    CoreBatch,
+    InvalidActionError,
+    InvalidParameterError,
+    InvalidStateError,
+)
+from twolink_ve.env import make_spaces
+
+__all__ = ["TwoLinkVEVectorEnv"]
+
+
+def _per_env(name: str, value: Any, n: int) -> np.ndarray:
+    """A ``(n, 2)`` float64 array from None, a pair or an ``(n, 2)`` array."""
+    if value is None:
+        return np.zeros((n, 2), dtype=np.float64)
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(
+            f"invalid parameter `{name}` = {value!r}: "
+            f"expected a pair or an array of shape ({n}, 2)"
+        ) from None
+    if a.shape == (2,):
+        a = np.broadcast_to(a, (n, 2))
+    if a.shape != (n, 2):
+        raise InvalidParameterError(
+            f"invalid parameter `{name}` of shape {a.shape}: expected (2,) or ({n}, 2)"
+        )
+    return np.ascontiguousarray(a)
+
+
+class TwoLinkVEVectorEnv(VectorEnv):
+    """``num_envs`` copies of :class:`twolink_ve.TwoLinkVEEnv` stepped natively.
+
+    ``gym.make_vec("TwoLinkVE-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+    builds one. It takes the single env's arguments (see its docstring) plus:
+
+    * ``stiffness``, ``damping``: a pair for every sub-env, or arrays of shape
+      ``(num_envs, 2)`` giving each sub-env its own body (N·m/rad, N·m·s/rad);
+    * ``threads``: worker threads for batches of at least ``PARALLEL_MIN`` (2048) sub-envs
+      (default: the CPUs this process may use); results do not depend on it;
+    * ``copy``: return fresh arrays from ``step``/``reset`` (default ``True``, as Gymnasium's
+      vector envs do). With ``copy=False`` the same preallocated arrays are returned and
+      overwritten by the next call: fastest, but keep a copy of anything you store;
+    * ``max_episode_steps``: env steps before truncation (set by ``make_vec`` from the
+      registration, 10 000); the sub-envs truncate at the earlier of this and ``max_time``.
+
+    Autoreset is Gymnasium 1.x's next-step mode: after a sub-env terminates or truncates, the
+    next ``step`` ignores its action and returns its reset observation, reward 0 and both
+    flags false. Seeds: ``reset(seed=s)`` seeds sub-env i as ``TwoLinkVEEnv.reset(seed=s + i)``
+    would, so the vector env matches N single envs step for step. ``infos`` is ``{}``; the raw
+    states are available from :meth:`states`.
+    """
+
+    metadata = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 50,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        render_mode: str | None = None,
+        *,
+        stiffness: Any = None,
+        damping: Any = None,
+        genome: Any = None,
+        observe: str | None = None,
+        obs_mode: str = "discrete",
+        actions: str | None = None,
+        integrator: str = "semi-implicit-euler",
+        dt: float = 0.001,
+        max_time: float = 10.0,
+        max_episode_steps: int | None = None,
+        frame_skip: int = 1,
+        start_noise: float = 0.0,
+        threads: int | None = None,
+        copy: bool = True,
+        render_size: tuple[int, int] = (500, 500),
+    ) -> None:
+        n = _args.integer("num_envs", num_envs, 1, 1 << 24)
+        if render_mode is not None:
+            _args.choice("render_mode", render_mode, self.metadata["render_modes"])
+        kwargs, genes = _args.resolve(
+            stiffness=stiffness,
+            damping=damping,
+            genome=genome,
+            observe=observe,
+            obs_mode=obs_mode,
+            actions=actions,
+            integrator=integrator,
+            dt=dt,
+            max_time=max_time,
+            frame_skip=frame_skip,
+            start_noise=start_noise,
+        )
+        if max_episode_steps is not None:
+            limit = _args.integer("max_episode_steps", max_episode_steps) * kwargs["frame_skip"]
+            kwargs["max_steps"] = min(kwargs["max_steps"], limit)
+        kwargs["stiffness"] = _per_env("stiffness", kwargs["stiffness"], n)
+        kwargs["damping"] = _per_env("damping", kwargs["damping"], n)
+        if threads is None:
+            threads = max(
+                1,
+                len(os.sched_getaffinity(0))
+                if hasattr(os, "sched_getaffinity")
+                else (os.cpu_count() or 1),
+            )
+        kwargs["threads"] = _args.integer("threads", threads, 1, 256)
+        self._core = CoreBatch(n, **kwargs)
+        self.num_envs = n
+        self.genome = genes
+        self.obs_mode = kwargs["obs_mode"]
+        self.render_mode = render_mode
+        self.copy = bool(copy)
+        self._render_size = _args.size(render_size)
+        self.single_observation_space, self.single_action_space = make_spaces(
+            self._core, self.obs_mode
+        )
+        self.observation_space = batch_space(self.single_observation_space, n)
+        self.action_space = batch_space(self.single_action_space, n)
+        self.dt = kwargs["dt"] * kwargs["frame_skip"]
+        obs_shape = (n,) if self.obs_mode == "index" else (n, self._core.obs_width)
+        obs_dtype = np.float32 if self.obs_mode == "continuous" else np.int64
+        self._obs = np.zeros(obs_shape, dtype=obs_dtype)
+        self._rew = np.zeros(n, dtype=np.float64)
+        self._term = np.zeros(n, dtype=np.bool_)
+        self._trunc = np.zeros(n, dtype=np.bool_)
+        self._continuous = self._core.n_actions is None
+        self._seeded = False
+
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        super().reset(seed=seed if isinstance(seed, int) else None)
+        n = self.num_envs
+        if seed is None and self._seeded:
+            native = None
+        else:
+            if seed is None or isinstance(seed, int):
+                per = [None if seed is None else seed + i for i in range(n)]
+            else:
+                per = list(seed)
+                if len(per) != n:
+                    raise InvalidParameterError(
+                        f"invalid seed list of length {len(per)}: expected {n} seeds"
+                    )
+            native = np.array(
+                [int(seeding.np_random(s)[0].integers(0, 2**63)) for s in per], dtype=np.uint64
+            )
+            self._seeded = True
+        init = None
+        if options:
+            unknown = set(options) - {"init_state"}
+            if unknown:
+                raise InvalidParameterError(
+                    f"unknown reset options {sorted(unknown)}: expected only 'init_state'"
+                )
+            init = options.get("init_state")
+        self._core.reset(native, self._obs)
+        if init is not None:
+            try:
+                states = np.asarray(init, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise InvalidStateError(
+                    f"invalid init_state {init!r}: expected numbers of shape (4,) or ({n}, 4)"
+                ) from None
+            if states.shape == (4,):
+                states = np.broadcast_to(states, (n, 4))
+            self._core.reset_states(np.ascontiguousarray(states), self._obs)
+        obs = self._obs.copy() if self.copy else self._obs
+        return obs, {}
+
+    def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        a = actions
+        if self._continuous:
+            if type(a) is not np.ndarray or a.dtype not in (np.float32, np.float64):
+                a = np.asarray(a, dtype=np.float64)
+        elif type(a) is not np.ndarray or a.dtype != np.int64:
+            a = np.asarray(a)
+            if a.dtype.kind not in "iu":
+                raise InvalidActionError(
+                    f"invalid actions of dtype {a.dtype}: expected integers, one per sub-env"
+                )
+            a = a.astype(np.int64)
+        self._core.step(a, self._obs, self._rew, self._term, self._trunc)
+        if self.copy:
+            return self._obs.copy(), self._rew.copy(), self._term.copy(), self._trunc.copy(), {}
+        return self._obs, self._rew, self._term, self._trunc, {}
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One RGB image per sub-env (``render_mode="rgb_array"``)."""
+        if self.render_mode is None:
+            return None
+        return tuple(self._core.render(i, *self._render_size) for i in range(self.num_envs))
+
+    def states(self) -> np.ndarray:
+        """The raw states, shape ``(num_envs, 4)`` float64 [q1, q2, q̇1, q̇2] (a copy)."""
+        return self._core.states()
+
+    def times(self) -> np.ndarray:
+        """Simulated time of each sub-env since its last reset (s)."""
+        return self._core.times()
+
+    def bodies(self) -> np.ndarray:
+        """Per sub-env k1, k2 (N·m/rad), c1, c2 (N·m·s/rad), shape ``(num_envs, 4)``."""
+        return self._core.bodies()
+
+    def set_body(
+        self, index: int, stiffness: tuple[float, float], damping: tuple[float, float]
+    ) -> None:
+        """Gives sub-env ``index`` new springs and dampers, keeping its state."""
+        self._core.set_body(
+            _args.integer("index", index, 0, self.num_envs - 1),
+            _args.pair("stiffness", stiffness),
+            _args.pair("damping", damping),
+        )
