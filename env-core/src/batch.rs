@@ -7,7 +7,9 @@
 use std::fmt;
 use std::str::FromStr;
 
-use rayon::prelude::*;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use thiserror::Error;
 
 use crate::actions::{ActionSet, TORQUE_LIMIT, clip_torque};
@@ -495,6 +497,11 @@ pub struct BatchError {
 /// costs more than it saves.
 pub const PARALLEL_MIN: usize = 2048;
 
+/// Smallest piece of a parallel batch handed to one thread at a time.
+const CHUNK_MIN: usize = 512;
+/// Most pieces a parallel batch is cut into.
+const MAX_CHUNKS: usize = 64;
+
 /// Many [`Env`]s stepped together with Gymnasium 1.x next-step autoreset: a sub-env whose
 /// trial ended is reset by the following `step` call, which ignores its action and reports
 /// the new start with reward 0, not terminated, not truncated.
@@ -507,6 +514,8 @@ pub struct Batch {
     width: usize,
     obs_mode: ObsMode,
     action_mode: ActionMode,
+    threads: usize,
+    /// `threads − 1` workers: the calling thread does its share too.
     pool: Option<rayon::ThreadPool>,
 }
 
@@ -564,7 +573,8 @@ impl Batch {
         let pool = if threads > 1 {
             Some(
                 rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
+                    .num_threads(threads - 1)
+                    .thread_name(|i| format!("twolink-batch-{i}"))
                     .build()
                     .map_err(|_| BatchError {
                         index: 0,
@@ -580,6 +590,7 @@ impl Batch {
             obs_mode: first.obs_mode,
             action_mode: first.action_mode,
             envs,
+            threads,
             pool,
         })
     }
@@ -596,7 +607,7 @@ impl Batch {
 
     /// Worker threads used for large batches.
     pub fn threads(&self) -> usize {
-        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+        self.threads
     }
 
     /// Values per observation.
@@ -768,56 +779,82 @@ impl Batch {
         }
         let w = self.width;
         let threads = self.threads();
-        let chunk = if threads > 1 && n >= PARALLEL_MIN {
-            n.div_ceil(threads)
-        } else {
-            n
-        };
         let Outputs {
             obs,
             reward,
             terminated,
             truncated,
         } = out;
+        let obs = match obs {
+            ObsBuf::Int(o) => ObsChunk::Int(o),
+            ObsBuf::Float(o) => ObsChunk::Float(o),
+        };
         let actions = &actions;
-        let envs = &mut self.envs;
-        let pend = &mut self.pending_reset;
-        macro_rules! parallel {
-            ($pool:expr, $o:expr, $variant:ident) => {
-                $pool.install(|| {
-                    envs.par_chunks_mut(chunk)
-                        .zip(pend.par_chunks_mut(chunk))
-                        .zip(reward.par_chunks_mut(chunk))
-                        .zip(terminated.par_chunks_mut(chunk))
-                        .zip(truncated.par_chunks_mut(chunk))
-                        .zip($o.par_chunks_mut(chunk * w))
-                        .enumerate()
-                        .for_each(|(c, (((((e, p), r), te), tr), o))| {
-                            let out = ChunkOut {
+        match &self.pool {
+            Some(pool) if n >= PARALLEL_MIN => {
+                // Work sharing: the batch is cut into up to MAX_CHUNKS pieces that the calling
+                // thread and the pool's workers take in turn, so a worker that wakes late
+                // costs little.
+                let pieces = (n / CHUNK_MIN).clamp(threads, MAX_CHUNKS);
+                let size = n.div_ceil(pieces);
+                let slots: [Mutex<Option<Work<'_>>>; MAX_CHUNKS] =
+                    std::array::from_fn(|_| Mutex::new(None));
+                let mut count = 0;
+                let (mut envs, mut pend) = (&mut self.envs[..], &mut self.pending_reset[..]);
+                let (mut rew, mut term, mut trunc, mut obs) = (reward, terminated, truncated, obs);
+                while !envs.is_empty() {
+                    let k = size.min(envs.len());
+                    let (e, e_rest) = envs.split_at_mut(k);
+                    let (p, p_rest) = pend.split_at_mut(k);
+                    let (r, r_rest) = rew.split_at_mut(k);
+                    let (te, te_rest) = term.split_at_mut(k);
+                    let (tr, tr_rest) = trunc.split_at_mut(k);
+                    let (o, o_rest) = obs.split_at(k * w);
+                    if let Ok(mut slot) = slots[count].lock() {
+                        *slot = Some(Work {
+                            envs: e,
+                            pending: p,
+                            out: ChunkOut {
                                 reward: r,
                                 terminated: te,
                                 truncated: tr,
-                                obs: ObsChunk::$variant(o),
-                            };
-                            step_chunk(e, p, out, w, actions, c * chunk);
-                        })
-                })
-            };
-        }
-        match (&self.pool, obs) {
-            (Some(pool), ObsBuf::Int(o)) if chunk < n => parallel!(pool, o, Int),
-            (Some(pool), ObsBuf::Float(o)) if chunk < n => parallel!(pool, o, Float),
-            (_, obs) => {
+                                obs: o,
+                            },
+                            offset: count * size,
+                        });
+                    }
+                    count += 1;
+                    (envs, pend, rew, term, trunc, obs) =
+                        (e_rest, p_rest, r_rest, te_rest, tr_rest, o_rest);
+                }
+                let next = AtomicUsize::new(0);
+                let run = || {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= count {
+                            break;
+                        }
+                        let work = slots[i].lock().ok().and_then(|mut s| s.take());
+                        if let Some(wk) = work {
+                            step_chunk(wk.envs, wk.pending, wk.out, w, actions, wk.offset);
+                        }
+                    }
+                };
+                pool.in_place_scope(|s| {
+                    for _ in 1..threads {
+                        s.spawn(|_| run());
+                    }
+                    run();
+                });
+            }
+            _ => {
                 let out = ChunkOut {
                     reward,
                     terminated,
                     truncated,
-                    obs: match obs {
-                        ObsBuf::Int(o) => ObsChunk::Int(o),
-                        ObsBuf::Float(o) => ObsChunk::Float(o),
-                    },
+                    obs,
                 };
-                step_chunk(envs, pend, out, w, actions, 0);
+                step_chunk(&mut self.envs, &mut self.pending_reset, out, w, actions, 0);
             }
         }
         Ok(())
@@ -827,6 +864,28 @@ impl Batch {
 enum ObsChunk<'a> {
     Int(&'a mut [i64]),
     Float(&'a mut [f32]),
+}
+
+impl<'a> ObsChunk<'a> {
+    fn split_at(self, mid: usize) -> (ObsChunk<'a>, ObsChunk<'a>) {
+        match self {
+            ObsChunk::Int(o) => {
+                let (a, b) = o.split_at_mut(mid);
+                (ObsChunk::Int(a), ObsChunk::Int(b))
+            }
+            ObsChunk::Float(o) => {
+                let (a, b) = o.split_at_mut(mid);
+                (ObsChunk::Float(a), ObsChunk::Float(b))
+            }
+        }
+    }
+}
+
+struct Work<'a> {
+    envs: &'a mut [Env],
+    pending: &'a mut [bool],
+    out: ChunkOut<'a>,
+    offset: usize,
 }
 
 struct ChunkOut<'a> {

@@ -66,7 +66,7 @@ impl Dynamics {
     /// Joint accelerations q̈ (rad/s²) under torques `tau` (N·m): q̈ = M⁻¹·(τ − h − K·q − C·q̇).
     #[inline(always)]
     pub fn acceleration(&self, s: &ArmState, tau: [f64; 2]) -> Vector2<f64> {
-        let (sin_q2, cos_q2) = s.q2.sin_cos();
+        let (sin_q2, cos_q2) = crate::trig::sin_cos(s.q2);
         let m = self.mass_matrix_cs(cos_q2);
         let q = Vector2::new(s.q1, s.q2);
         let dq = Vector2::new(s.dq1, s.dq2);

@@ -23,6 +23,7 @@ mod params;
 mod render;
 mod state;
 mod task;
+mod trig;
 
 pub use actions::{
     ActionSet, TABLE5_PAIRS, TABLE5_TORQUES, TABLE8_TORQUES, TORQUE_LIMIT, clip_torque,

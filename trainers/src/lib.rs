@@ -1,1 +1,26 @@
-//! Trainers.
+//! # twolink-trainers
+//!
+//! The learners of the TwoLinkVE experiment: tabular Q-learning of the paper's equation (3)
+//! over any observed-variable subset and action set, the seven-gene genome of Fig. 3, the
+//! simple genetic algorithm of Table 6, and the machinery of the `evolve` binary (settings,
+//! run folder, checkpoints, figures). Physics and the task come from `twolink-env-core`.
+
+mod error;
+mod evolution;
+mod fitness;
+mod ga;
+mod genome;
+pub mod output;
+pub mod plots;
+mod qlearning;
+mod qtable;
+mod seeds;
+
+pub use error::{GenomeError, TrainError};
+pub use evolution::{CHECKPOINT_VERSION, Checkpoint, Evolution, EvolveSettings, GenerationRecord};
+pub use fitness::{BatchCost, Evaluation, Evaluator, evaluate_genome, genome_seed};
+pub use ga::{Ga, GaConfig, GenerationStats};
+pub use genome::{ALLELES, GENOME_LEN, Genome, Phenotype};
+pub use qlearning::{LearnConfig, LearnReport, Learner, Sample, learn};
+pub use qtable::{MAX_ACTIONS, QTable, select_bit};
+pub use seeds::{mix, splitmix64};

@@ -1,0 +1,83 @@
+//! Errors of the trainers: each names the value that was wrong and what was expected.
+
+use thiserror::Error;
+use twolink_env_core::EnvError;
+
+/// What can go wrong when configuring or running a learner or the GA.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum TrainError {
+    /// A genome string or array that is not seven genes in range.
+    #[error(transparent)]
+    Genome(#[from] GenomeError),
+    /// An invalid arm or task parameter.
+    #[error(transparent)]
+    Env(#[from] EnvError),
+    /// A learning or GA setting out of its range.
+    #[error("invalid setting `{name}` = {value}: expected {expected}")]
+    InvalidSetting {
+        /// The setting's name as in the config file.
+        name: &'static str,
+        /// The value given, as text.
+        value: String,
+        /// The allowed range in words.
+        expected: &'static str,
+    },
+    /// `tell` got a fitness list that does not fit the population.
+    #[error("got {got} fitness values for a population of {expected}")]
+    FitnessCount {
+        /// Number of values given.
+        got: usize,
+        /// Population size.
+        expected: usize,
+    },
+}
+
+/// Why a genome was rejected.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum GenomeError {
+    /// Not seven genes.
+    #[error("genome `{text}` has {len} genes: expected 7 (e.g. `0,0,0,7,8,4,5` or `0007845`)")]
+    WrongLength {
+        /// The input as given.
+        text: String,
+        /// Number of genes found.
+        len: usize,
+    },
+    /// A gene outside its alleles.
+    #[error("gene {position} = {value} is out of range: expected an integer in 0..={max}")]
+    GeneOutOfRange {
+        /// 1-based gene position, as in the paper's Fig. 3.
+        position: usize,
+        /// The value given.
+        value: i64,
+        /// Largest allele of that gene (1 for flags, 9 for gains).
+        max: u8,
+    },
+    /// A gene that is not an integer.
+    #[error("gene {position} = `{text}` is not an integer")]
+    NotAnInteger {
+        /// 1-based gene position.
+        position: usize,
+        /// The text found.
+        text: String,
+    },
+}
+
+/// Checks a probability-like setting is finite and in `[lo, hi]`.
+pub(crate) fn in_range(
+    name: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    expected: &'static str,
+) -> Result<f64, TrainError> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(TrainError::InvalidSetting {
+            name,
+            value: value.to_string(),
+            expected,
+        })
+    }
+}

@@ -1,0 +1,391 @@
+//! The simple genetic algorithm of Table 6: roulette-wheel selection, one-point crossover,
+//! per-gene mutation, optional elitism (SPEC §6).
+//!
+//! The GA is driven ask/tell style: [`Ga::population`] gives the genomes to evaluate and
+//! [`Ga::tell`] takes their fitness and breeds the next generation. The random numbers of
+//! generation g come from a generator seeded by `(seed, g)` alone, so a run resumed from any
+//! generation continues exactly as an uninterrupted one.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{TrainError, in_range};
+use crate::genome::{ALLELES, GENOME_LEN, Genome};
+use crate::seeds::mix;
+
+/// Settings of the GA (Table 6, with A8 and A9).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GaConfig {
+    /// Individuals per generation (default: 100).
+    pub population: usize,
+    /// Generations, the first included (default: 100).
+    pub generations: usize,
+    /// Probability that a selected pair is crossed at one point (default: 0.3).
+    pub crossover: f64,
+    /// Probability that a gene mutates to a uniformly random other allele (default: 0.1, A8).
+    pub mutation: f64,
+    /// Best individuals copied unchanged into the next generation (default: 0; the paper
+    /// names no elitism).
+    pub elitism: usize,
+}
+
+impl Default for GaConfig {
+    fn default() -> Self {
+        Self {
+            population: 100,
+            generations: 100,
+            crossover: 0.3,
+            mutation: 0.1,
+            elitism: 0,
+        }
+    }
+}
+
+impl GaConfig {
+    /// Checks population ≥ 1, generations ≥ 1, probabilities in [0, 1] and
+    /// elitism ≤ population.
+    pub fn validate(&self) -> Result<(), TrainError> {
+        let count = |name: &'static str, v: usize| {
+            if v == 0 {
+                Err(TrainError::InvalidSetting {
+                    name,
+                    value: "0".into(),
+                    expected: "an integer >= 1",
+                })
+            } else {
+                Ok(())
+            }
+        };
+        count("population", self.population)?;
+        count("generations", self.generations)?;
+        in_range(
+            "crossover",
+            self.crossover,
+            0.0,
+            1.0,
+            "a probability in [0, 1]",
+        )?;
+        in_range(
+            "mutation",
+            self.mutation,
+            0.0,
+            1.0,
+            "a probability in [0, 1]",
+        )?;
+        if self.elitism > self.population {
+            return Err(TrainError::InvalidSetting {
+                name: "elitism",
+                value: self.elitism.to_string(),
+                expected: "an integer no larger than the population",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// One generation's figures (a row of `generations.csv`, timing aside).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GenerationStats {
+    /// Generation number, from 1.
+    pub generation: usize,
+    /// Mean fitness of the population.
+    pub mean_fitness: f64,
+    /// Best fitness.
+    pub best_fitness: i64,
+    /// Worst fitness.
+    pub min_fitness: i64,
+    /// The first individual with the best fitness.
+    pub best_genome: Genome,
+    /// Individuals whose gene 3 gives them actions, i.e. that learn.
+    pub learners: usize,
+    /// Distinct genomes in the population.
+    pub unique_genomes: usize,
+}
+
+impl GenerationStats {
+    /// Figures of a population and its fitness (same order).
+    pub fn of(generation: usize, population: &[Genome], fitness: &[i64]) -> Self {
+        let (mut best, mut best_i, mut min) = (i64::MIN, 0, i64::MAX);
+        for (i, &f) in fitness.iter().enumerate() {
+            if f > best {
+                best = f;
+                best_i = i;
+            }
+            min = min.min(f);
+        }
+        let mut unique = population.to_vec();
+        unique.sort_unstable();
+        unique.dedup();
+        Self {
+            generation,
+            mean_fitness: fitness.iter().map(|&f| f as f64).sum::<f64>() / fitness.len() as f64,
+            best_fitness: best,
+            min_fitness: min,
+            best_genome: population[best_i],
+            learners: population.iter().filter(|g| g.learns()).count(),
+            unique_genomes: unique.len(),
+        }
+    }
+}
+
+/// The GA's state: the current generation and its population.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Ga {
+    config: GaConfig,
+    seed: u64,
+    generation: usize,
+    population: Vec<Genome>,
+}
+
+impl Ga {
+    /// Generation 1: `population` genomes with every gene drawn uniformly from its alleles.
+    pub fn new(config: GaConfig, seed: u64) -> Result<Self, TrainError> {
+        config.validate()?;
+        let mut rng = generation_rng(seed, 1);
+        let population = (0..config.population)
+            .map(|_| {
+                let mut g = [0u8; GENOME_LEN];
+                for (x, n) in g.iter_mut().zip(ALLELES) {
+                    *x = rng.random_range(0..n);
+                }
+                Genome::new(g).expect("alleles in range by construction")
+            })
+            .collect();
+        Ok(Self {
+            config,
+            seed,
+            generation: 1,
+            population,
+        })
+    }
+
+    /// Rebuilds a GA at a given generation, e.g. from a checkpoint.
+    pub fn from_parts(
+        config: GaConfig,
+        seed: u64,
+        generation: usize,
+        population: Vec<Genome>,
+    ) -> Result<Self, TrainError> {
+        config.validate()?;
+        if population.len() != config.population {
+            return Err(TrainError::FitnessCount {
+                got: population.len(),
+                expected: config.population,
+            });
+        }
+        Ok(Self {
+            config,
+            seed,
+            generation,
+            population,
+        })
+    }
+
+    /// The settings.
+    pub const fn config(&self) -> &GaConfig {
+        &self.config
+    }
+
+    /// The run's seed.
+    pub const fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The current generation, from 1.
+    pub const fn generation(&self) -> usize {
+        self.generation
+    }
+
+    /// Whether the last generation has been told its fitness.
+    pub const fn finished(&self) -> bool {
+        self.generation > self.config.generations
+    }
+
+    /// The genomes of the current generation, to be evaluated.
+    pub fn population(&self) -> &[Genome] {
+        &self.population
+    }
+
+    /// Takes the fitness of the current population (same order), returns its figures and
+    /// breeds the next generation.
+    pub fn tell(&mut self, fitness: &[i64]) -> Result<GenerationStats, TrainError> {
+        if fitness.len() != self.population.len() {
+            return Err(TrainError::FitnessCount {
+                got: fitness.len(),
+                expected: self.population.len(),
+            });
+        }
+        let stats = GenerationStats::of(self.generation, &self.population, fitness);
+        self.generation += 1;
+        let mut rng = generation_rng(self.seed, self.generation);
+        self.population = breed(&self.config, &self.population, fitness, &mut rng);
+        Ok(stats)
+    }
+}
+
+fn generation_rng(seed: u64, generation: usize) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(mix(seed, generation as u64))
+}
+
+/// Roulette wheel on `F − F_min` (A9); uniform when every weight is zero.
+fn roulette(weights: &[u64], total: u64, rng: &mut ChaCha8Rng) -> usize {
+    if total == 0 {
+        return rng.random_range(0..weights.len());
+    }
+    let mut r = rng.random_range(0..total);
+    for (i, &w) in weights.iter().enumerate() {
+        if r < w {
+            return i;
+        }
+        r -= w;
+    }
+    unreachable!("r < total = sum of weights")
+}
+
+fn mutate(g: &mut [u8; GENOME_LEN], p: f64, rng: &mut ChaCha8Rng) {
+    for (x, n) in g.iter_mut().zip(ALLELES) {
+        if rng.random_bool(p) {
+            // A uniformly random allele other than the current one.
+            let other = rng.random_range(0..n - 1);
+            *x = if other >= *x { other + 1 } else { other };
+        }
+    }
+}
+
+fn breed(
+    config: &GaConfig,
+    parents: &[Genome],
+    fitness: &[i64],
+    rng: &mut ChaCha8Rng,
+) -> Vec<Genome> {
+    let n = parents.len();
+    let f_min = *fitness.iter().min().expect("population is not empty");
+    let weights: Vec<u64> = fitness.iter().map(|&f| (f - f_min) as u64).collect();
+    let total: u64 = weights.iter().sum();
+    let mut next = Vec::with_capacity(n + 1);
+    // Elites first, in order of fitness (ties: lower index first).
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&i| (std::cmp::Reverse(fitness[i]), i));
+    next.extend(order.iter().take(config.elitism).map(|&i| parents[i]));
+    while next.len() < n {
+        let mut a = parents[roulette(&weights, total, rng)].genes();
+        let mut b = parents[roulette(&weights, total, rng)].genes();
+        if rng.random_bool(config.crossover) {
+            // The cut falls uniformly between two genes.
+            let cut = rng.random_range(1..GENOME_LEN);
+            for i in cut..GENOME_LEN {
+                std::mem::swap(&mut a[i], &mut b[i]);
+            }
+        }
+        mutate(&mut a, config.mutation, rng);
+        mutate(&mut b, config.mutation, rng);
+        next.push(Genome::new(a).expect("alleles in range"));
+        next.push(Genome::new(b).expect("alleles in range"));
+    }
+    next.truncate(n);
+    next
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mutation_always_changes_the_gene_and_covers_other_alleles() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut seen = [[false; 10]; GENOME_LEN];
+        for _ in 0..2000 {
+            let mut g = [1, 0, 1, 5, 0, 9, 3];
+            let before = g;
+            mutate(&mut g, 1.0, &mut rng);
+            for i in 0..GENOME_LEN {
+                assert_ne!(g[i], before[i]);
+                assert!(g[i] < ALLELES[i]);
+                seen[i][usize::from(g[i])] = true;
+            }
+        }
+        for i in 3..GENOME_LEN {
+            assert_eq!(seen[i].iter().filter(|&&s| s).count(), 9, "gene {i}");
+        }
+    }
+
+    #[test]
+    fn roulette_follows_the_weights() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let w = [0u64, 1, 3];
+        let mut counts = [0u32; 3];
+        for _ in 0..40_000 {
+            counts[roulette(&w, 4, &mut rng)] += 1;
+        }
+        assert_eq!(counts[0], 0, "the worst individual has weight 0");
+        let ratio = f64::from(counts[2]) / f64::from(counts[1]);
+        assert!((2.8..3.2).contains(&ratio), "{counts:?}");
+        let mut uniform = [0u32; 3];
+        for _ in 0..30_000 {
+            uniform[roulette(&[0, 0, 0], 0, &mut rng)] += 1;
+        }
+        assert!(
+            uniform.iter().all(|&c| (9_000..11_000).contains(&c)),
+            "{uniform:?}"
+        );
+    }
+
+    #[test]
+    fn elites_survive_and_the_population_keeps_its_size() {
+        let cfg = GaConfig {
+            population: 7,
+            elitism: 2,
+            mutation: 1.0,
+            ..GaConfig::default()
+        };
+        let mut ga = Ga::new(cfg, 5).unwrap();
+        let fitness = [5, 9, 1, 9, 0, 3, 2];
+        let before = ga.population().to_vec();
+        let stats = ga.tell(&fitness).unwrap();
+        assert_eq!(stats.best_fitness, 9);
+        assert_eq!(stats.best_genome, before[1]);
+        assert_eq!(stats.min_fitness, 0);
+        assert_eq!(ga.population().len(), 7);
+        assert_eq!(&ga.population()[..2], &[before[1], before[3]]);
+        assert_eq!(ga.generation(), 2);
+        assert!(ga.tell(&[1, 2]).is_err());
+    }
+
+    #[test]
+    fn the_same_seed_breeds_the_same_generations() {
+        let run = |seed| {
+            let mut ga = Ga::new(GaConfig::default(), seed).unwrap();
+            for _ in 0..5 {
+                let f: Vec<i64> = ga
+                    .population()
+                    .iter()
+                    .map(|g| i64::from(g.code() % 1000))
+                    .collect();
+                ga.tell(&f).unwrap();
+            }
+            ga.population().to_vec()
+        };
+        assert_eq!(run(11), run(11));
+        assert_ne!(run(11), run(12));
+    }
+
+    #[test]
+    fn bad_settings_are_named() {
+        let e = GaConfig {
+            population: 0,
+            ..GaConfig::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.to_string().contains("`population`"), "{e}");
+        let e = GaConfig {
+            crossover: 1.5,
+            ..GaConfig::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.to_string().contains("`crossover` = 1.5"), "{e}");
+    }
+}

@@ -1,0 +1,278 @@
+//! Figures of a run, drawn natively to PNG: mean and best fitness per generation (the
+//! paper's Fig. 4), the response of a trial (Fig. 6 and 8) and the success rate over trials
+//! (Fig. 7).
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::evolution::GenerationRecord;
+use crate::output::OutputError;
+use crate::qlearning::Sample;
+
+const SIZE: (u32, u32) = (1100, 650);
+const FONT: &str = "sans-serif";
+const BLUE_: RGBColor = RGBColor(31, 119, 180);
+const ORANGE_: RGBColor = RGBColor(255, 127, 14);
+const GREEN_: RGBColor = RGBColor(44, 160, 44);
+const RED_: RGBColor = RGBColor(214, 39, 40);
+const GREY_: RGBColor = RGBColor(150, 150, 150);
+
+fn plot_err(path: &Path) -> impl Fn(String) -> OutputError + '_ {
+    move |message| OutputError::Plot {
+        path: path.to_owned(),
+        message,
+    }
+}
+
+fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.08).max(1e-9 + hi.abs() * 0.05);
+    (lo - pad, hi + pad)
+}
+
+/// Fig. 4: mean, best and worst fitness per generation.
+pub fn fitness_png(
+    path: &Path,
+    history: &[GenerationRecord],
+    trials: u32,
+) -> Result<(), OutputError> {
+    draw_fitness(path, history, trials).map_err(plot_err(path))
+}
+
+fn draw_fitness(path: &Path, history: &[GenerationRecord], trials: u32) -> Result<(), String> {
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let scale = 1e6;
+    let n = history.len().max(1) as f64;
+    let (y0, y1) = bounds(history.iter().flat_map(|r| {
+        [
+            r.stats.best_fitness as f64 / scale,
+            r.stats.min_fitness as f64 / scale,
+        ]
+    }));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "Fitness per generation (cf. the paper's Fig. 4)",
+            (FONT, 26),
+        )
+        .margin(18)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.5..n + 0.5, y0..y1)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("generation")
+        .y_desc(format!("fitness, Σ rewards over {trials} trials (×10⁶)"))
+        .label_style((FONT, 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|x| e(&x))?;
+    let series = |f: &dyn Fn(&GenerationRecord) -> f64| -> Vec<(f64, f64)> {
+        history
+            .iter()
+            .map(|r| (r.stats.generation as f64, f(r) / scale))
+            .collect()
+    };
+    let band: Vec<(f64, f64)> = series(&|r| r.stats.best_fitness as f64)
+        .into_iter()
+        .chain(series(&|r| r.stats.min_fitness as f64).into_iter().rev())
+        .collect();
+    chart
+        .draw_series(std::iter::once(Polygon::new(band, BLUE_.mix(0.12))))
+        .map_err(|x| e(&x))?
+        .label("range (worst to best)")
+        .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], BLUE_.mix(0.2).filled()));
+    chart
+        .draw_series(LineSeries::new(
+            series(&|r| r.stats.best_fitness as f64),
+            ORANGE_.stroke_width(2),
+        ))
+        .map_err(|x| e(&x))?
+        .label("best")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], ORANGE_.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(
+            series(&|r| r.stats.mean_fitness),
+            BLUE_.stroke_width(3),
+        ))
+        .map_err(|x| e(&x))?
+        .label("mean")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLUE_.stroke_width(3)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .label_font((FONT, 18))
+        .background_style(WHITE.mix(0.9))
+        .border_style(GREY_)
+        .draw()
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))
+}
+
+/// Fig. 6 / Fig. 8: angles, rates and (if any) torques of one trial against time, with the
+/// target band of Table 3 shaded.
+pub fn response_png(
+    path: &Path,
+    title: &str,
+    start: [f64; 4],
+    samples: &[Sample],
+) -> Result<(), OutputError> {
+    draw_response(path, title, start, samples).map_err(plot_err(path))
+}
+
+fn draw_response(
+    path: &Path,
+    title: &str,
+    start: [f64; 4],
+    samples: &[Sample],
+) -> Result<(), String> {
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    let acts = samples.iter().any(|s| s.tau != [0.0, 0.0]);
+    let root = BitMapBackend::new(path, (SIZE.0, if acts { 900 } else { 700 })).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let root = root.titled(title, (FONT, 26)).map_err(|x| e(&x))?;
+    let panels = root.split_evenly((if acts { 3 } else { 2 }, 1));
+    let mut rows: Vec<(f64, [f64; 4], [f64; 2])> = vec![(0.0, start, [0.0, 0.0])];
+    rows.extend(samples.iter().map(|s| (s.t, s.state.to_array(), s.tau)));
+    let t_end = rows.last().map_or(1.0, |r| r.0).max(1e-3);
+    let specs: [(&str, [usize; 2], [&str; 2]); 2] = [
+        ("joint angle (rad)", [0, 1], ["q1", "q2"]),
+        ("joint rate (rad/s)", [2, 3], ["q̇1", "q̇2"]),
+    ];
+    for (panel, (ylabel, idx, names)) in panels.iter().zip(specs) {
+        let (y0, y1) = bounds(
+            rows.iter()
+                .flat_map(|r| [r.1[idx[0]], r.1[idx[1]], -0.12, 0.12]),
+        );
+        let mut chart = ChartBuilder::on(panel)
+            .margin(14)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..t_end, y0..y1)
+            .map_err(|x| e(&x))?;
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc(ylabel)
+            .label_style((FONT, 15))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|x| e(&x))?;
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(0.0, -0.1), (t_end, 0.1)],
+                GREEN_.mix(0.15).filled(),
+            )))
+            .map_err(|x| e(&x))?
+            .label("target band [−0.1, 0.1)")
+            .legend(|(x, y)| {
+                Rectangle::new([(x, y - 6), (x + 24, y + 6)], GREEN_.mix(0.3).filled())
+            });
+        for (k, (&i, color)) in idx.iter().zip([BLUE_, ORANGE_]).enumerate() {
+            chart
+                .draw_series(LineSeries::new(
+                    rows.iter().map(|r| (r.0, r.1[i])),
+                    color.stroke_width(2),
+                ))
+                .map_err(|x| e(&x))?
+                .label(names[k])
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font((FONT, 16))
+            .background_style(WHITE.mix(0.9))
+            .border_style(GREY_)
+            .draw()
+            .map_err(|x| e(&x))?;
+    }
+    if acts {
+        let mut chart = ChartBuilder::on(&panels[2])
+            .margin(14)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..t_end, -0.55..0.55)
+            .map_err(|x| e(&x))?;
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc("torque (N·m)")
+            .label_style((FONT, 15))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|x| e(&x))?;
+        for (j, color, name) in [(0, BLUE_, "τ1"), (1, RED_, "τ2")] {
+            chart
+                .draw_series(LineSeries::new(
+                    rows.iter().skip(1).map(|r| (r.0, r.2[j])),
+                    color.stroke_width(1),
+                ))
+                .map_err(|x| e(&x))?
+                .label(name)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 16))
+            .background_style(WHITE.mix(0.9))
+            .border_style(GREY_)
+            .draw()
+            .map_err(|x| e(&x))?;
+    }
+    root.present().map_err(|x| e(&x))
+}
+
+/// Fig. 7: success rate per window of trials.
+pub fn success_rate_png(
+    path: &Path,
+    rates: &[(usize, f64)],
+    window: usize,
+) -> Result<(), OutputError> {
+    draw_success(path, rates, window).map_err(plot_err(path))
+}
+
+fn draw_success(path: &Path, rates: &[(usize, f64)], window: usize) -> Result<(), String> {
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let n = rates.last().map_or(1, |r| r.0) as f64;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "Success rate of Q-learning on the bare arm (cf. the paper's Fig. 7)",
+            (FONT, 26),
+        )
+        .margin(18)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..n, 0.0..1.02)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("trials")
+        .y_desc(format!("success rate per {window} trials"))
+        .label_style((FONT, 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|x| e(&x))?;
+    let pts: Vec<(f64, f64)> = rates.iter().map(|&(t, r)| (t as f64, r)).collect();
+    chart
+        .draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(3)))
+        .map_err(|x| e(&x))?;
+    chart
+        .draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE_.filled())))
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))
+}

@@ -1,0 +1,275 @@
+//! Tabular Q-learning of the paper's equation (3), one update per sampling step (SPEC §5).
+
+use rand::{Rng, RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+use twolink_env_core::{
+    ActionSet, Arm, ArmParams, ArmState, Integrator, Observed, Outcome, TaskParams,
+};
+
+use crate::error::{TrainError, in_range};
+use crate::qtable::{QTable, select_bit};
+
+/// Settings of one learning run (Table 2).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LearnConfig {
+    /// Learning rate α (default: 0.5).
+    pub alpha: f64,
+    /// Discount γ per step (default: 0.9999).
+    pub gamma: f64,
+    /// Exploration probability ε of ε-greedy (default: 0.01).
+    pub epsilon: f64,
+    /// Trials N of one learning run; the Q-table persists over all of them (default: 20 000).
+    pub trials: u32,
+    /// Sampling time, trial length and start state.
+    #[serde(flatten)]
+    pub task: TaskParams,
+    /// Integrator of the arm (default: semi-implicit Euler).
+    pub integrator: Integrator,
+}
+
+impl Default for LearnConfig {
+    fn default() -> Self {
+        Self {
+            alpha: 0.5,
+            gamma: 0.9999,
+            epsilon: 0.01,
+            trials: 20_000,
+            task: TaskParams::default(),
+            integrator: Integrator::default(),
+        }
+    }
+}
+
+impl LearnConfig {
+    /// Checks α in (0, 1], γ and ε in [0, 1], trials ≥ 1 and the task.
+    pub fn validate(&self) -> Result<(), TrainError> {
+        in_range(
+            "alpha",
+            self.alpha,
+            f64::MIN_POSITIVE,
+            1.0,
+            "a number in (0, 1]",
+        )?;
+        in_range("gamma", self.gamma, 0.0, 1.0, "a number in [0, 1]")?;
+        in_range("epsilon", self.epsilon, 0.0, 1.0, "a number in [0, 1]")?;
+        if self.trials == 0 {
+            return Err(TrainError::InvalidSetting {
+                name: "trials",
+                value: "0".into(),
+                expected: "an integer >= 1",
+            });
+        }
+        self.task.validate()?;
+        Ok(())
+    }
+}
+
+/// What a learner works with: the body, what it observes and how it may act.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Learner {
+    /// The arm.
+    pub body: ArmParams,
+    /// Observed variables; they fix the number of tabular states.
+    pub observed: Observed,
+    /// The discrete action set.
+    pub actions: ActionSet,
+}
+
+impl Learner {
+    /// The paper's comparison learner (section VII-4): the bare arm, all four variables,
+    /// the nine actions of Table 8.
+    pub fn paper_comparison() -> Self {
+        Self {
+            body: ArmParams::default(),
+            observed: Observed::ALL,
+            actions: ActionSet::Table8,
+        }
+    }
+}
+
+/// One sample of a recorded trial: the state after a step and the torque that led to it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// Time at the end of the step (s).
+    pub t: f64,
+    /// State after the step.
+    pub state: ArmState,
+    /// Torques held during the step (N·m).
+    pub tau: [f64; 2],
+}
+
+/// The summary of a learning run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LearnReport {
+    /// Sum of rewards over all trials, equation (4): 100·(successes − failures).
+    pub fitness: i64,
+    /// Trials that reached the target.
+    pub successes: u32,
+    /// Trials that left the allowed region.
+    pub failures: u32,
+    /// Trials truncated at `max_steps`.
+    pub timeouts: u32,
+    /// Integration steps actually simulated.
+    pub steps: u64,
+    /// Outcome of each trial, in order (`Running` marks a timeout).
+    #[serde(skip)]
+    pub outcomes: Vec<Outcome>,
+    /// The last trial, step by step (present when recording was asked for).
+    #[serde(skip)]
+    pub last_trial: Option<Vec<Sample>>,
+}
+
+impl LearnReport {
+    pub(crate) fn tally(
+        outcomes: Vec<Outcome>,
+        steps: u64,
+        last_trial: Option<Vec<Sample>>,
+    ) -> Self {
+        let count = |o: Outcome| outcomes.iter().filter(|&&x| x == o).count() as u32;
+        let (successes, failures) = (count(Outcome::Success), count(Outcome::Failure));
+        Self {
+            fitness: 100 * (i64::from(successes) - i64::from(failures)),
+            successes,
+            failures,
+            timeouts: outcomes.len() as u32 - successes - failures,
+            steps,
+            outcomes,
+            last_trial,
+        }
+    }
+
+    /// Success rate per window of `window` trials: `(trials_end, rate)` pairs. The last
+    /// window may be shorter.
+    pub fn success_rate(&self, window: usize) -> Vec<(usize, f64)> {
+        let window = window.max(1);
+        self.outcomes
+            .chunks(window)
+            .enumerate()
+            .map(|(i, c)| {
+                let ok = c.iter().filter(|&&o| o == Outcome::Success).count();
+                (i * window + c.len(), ok as f64 / c.len() as f64)
+            })
+            .collect()
+    }
+}
+
+/// The ε threshold on a uniform `u64`: explore when a draw is below it.
+fn epsilon_threshold(epsilon: f64) -> u64 {
+    if epsilon >= 1.0 {
+        u64::MAX
+    } else {
+        // Exact to 2⁻⁶⁴: P(draw < t) = t / 2⁶⁴.
+        (epsilon * 18_446_744_073_709_551_616.0) as u64
+    }
+}
+
+/// Runs `cfg.trials` trials of Q-learning from an empty table with the RNG seeded by `seed`.
+///
+/// Each step: choose ε-greedily (greedy ties broken uniformly, A6), integrate one `dt`,
+/// observe, update Q(s, a) towards `r` at a success or failure (A7) and towards
+/// `r + γ·max Q(s′, ·)` otherwise (a truncation bootstraps as usual). With `record`, the
+/// last trial is kept step by step.
+pub fn learn(
+    learner: &Learner,
+    cfg: &LearnConfig,
+    seed: u64,
+    record: bool,
+) -> Result<LearnReport, TrainError> {
+    cfg.validate()?;
+    let mut arm = Arm::new(learner.body, cfg.task, cfg.integrator)?;
+    let mut run = Run {
+        table: QTable::new(learner.observed.n_states(), learner.actions.len()),
+        rng: Pcg64Mcg::seed_from_u64(seed),
+        observed: learner.observed,
+        pairs: learner.actions.pairs(),
+        alpha: cfg.alpha,
+        gamma: cfg.gamma,
+        explore_below: epsilon_threshold(cfg.epsilon),
+    };
+    let n = cfg.trials as usize;
+    let mut outcomes = Vec::with_capacity(n);
+    let mut steps = 0u64;
+    for _ in 0..n - 1 {
+        let (o, k) = run.trial::<false>(&mut arm, &mut Vec::new());
+        outcomes.push(o);
+        steps += u64::from(k);
+    }
+    let mut samples = Vec::new();
+    let (o, k) = if record {
+        run.trial::<true>(&mut arm, &mut samples)
+    } else {
+        run.trial::<false>(&mut arm, &mut samples)
+    };
+    outcomes.push(o);
+    steps += u64::from(k);
+    Ok(LearnReport::tally(
+        outcomes,
+        steps,
+        record.then_some(samples),
+    ))
+}
+
+struct Run {
+    table: QTable,
+    rng: Pcg64Mcg,
+    observed: Observed,
+    pairs: &'static [[f64; 2]],
+    alpha: f64,
+    gamma: f64,
+    explore_below: u64,
+}
+
+impl Run {
+    #[inline(always)]
+    fn choose(&mut self, s: usize) -> usize {
+        let n = self.pairs.len();
+        if self.rng.next_u64() < self.explore_below {
+            return self.rng.random_range(0..n);
+        }
+        let ties = self.table.ties(s);
+        if ties & (ties - 1) == 0 {
+            ties.trailing_zeros() as usize
+        } else {
+            let r = self.rng.random_range(0..ties.count_ones());
+            select_bit(ties, r) as usize
+        }
+    }
+
+    /// One trial from the task's start; returns its outcome and length in steps.
+    #[inline(always)]
+    fn trial<const RECORD: bool>(
+        &mut self,
+        arm: &mut Arm,
+        samples: &mut Vec<Sample>,
+    ) -> (Outcome, u32) {
+        arm.reset();
+        let mut s = self.observed.index(arm.state());
+        loop {
+            let a = self.choose(s);
+            let tau = self.pairs[a];
+            let step = arm.step(tau);
+            let s2 = self.observed.index(arm.state());
+            let target = if step.outcome.is_terminal() {
+                step.reward
+            } else {
+                step.reward + self.gamma * self.table.max(s2)
+            };
+            let q = self.table.get(s, a);
+            self.table
+                .set(s, a, (1.0 - self.alpha) * q + self.alpha * target);
+            if RECORD {
+                samples.push(Sample {
+                    t: arm.time(),
+                    state: *arm.state(),
+                    tau,
+                });
+            }
+            if step.done() {
+                return (step.outcome, arm.steps());
+            }
+            s = s2;
+        }
+    }
+}
