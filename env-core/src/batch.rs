@@ -195,11 +195,19 @@ impl EnvConfig {
                 expected: "an integer >= 1",
             });
         }
-        if !(self.start_noise.is_finite() && self.start_noise >= 0.0) {
+        let (lo, hi) = FAILURE_BOX;
+        let inside = self
+            .task
+            .start
+            .to_array()
+            .iter()
+            .all(|&x| lo <= x - self.start_noise && x + self.start_noise < hi);
+        if !(self.start_noise.is_finite() && self.start_noise >= 0.0 && inside) {
             return Err(EnvError::InvalidParameter {
                 name: "start_noise",
                 value: self.start_noise,
-                expected: "a finite number >= 0",
+                expected: "a finite number >= 0 keeping every start variable ± noise inside \
+                           the allowed box -0.9 <= x < 0.7",
             });
         }
         Ok(())
@@ -217,6 +225,45 @@ impl EnvConfig {
             ObsMode::Discrete if self.observed.n_vars() == 0 => vec![1],
             _ => vec![N_BINS as u64; self.obs_width()],
         }
+    }
+
+    /// Bounds `(low, high)` of each continuous observation value (rad, rad/s), in
+    /// observation order.
+    ///
+    /// Every state of a trial before its end lies in the allowed box `[−0.9, 0.7)` (Table 3);
+    /// the terminal state may leave it by one simulation step. With `a` a bound on |q̈| over
+    /// the box (from M(q)⁻¹, the Coriolis terms, the springs, dampers and the ±0.5 N·m torque
+    /// limit), one step moves a rate by at most `a·dt` and an angle by at most
+    /// `(0.9 + a·dt)·dt`; the bounds add twice that to the box.
+    pub fn obs_bounds(&self) -> Result<Vec<(f64, f64)>> {
+        let dynamics = crate::dynamics::Dynamics::new(&self.params)?;
+        let (lo, hi) = FAILURE_BOX;
+        let v = lo.abs().max(hi.abs());
+        // det M = a·d − d² − b²·cos²q2 is smallest and adj M largest at cos q2 = 1.
+        let m = dynamics.mass_matrix(0.0);
+        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        let adj = (m[(1, 1)].abs() + m[(0, 1)].abs()).max(m[(0, 0)].abs() + m[(0, 1)].abs());
+        let inv = adj / det;
+        // |h| is largest at sin q2 = ±1 with both rates at their largest magnitude.
+        let worst = ArmState::from_array([0.0, std::f64::consts::FRAC_PI_2, -v, -v]);
+        let h = dynamics.bias(&worst);
+        let p = &self.params;
+        let rhs = TORQUE_LIMIT + h.x.abs().max(h.y.abs()) + v * p.k1.max(p.k2) + v * p.c1.max(p.c2);
+        let acc = inv * rhs;
+        let dt = self.task.dt;
+        let dv = 2.0 * acc * dt;
+        let dq = 2.0 * (v + acc * dt) * dt;
+        let mut out = Vec::new();
+        if self.observed.angles {
+            out.extend([(lo - dq, hi + dq); 2]);
+        }
+        if self.observed.rates {
+            out.extend([(lo - dv, hi + dv); 2]);
+        }
+        if out.is_empty() {
+            out.push((0.0, 0.0));
+        }
+        Ok(out)
     }
 
     /// Names of the observed raw variables, in observation order.
@@ -1035,6 +1082,38 @@ mod tests {
         }
         assert_eq!(a.reset(), b.reset());
         assert_eq!(a.arm().steps(), 0);
+    }
+
+    #[test]
+    fn observations_stay_within_their_bounds() {
+        // Full torque in the worst directions from many starts: every observation, the
+        // terminal ones included, lies within the bounds.
+        for (k, c) in [(0.0, 0.0), (0.9, 0.9), (0.4, 0.0)] {
+            let cfg = EnvConfig {
+                params: ArmParams::default().with_springs(k, k).with_dampers(c, c),
+                obs_mode: ObsMode::Continuous,
+                action_mode: ActionMode::Continuous,
+                start_noise: 0.15,
+                ..EnvConfig::default()
+            };
+            let bounds = cfg.obs_bounds().unwrap();
+            let mut e = Env::new(cfg).unwrap();
+            e.seed(1);
+            for trial in 0..200 {
+                e.reset();
+                let tau = [[0.5, 0.5], [-0.5, 0.5], [0.5, -0.5], [-0.5, -0.5]][trial % 4];
+                loop {
+                    let st = e.step(tau);
+                    for (x, &(lo, hi)) in e.arm().state().to_array().iter().zip(&bounds) {
+                        assert!(lo <= *x && *x <= hi, "{x} outside [{lo}, {hi}]");
+                    }
+                    if st.done() {
+                        break;
+                    }
+                }
+            }
+            assert!(bounds[2].0 > -5.0 && bounds[2].1 < 5.0, "{bounds:?}");
+        }
     }
 
     #[test]

@@ -1,4 +1,5 @@
 //! The paper's task: Table 3 rewards, Table 4 bins, Tables 5 and 8, and SPEC §7 references.
+#![allow(clippy::needless_range_loop)] // tables are indexed by their row numbers
 
 use twolink_env_core::{
     ActionSet, Arm, ArmParams, ArmState, BIN_EDGES, EnvError, Integrator, Observed, Outcome,

@@ -119,16 +119,37 @@ impl QTable {
         self.rescans += 1;
         let n = self.n_actions;
         let vals = &self.values[s * n..(s + 1) * n];
-        let max = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let mut ties = 0u128;
-        let mut rest = f64::NEG_INFINITY;
-        for (a, &v) in vals.iter().enumerate() {
-            if v == max {
-                ties |= 1u128 << a;
-            } else {
-                rest = rest.max(v);
+        // Eight independent lanes so the compares vectorise instead of forming one chain.
+        const LANES: usize = 8;
+        let mut acc = [f64::NEG_INFINITY; LANES];
+        let chunks = vals.chunks_exact(LANES);
+        let tail = chunks.remainder();
+        for c in chunks {
+            for (m, &v) in acc.iter_mut().zip(c) {
+                *m = if v > *m { v } else { *m };
             }
         }
+        let mut max = tail
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, &v| if v > m { v } else { m });
+        for m in acc {
+            max = if m > max { m } else { max };
+        }
+        let mut ties = 0u128;
+        let mut rest = [f64::NEG_INFINITY; LANES];
+        for (i, c) in vals.chunks(LANES).enumerate() {
+            let mut bits = 0u128;
+            for (j, (&v, r)) in c.iter().zip(rest.iter_mut()).enumerate() {
+                let tie = v == max;
+                bits |= u128::from(tie) << j;
+                let below = if tie { f64::NEG_INFINITY } else { v };
+                *r = if below > *r { below } else { *r };
+            }
+            ties |= bits << (i * LANES);
+        }
+        let rest = rest
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, &v| if v > m { v } else { m });
         self.rows[s] = Row { max, rest, ties };
     }
 }

@@ -1,0 +1,110 @@
+//! Command-line interface.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+use twolink_env_core::Integrator;
+use twolink_trainers::Genome;
+
+/// Evolve the springs, dampers and Q-learner of a two-link arm (Yoshioka & Ito), or learn a
+/// single genome. With no subcommand, runs the GA with the paper's settings (Tables 2 and
+/// 6) and writes a run folder: generations.csv, best.json, response.csv, fitness.png,
+/// response.png, config.toml and a checkpoint per generation.
+#[derive(Debug, Parser)]
+#[command(name = "evolve", version, args_conflicts_with_subcommands = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Learn one genome for N trials and report its fitness.
+    Eval(EvalArgs),
+    /// The comparison without evolution (section VII-4): Q-learning on the bare arm with
+    /// all four variables observed and the nine Table 8 actions.
+    Compare(CompareArgs),
+}
+
+/// Settings shared by every command; each overrides the config file.
+#[derive(Debug, Args, Clone, Default)]
+pub struct LearnFlags {
+    /// Trials per learning run [default: 20000].
+    #[arg(long, value_name = "N")]
+    pub trials: Option<u32>,
+    /// Seed of every random choice [default: 0].
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Integrator of the arm: semi-implicit-euler (default) or rk4.
+    #[arg(long, value_name = "NAME")]
+    pub integrator: Option<Integrator>,
+}
+
+#[derive(Debug, Args, Clone, Default)]
+pub struct RunArgs {
+    /// TOML file of settings (see benchmarks/configs/paper.toml); flags override it.
+    #[arg(long, value_name = "FILE", conflicts_with = "resume")]
+    pub config: Option<PathBuf>,
+    /// Run folder to create; it must not exist or be empty [default: runs/evolve__seed<S>__<unix time>].
+    #[arg(long, value_name = "DIR", conflicts_with = "resume")]
+    pub out: Option<PathBuf>,
+    /// Continue the killed or finished run in DIR from its checkpoint.
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<PathBuf>,
+    /// Generations [default: 100].
+    #[arg(long, value_name = "N", conflicts_with = "resume")]
+    pub generations: Option<usize>,
+    /// Individuals per generation [default: 100].
+    #[arg(long, value_name = "N", conflicts_with = "resume")]
+    pub population: Option<usize>,
+    /// Best individuals copied unchanged to the next generation [default: 0].
+    #[arg(long, value_name = "N", conflicts_with = "resume")]
+    pub elitism: Option<usize>,
+    /// Crossover probability per selected pair [default: 0.3].
+    #[arg(long, value_name = "P", conflicts_with = "resume")]
+    pub crossover: Option<f64>,
+    /// Mutation probability per gene [default: 0.1].
+    #[arg(long, value_name = "P", conflicts_with = "resume")]
+    pub mutation: Option<f64>,
+    /// Worker threads; 0 uses every core. Results do not depend on it [default: 0].
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub threads: usize,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub learn: LearnFlags,
+}
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The seven genes, e.g. 0,0,0,7,8,4,5 or 0007845.
+    #[arg(long, value_name = "GENES")]
+    pub genome: Genome,
+    #[command(flatten)]
+    pub learn: LearnFlags,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write summary.json, response.csv and response.png of the last trial into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub learn: LearnFlags,
+    /// Trials per point of the success-rate curve.
+    #[arg(long, value_name = "N", default_value_t = 500)]
+    pub window: usize,
+    /// Folder to write success_rate.csv/png, response.csv/png and summary.json into
+    /// [default: runs/compare__seed<S>__<unix time>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}

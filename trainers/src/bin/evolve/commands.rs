@@ -1,0 +1,342 @@
+//! What each command does. Bad input is refused (exit code 2) before anything is written.
+
+use std::path::{Path, PathBuf};
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
+use anyhow::{Context, anyhow};
+use serde::Serialize;
+use twolink_trainers::output::{self, GenomeSummary};
+use twolink_trainers::{
+    Evolution, EvolveSettings, Genome, LearnConfig, LearnReport, Learner, evaluate_genome, learn,
+    mix, plots,
+};
+
+use crate::cli::{Cli, Command, CompareArgs, EvalArgs, LearnFlags, RunArgs};
+use crate::progress::Progress;
+
+/// An error and the exit code it earns: 2 for bad input, 1 for a failure while running.
+pub struct Failure {
+    pub error: anyhow::Error,
+    pub code: u8,
+}
+
+fn bad_input(error: impl Into<anyhow::Error>) -> Failure {
+    Failure {
+        error: error.into(),
+        code: 2,
+    }
+}
+
+fn failed(error: impl Into<anyhow::Error>) -> Failure {
+    Failure {
+        error: error.into(),
+        code: 1,
+    }
+}
+
+pub fn run(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        None => evolve(&cli.run),
+        Some(Command::Eval(a)) => eval(&a),
+        Some(Command::Compare(a)) => compare(&a),
+    }
+}
+
+fn unix_time() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs())
+}
+
+fn default_dir(kind: &str, seed: u64) -> PathBuf {
+    PathBuf::from(format!("runs/{kind}__seed{seed}__{}", unix_time()))
+}
+
+fn apply_learn_flags(cfg: &mut LearnConfig, seed: &mut u64, f: &LearnFlags) {
+    if let Some(n) = f.trials {
+        cfg.trials = n;
+    }
+    if let Some(s) = f.seed {
+        *seed = s;
+    }
+    if let Some(i) = f.integrator {
+        cfg.integrator = i;
+    }
+}
+
+fn settings_from(args: &RunArgs) -> Result<EvolveSettings, Failure> {
+    let mut s = match &args.config {
+        Some(path) => output::read_settings(path).map_err(bad_input)?,
+        None => EvolveSettings::default(),
+    };
+    apply_learn_flags(&mut s.learning, &mut s.seed, &args.learn);
+    let ga = &mut s.ga;
+    ga.generations = args.generations.unwrap_or(ga.generations);
+    ga.population = args.population.unwrap_or(ga.population);
+    ga.elitism = args.elitism.unwrap_or(ga.elitism);
+    ga.crossover = args.crossover.unwrap_or(ga.crossover);
+    ga.mutation = args.mutation.unwrap_or(ga.mutation);
+    s.validate().map_err(bad_input)?;
+    Ok(s)
+}
+
+fn evolve(args: &RunArgs) -> Result<(), Failure> {
+    let (mut evo, dir) = match &args.resume {
+        Some(dir) => {
+            if args.learn.trials.is_some()
+                || args.learn.seed.is_some()
+                || args.learn.integrator.is_some()
+            {
+                return Err(bad_input(anyhow!(
+                    "--resume continues a run with its own settings: drop --trials, --seed and --integrator"
+                )));
+            }
+            let cp = output::read_checkpoint(dir).map_err(bad_input)?;
+            (
+                Evolution::resume(cp, args.threads).map_err(bad_input)?,
+                dir.clone(),
+            )
+        }
+        None => {
+            let settings = settings_from(args)?;
+            let evo = Evolution::new(settings, args.threads).map_err(bad_input)?;
+            let dir = args
+                .out
+                .clone()
+                .unwrap_or_else(|| default_dir("evolve", settings.seed));
+            output::create_run_dir(&dir).map_err(bad_input)?;
+            output::write_atomic(
+                &dir.join("config.toml"),
+                output::settings_toml(&settings).as_bytes(),
+            )
+            .map_err(failed)?;
+            (evo, dir)
+        }
+    };
+    let total = evo.settings().ga.generations;
+    if !args.quiet {
+        eprintln!(
+            "evolve: {} generations × {} individuals × {} trials, seed {}, {} threads → {}",
+            total,
+            evo.settings().ga.population,
+            evo.settings().learning.trials,
+            evo.settings().seed,
+            evo.threads(),
+            dir.display()
+        );
+    }
+    let progress = Progress::new(total, evo.history().len(), args.quiet);
+    let started = Instant::now();
+    while !evo.finished() {
+        let row = evo.step().map_err(failed)?.clone();
+        output::write_checkpoint(&dir, &evo.checkpoint()).map_err(failed)?;
+        output::write_atomic(
+            &dir.join("generations.csv"),
+            output::generations_csv(evo.history()).as_bytes(),
+        )
+        .map_err(failed)?;
+        progress.generation(&row, total);
+    }
+    progress.finish();
+    finish_run(&evo, &dir)?;
+    if !args.quiet {
+        let runs: usize = evo.history().iter().map(|r| r.learning_runs).sum();
+        let (best, e) = evo.best().expect("at least one generation");
+        eprintln!(
+            "done in {:.1} s: {} learning runs; best of the last generation {} with fitness {} → {}",
+            started.elapsed().as_secs_f64(),
+            runs,
+            best,
+            e.fitness,
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// The final files: best.json, response of its last trial, and the fitness figure.
+fn finish_run(evo: &Evolution, dir: &Path) -> Result<(), Failure> {
+    let s = evo.settings();
+    let (best, _) = evo.best().expect("at least one generation");
+    // Learning again with the same seed gives the same run; this time its last trial is kept.
+    let report = evaluate_genome(&best, &s.learning, s.seed, true).map_err(failed)?;
+    #[derive(Serialize)]
+    struct Best {
+        #[serde(flatten)]
+        summary: GenomeSummary,
+        generation: usize,
+        seed: u64,
+    }
+    let best_json = Best {
+        summary: GenomeSummary::new(best, &(&report).into()),
+        generation: evo.history().len(),
+        seed: s.seed,
+    };
+    output::write_json(&dir.join("best.json"), &best_json).map_err(failed)?;
+    write_response(
+        dir,
+        &report,
+        s.learning.task.start.to_array(),
+        &format!("Response of the best individual {best}, its last trial (cf. Fig. 6)"),
+    )?;
+    plots::fitness_png(&dir.join("fitness.png"), evo.history(), s.learning.trials)
+        .map_err(failed)?;
+    Ok(())
+}
+
+fn write_response(
+    dir: &Path,
+    report: &LearnReport,
+    start: [f64; 4],
+    title: &str,
+) -> Result<(), Failure> {
+    let samples = report.last_trial.as_deref().unwrap_or_default();
+    output::write_atomic(
+        &dir.join("response.csv"),
+        output::response_csv(start, samples).as_bytes(),
+    )
+    .map_err(failed)?;
+    plots::response_png(&dir.join("response.png"), title, start, samples).map_err(failed)
+}
+
+#[derive(Serialize)]
+struct RunSummary {
+    #[serde(flatten)]
+    summary: GenomeSummary,
+    seed: u64,
+    trials: u32,
+    seconds: f64,
+}
+
+fn eval(args: &EvalArgs) -> Result<(), Failure> {
+    let mut cfg = LearnConfig::default();
+    let mut seed = 0;
+    apply_learn_flags(&mut cfg, &mut seed, &args.learn);
+    cfg.validate().map_err(bad_input)?;
+    if let Some(dir) = &args.out {
+        output::create_run_dir(dir).map_err(bad_input)?;
+    }
+    let start = Instant::now();
+    let report = evaluate_genome(&args.genome, &cfg, seed, args.out.is_some()).map_err(failed)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let summary = RunSummary {
+        summary: GenomeSummary::new(args.genome, &(&report).into()),
+        seed,
+        trials: cfg.trials,
+        seconds,
+    };
+    if let Some(dir) = &args.out {
+        output::write_json(&dir.join("summary.json"), &summary).map_err(failed)?;
+        let title = format!("Genome {}: last of {} trials", args.genome, cfg.trials);
+        write_response(dir, &report, cfg.task.start.to_array(), &title)?;
+    }
+    print_summary(&summary, args.json)
+}
+
+fn print_summary(s: &RunSummary, json: bool) -> Result<(), Failure> {
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string(s)
+                .context("encoding the summary")
+                .map_err(failed)?
+        );
+    } else {
+        let g = &s.summary;
+        println!(
+            "genome {}: fitness {} over {} trials ({} successes, {} failures, {} timeouts), {} steps simulated in {:.3} s",
+            g.genome, g.fitness, s.trials, g.successes, g.failures, g.timeouts, g.steps, s.seconds
+        );
+    }
+    Ok(())
+}
+
+/// Seed stream of the comparison learner, apart from every genome's.
+const COMPARE_STREAM: u64 = 2 << 32;
+
+fn compare(args: &CompareArgs) -> Result<(), Failure> {
+    let mut cfg = LearnConfig::default();
+    let mut seed = 0;
+    apply_learn_flags(&mut cfg, &mut seed, &args.learn);
+    cfg.validate().map_err(bad_input)?;
+    if args.window == 0 {
+        return Err(bad_input(anyhow!(
+            "invalid --window 0: expected an integer >= 1"
+        )));
+    }
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_dir("compare", seed));
+    output::create_run_dir(&dir).map_err(bad_input)?;
+    let start = Instant::now();
+    let learner = Learner::paper_comparison();
+    let report = learn(&learner, &cfg, mix(seed, COMPARE_STREAM), true).map_err(failed)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let rates = report.success_rate(args.window);
+    output::write_atomic(
+        &dir.join("success_rate.csv"),
+        output::success_rate_csv(&rates).as_bytes(),
+    )
+    .map_err(failed)?;
+    plots::success_rate_png(&dir.join("success_rate.png"), &rates, args.window).map_err(failed)?;
+    write_response(
+        &dir,
+        &report,
+        cfg.task.start.to_array(),
+        &format!(
+            "Bare arm after {} trials of Q-learning: the last trial (cf. Fig. 8)",
+            cfg.trials
+        ),
+    )?;
+    #[derive(Serialize)]
+    struct CompareSummary {
+        genome: Option<Genome>,
+        learner: &'static str,
+        fitness: i64,
+        successes: u32,
+        failures: u32,
+        timeouts: u32,
+        steps: u64,
+        seed: u64,
+        trials: u32,
+        window: usize,
+        success_rate: Vec<(usize, f64)>,
+        seconds: f64,
+    }
+    let summary = CompareSummary {
+        genome: None,
+        learner: "bare arm, all four variables observed, Table 8 actions",
+        fitness: report.fitness,
+        successes: report.successes,
+        failures: report.failures,
+        timeouts: report.timeouts,
+        steps: report.steps,
+        seed,
+        trials: cfg.trials,
+        window: args.window,
+        success_rate: rates,
+        seconds,
+    };
+    output::write_json(&dir.join("summary.json"), &summary).map_err(failed)?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&summary)
+                .context("encoding the summary")
+                .map_err(failed)?
+        );
+    } else {
+        println!(
+            "compare: {} trials, {} successes, {} failures, {} timeouts, {} steps in {:.3} s → {}",
+            cfg.trials,
+            report.successes,
+            report.failures,
+            report.timeouts,
+            report.steps,
+            seconds,
+            dir.display()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,58 @@
+//! Progress of a run: a bar with an ETA on a terminal, plain log lines otherwise.
+
+use std::io::IsTerminal;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use twolink_trainers::GenerationRecord;
+
+pub struct Progress {
+    bar: Option<ProgressBar>,
+    quiet: bool,
+}
+
+impl Progress {
+    /// A bar over `total` generations, `done` of them already done; hidden when stderr is not
+    /// a terminal (log lines are printed instead) or when `quiet`.
+    pub fn new(total: usize, done: usize, quiet: bool) -> Self {
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{spinner} generation {pos}/{len} [{bar:30}] {elapsed_precise} ETA {eta_precise}  {msg}",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            bar.set_position(done as u64);
+            bar
+        });
+        Self { bar, quiet }
+    }
+
+    pub fn generation(&self, r: &GenerationRecord, total: usize) {
+        let s = &r.stats;
+        let msg = format!(
+            "mean {:.0}  best {} ({})  learners {}  learning runs {}",
+            s.mean_fitness, s.best_fitness, s.best_genome, s.learners, r.learning_runs
+        );
+        match &self.bar {
+            Some(bar) => {
+                bar.set_message(msg);
+                bar.inc(1);
+            }
+            None if !self.quiet => {
+                eprintln!(
+                    "generation {}/{total}: {msg}  ({:.2} s)",
+                    s.generation, r.seconds
+                );
+            }
+            None => {}
+        }
+    }
+
+    pub fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish();
+        }
+    }
+}
