@@ -299,6 +299,12 @@ impl CoreEnv {
         self.env.config().obs_nvec()
     }
 
+    /// Bounds `(low, high)` of each continuous observation value (rad, rad/s).
+    #[getter]
+    fn obs_bounds(&self) -> PyResult<Vec<(f64, f64)>> {
+        self.env.config().obs_bounds().py_err()
+    }
+
     /// Names of the observed raw variables.
     #[getter]
     fn observed_names(&self) -> Vec<&'static str> {

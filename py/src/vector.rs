@@ -220,6 +220,15 @@ impl CoreBatch {
                     }
                 }
             };
+            let n = self.batch.len();
+            let given = match acts {
+                Actions::Discrete(a) => a.len(),
+                Actions::Continuous(a) => a.len() / 2,
+                Actions::Continuous32(a) => a.len() / 2,
+            };
+            if given != n {
+                return Err(bad_actions(&format!("one action per sub-env, {n} in all")));
+            }
             slice_mut!(reward, f64, "reward", rg);
             slice_mut!(terminated, bool, "terminated", teg);
             slice_mut!(truncated, bool, "truncated", trg);
@@ -396,5 +405,23 @@ impl CoreBatch {
     #[getter]
     fn n_actions(&self) -> Option<usize> {
         self.cfg.action_mode.n_actions()
+    }
+
+    /// Bounds `(low, high)` of each continuous observation value over all sub-envs (their
+    /// bodies differ, so the widest).
+    #[getter]
+    fn obs_bounds(&self) -> PyResult<Vec<(f64, f64)>> {
+        let mut out: Vec<(f64, f64)> = Vec::new();
+        for e in self.batch.envs() {
+            let b = e.config().obs_bounds().py_err()?;
+            if out.is_empty() {
+                out = b;
+            } else {
+                for (o, n) in out.iter_mut().zip(b) {
+                    *o = (o.0.min(n.0), o.1.max(n.1));
+                }
+            }
+        }
+        Ok(out)
     }
 }

@@ -71,7 +71,7 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
     |--------------------------|-----------------------------------------|---------------------------------|
     | ``"discrete"`` (default) | ``MultiDiscrete([10] * n)``, int64      | the Table 4 bin of each variable |
     | ``"index"``              | ``Discrete(10 ** n)``                   | the tabular state index          |
-    | ``"continuous"``         | ``Box(-inf, inf, (n,), float32)``       | the raw variables (rad, rad/s)   |
+    | ``"continuous"``         | ``Box(low, high, (n,), float32)``       | the raw variables (rad, rad/s)   |
 
     Table 4 bins, the same for angles (rad) and rates (rad/s), each including its lower edge:
 
@@ -83,8 +83,11 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
     a base-10 number, first variable most significant: with all four observed,
     s = 1000·b(q1) + 100·b(q2) + 10·b(q̇1) + b(q̇2) ∈ 0..10 000. With nothing observed the
     index is always 0 (``Discrete(1)``), and the discrete and continuous modes hold one
-    constant 0. The continuous Box is unbounded because the last, terminal observation of a
-    trial lies outside the allowed box by one step; every other observation lies inside it.
+    constant 0. The continuous Box's bounds are true bounds: every observation before the
+    end of a trial lies inside the allowed box [−0.9, 0.7), and the terminal one leaves it by
+    at most one simulation step, which the core bounds from the body, ``dt`` and the torque
+    limit (for the bare arm at dt = 1 ms, angles within about [−0.90, 0.70] rad and rates
+    within about [−1.6, 1.4] rad/s).
 
     ## Rewards
 
@@ -314,7 +317,11 @@ def make_spaces(core: Any, obs_mode: str) -> tuple[spaces.Space, spaces.Space]:
     elif obs_mode == "discrete":
         obs = spaces.MultiDiscrete(np.array(core.obs_nvec, dtype=np.int64), dtype=np.int64)
     else:
-        obs = spaces.Box(-np.inf, np.inf, shape=(core.obs_width,), dtype=np.float32)
+        lo, hi = np.array(core.obs_bounds, dtype=np.float64).T
+        # Rounded outwards so that every float32 observation lies inside.
+        low = np.nextafter(lo.astype(np.float32), np.float32(-np.inf))
+        high = np.nextafter(hi.astype(np.float32), np.float32(np.inf))
+        obs = spaces.Box(low, high, dtype=np.float32)
     if core.n_actions is None:
         act: spaces.Space = spaces.Box(-TORQUE_LIMIT, TORQUE_LIMIT, shape=(2,), dtype=np.float32)
     else:

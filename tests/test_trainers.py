@@ -1,0 +1,55 @@
+"""The Python env runs the trainers' physics: their recorded trajectories are reproduced
+exactly, bit for bit."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import twolink_ve
+
+
+def replay(env: gym.Env, taus: np.ndarray) -> np.ndarray:
+    table = env.unwrapped.torque_table
+    env.reset(seed=0)
+    states = []
+    for tau in taus:
+        (a,) = np.flatnonzero((table == tau).all(axis=1))
+        _, _, term, trunc, info = env.step(int(a))
+        states.append(info["state"])
+    assert term or trunc
+    return np.array(states)
+
+
+def test_evolved_body_matches_the_trainers_and_the_spec() -> None:
+    report = twolink_ve.learn("0007845", trials=3, record=True)
+    # SPEC §7: success at step 2 800 in every trial.
+    assert report["successes"] == 3 and report["fitness"] == 300
+    trial = report["last_trial"]
+    assert trial["state"].shape == (2800, 4)
+    env = gym.make("TwoLinkVE-v0", genome="0007845", obs_mode="index")
+    states = replay(env, trial["tau"])
+    np.testing.assert_array_equal(states, trial["state"])
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_learning_trajectory_is_reproduced(seed: int) -> None:
+    report = twolink_ve.learn(trials=30, seed=seed, record=True)
+    trial = report["last_trial"]
+    assert report["successes"] + report["failures"] + report["timeouts"] == 30
+    env = gym.make("TwoLinkVE-v0")
+    np.testing.assert_array_equal(replay(env, trial["tau"]), trial["state"])
+
+
+def test_learn_is_seeded_and_returns_plain_data() -> None:
+    a = twolink_ve.learn(trials=20, seed=3)
+    b = twolink_ve.learn(trials=20, seed=3)
+    assert a["fitness"] == b["fitness"]
+    np.testing.assert_array_equal(a["outcomes"], b["outcomes"])
+    assert a["outcomes"].dtype == np.uint8 and a["last_trial"] is None
+    assert a["fitness"] == 100 * (a["successes"] - a["failures"])
+
+
+def test_evaluate_genome() -> None:
+    r = twolink_ve.evaluate_genome("0000000", trials=2)
+    assert r["fitness"] == 0 and r["timeouts"] == 2

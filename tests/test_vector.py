@@ -1,0 +1,136 @@
+"""The native vector env: the same as N single envs, autoreset included."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import twolink_ve
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+
+def make_vec(n: int, **kw) -> VectorEnv:
+    return gym.make_vec("TwoLinkVE-v0", num_envs=n, vectorization_mode="vector_entry_point", **kw)
+
+
+def test_make_vec_returns_a_native_vector_env() -> None:
+    envs = make_vec(8)
+    assert isinstance(envs, VectorEnv)
+    assert isinstance(envs.unwrapped, twolink_ve.TwoLinkVEVectorEnv)
+    assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert envs.single_observation_space == gym.spaces.MultiDiscrete([10] * 4)
+    assert envs.single_action_space == gym.spaces.Discrete(9)
+    obs, infos = envs.reset(seed=0)
+    assert infos == {}
+    assert obs.shape == (8, 4) and obs.dtype == np.int64
+    assert obs in envs.observation_space
+    obs, rew, term, trunc, _infos = envs.step(envs.action_space.sample())
+    assert rew.dtype == np.float64 and term.dtype == np.bool_ and trunc.dtype == np.bool_
+
+
+@pytest.mark.parametrize(
+    ("kw", "actions"),
+    [
+        ({"obs_mode": "discrete"}, "discrete"),
+        ({"obs_mode": "index", "actions": "table5"}, "discrete"),
+        ({"obs_mode": "continuous", "actions": "continuous"}, "continuous"),
+        ({"obs_mode": "index", "actions": "none", "frame_skip": 13}, "discrete"),
+    ],
+)
+def test_matches_single_envs_step_by_step(kw: dict, actions: str) -> None:
+    n, seed = 5, 123
+    rng = np.random.default_rng(0)
+    k = rng.uniform(0, 0.9, size=(n, 2))
+    c = rng.uniform(0, 0.9, size=(n, 2))
+    common = {"start_noise": 0.05, "max_time": 1.5, **kw}
+    envs = make_vec(n, stiffness=k, damping=c, **common)
+    singles = [
+        gym.make(
+            "TwoLinkVE-v0",
+            stiffness=tuple(k[i]),
+            damping=tuple(c[i]),
+            max_episode_steps=None,
+            **common,
+        )
+        for i in range(n)
+    ]
+    vobs, _ = envs.reset(seed=seed)
+    sobs = [e.reset(seed=seed + i)[0] for i, e in enumerate(singles)]
+    np.testing.assert_array_equal(vobs, np.array(sobs))
+    np.testing.assert_array_equal(envs.unwrapped.bodies()[:, :2], k)
+    autoreset = [False] * n
+    ends = 0
+    envs.action_space.seed(1)
+    for _ in range(3000):
+        act = envs.action_space.sample()
+        vobs, vrew, vterm, vtrunc, _ = envs.step(act)
+        states = envs.unwrapped.states()
+        for i, e in enumerate(singles):
+            if autoreset[i]:
+                o, info = e.reset()
+                r, te, tr = 0.0, False, False
+                autoreset[i] = False
+            else:
+                o, r, te, tr, info = e.step(act[i])
+                autoreset[i] = te or tr
+                ends += te or tr
+            np.testing.assert_array_equal(vobs[i], o)
+            assert (vrew[i], vterm[i], vtrunc[i]) == (r, te, tr)
+            np.testing.assert_array_equal(states[i], info["state"])
+    assert ends >= n  # every sub-env ended at least once, so autoreset was exercised
+
+
+def test_same_result_on_any_thread_count() -> None:
+    n = twolink_ve._core.PARALLEL_MIN + 101
+    results = []
+    for threads in (1, 2, 3):
+        envs = make_vec(
+            n, threads=threads, start_noise=0.04, stiffness=(0.3, 0.2), damping=(0.5, 0.6)
+        )
+        envs.reset(seed=5)
+        rng = np.random.default_rng(9)
+        total = np.zeros(n)
+        for _ in range(400):
+            obs, rew, _term, _trunc, _ = envs.step(rng.integers(0, 9, size=n))
+            total += rew
+        results.append((obs.copy(), total, envs.unwrapped.states()))
+    for r in results[1:]:
+        for a, b in zip(results[0], r, strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_copy_false_reuses_buffers_and_copy_true_does_not() -> None:
+    fast = make_vec(4, copy=False)
+    o1, _ = fast.reset(seed=0)
+    o2, *_ = fast.step(np.zeros(4, dtype=np.int64))
+    assert o1 is o2
+    safe = make_vec(4)
+    o1, _ = safe.reset(seed=0)
+    o2, *_ = safe.step(np.zeros(4, dtype=np.int64))
+    assert o1 is not o2
+
+
+def test_accepts_lists_and_other_int_dtypes() -> None:
+    envs = make_vec(3)
+    envs.reset(seed=0)
+    envs.step([0, 1, 2])
+    envs.step(np.array([3, 4, 5], dtype=np.int32))
+    cont = make_vec(2, actions="continuous", obs_mode="continuous")
+    cont.reset(seed=0)
+    cont.step(np.zeros((2, 2), dtype=np.float32))
+    cont.step([[0.1, 0.2], [0.3, 0.4]])
+
+
+def test_set_body_and_init_state() -> None:
+    envs = make_vec(2, obs_mode="index")
+    envs.reset(seed=0, options={"init_state": [[0.0, 0.0, 0.0, 0.0], [0.2, 0.2, 0.0, 0.0]]})
+    np.testing.assert_array_equal(envs.unwrapped.states()[1], [0.2, 0.2, 0.0, 0.0])
+    envs.unwrapped.set_body(1, (0.4, 0.5), (0.7, 0.8))
+    assert envs.unwrapped.bodies()[1].tolist() == pytest.approx([0.4, 0.5, 0.7, 0.8])
+
+
+def test_render_rgb_array() -> None:
+    envs = make_vec(2, render_mode="rgb_array", render_size=(64, 48))
+    envs.reset(seed=0)
+    frames = envs.render()
+    assert len(frames) == 2 and frames[0].shape == (48, 64, 3) and frames[0].dtype == np.uint8
