@@ -5,8 +5,12 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use twolink_env_core::{ActionSet, ArmParams, ArmState, Integrator, Observed, Outcome, TaskParams};
-use twolink_trainers::{LearnConfig, LearnReport, Learner, learn};
+use twolink_trainers::{
+    Evolution, EvolveSettings, GaConfig, GenerationRecord, Genome, LearnConfig, LearnReport,
+    Learner, evaluate_genome, learn,
+};
 
+use crate::config::parse_genome;
 use crate::errors::{IntoPy, Kind, err, guard};
 
 /// Outcome codes of `outcomes` arrays: 0 timeout, 1 success, 2 failure.
@@ -98,8 +102,168 @@ fn learn_py<'py>(
     })
 }
 
+#[allow(clippy::too_many_arguments)]
+fn learn_config(
+    alpha: f64,
+    gamma: f64,
+    epsilon: f64,
+    trials: u32,
+    dt: f64,
+    max_steps: u32,
+    integrator: &str,
+) -> PyResult<LearnConfig> {
+    Ok(LearnConfig {
+        alpha,
+        gamma,
+        epsilon,
+        trials,
+        task: TaskParams {
+            dt,
+            max_steps,
+            start: ArmState::PAPER_START,
+        },
+        integrator: integrator.parse::<Integrator>().py_err()?,
+    })
+}
+
+/// The GA's fitness of one genome: the trainers' `evaluate_genome` (one learning run seeded
+/// from `run_seed` and the genome, or the exact one-trial short-cut when it cannot act).
+#[pyfunction]
+#[pyo3(name = "evaluate_genome", signature = (genome, *, run_seed=0, alpha=0.5, gamma=0.9999,
+    epsilon=0.01, trials=20_000, dt=0.001, max_steps=10_000, integrator="semi-implicit-euler",
+    record=false))]
+#[allow(clippy::too_many_arguments)]
+fn evaluate_genome_py<'py>(
+    py: Python<'py>,
+    genome: &Bound<'py, PyAny>,
+    run_seed: u64,
+    alpha: f64,
+    gamma: f64,
+    epsilon: f64,
+    trials: u32,
+    dt: f64,
+    max_steps: u32,
+    integrator: &str,
+    record: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    guard(|| {
+        let g = parse_genome(genome)?;
+        let cfg = learn_config(alpha, gamma, epsilon, trials, dt, max_steps, integrator)?;
+        let report = py
+            .detach(|| evaluate_genome(&g, &cfg, run_seed, record))
+            .py_err()?;
+        let d = report_dict(py, &report)?;
+        d.set_item("genome", g.to_string())?;
+        Ok(d)
+    })
+}
+
+fn record_dict<'py>(
+    py: Python<'py>,
+    r: &GenerationRecord,
+    population: &[Genome],
+    evo: &Evolution,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let s = &r.stats;
+    d.set_item("generation", s.generation)?;
+    d.set_item("mean_fitness", s.mean_fitness)?;
+    d.set_item("best_fitness", s.best_fitness)?;
+    d.set_item("min_fitness", s.min_fitness)?;
+    d.set_item("best_genome", s.best_genome.to_string())?;
+    d.set_item("learners", s.learners)?;
+    d.set_item("unique_genomes", s.unique_genomes)?;
+    d.set_item("evaluations", r.evaluations)?;
+    d.set_item("learning_runs", r.learning_runs)?;
+    d.set_item("steps", r.steps)?;
+    d.set_item("seconds", r.seconds)?;
+    let names: Vec<String> = population.iter().map(|g| g.to_string()).collect();
+    let fitness: Vec<Option<i64>> = population
+        .iter()
+        .map(|g| evo.evaluator().get(g).map(|e| e.fitness))
+        .collect();
+    d.set_item("population", names)?;
+    d.set_item("fitness", fitness)?;
+    Ok(d)
+}
+
+/// The GA of Table 6 over learning runs, generation by generation: the trainers'
+/// `Evolution`, as the `evolve` binary runs it. After each generation `callback(record)` is
+/// called with the generation's figures; returning `False` stops the run.
+#[pyfunction]
+#[pyo3(name = "evolve", signature = (*, seed=0, population=100, generations=100,
+    crossover=0.3, mutation=0.1, elitism=0, alpha=0.5, gamma=0.9999, epsilon=0.01,
+    trials=20_000, dt=0.001, max_steps=10_000, integrator="semi-implicit-euler", threads=0,
+    callback=None))]
+#[allow(clippy::too_many_arguments)]
+fn evolve_py<'py>(
+    py: Python<'py>,
+    seed: u64,
+    population: usize,
+    generations: usize,
+    crossover: f64,
+    mutation: f64,
+    elitism: usize,
+    alpha: f64,
+    gamma: f64,
+    epsilon: f64,
+    trials: u32,
+    dt: f64,
+    max_steps: u32,
+    integrator: &str,
+    threads: usize,
+    callback: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guard(|| {
+        let settings = EvolveSettings {
+            seed,
+            ga: GaConfig {
+                population,
+                generations,
+                crossover,
+                mutation,
+                elitism,
+            },
+            learning: learn_config(alpha, gamma, epsilon, trials, dt, max_steps, integrator)?,
+        };
+        let mut evo = py.detach(|| Evolution::new(settings, threads)).py_err()?;
+        let mut history = Vec::new();
+        while !evo.finished() {
+            let pop = evo.ga().population().to_vec();
+            let record = py.detach(|| evo.step().cloned()).py_err()?;
+            let row = record_dict(py, &record, &pop, &evo)?;
+            history.push(row.clone());
+            if let Some(cb) = &callback {
+                // Only an explicit False stops; None (no return value) goes on.
+                if let Ok(false) = cb.call1((row,))?.extract::<bool>() {
+                    break;
+                }
+            }
+        }
+        let out = PyDict::new(py);
+        out.set_item("history", history)?;
+        match evo.best() {
+            Some((g, e)) => {
+                let best = PyDict::new(py);
+                best.set_item("genome", g.to_string())?;
+                best.set_item("fitness", e.fitness)?;
+                best.set_item("successes", e.successes)?;
+                best.set_item("failures", e.failures)?;
+                best.set_item("timeouts", e.timeouts)?;
+                best.set_item("steps", e.steps)?;
+                out.set_item("best", best)?;
+            }
+            None => out.set_item("best", py.None())?,
+        }
+        out.set_item("threads", evo.threads())?;
+        Ok(out)
+    })
+}
+
 /// Adds the trainer functions to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learn_py, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate_genome_py, m)?)?;
+    m.add_function(wrap_pyfunction!(evolve_py, m)?)?;
     Ok(())
 }

@@ -1,6 +1,6 @@
 """Type stubs of the native module ``twolink_ve._core`` (the PyO3 binding crate)."""
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Literal
 
 import numpy as np
@@ -136,4 +136,35 @@ def learn(
     integrator: str = "semi-implicit-euler",
     seed: int = 0,
     record: bool = False,
+) -> dict[str, Any]: ...
+def evaluate_genome(
+    genome: str | Sequence[int],
+    *,
+    run_seed: int = 0,
+    alpha: float = 0.5,
+    gamma: float = 0.9999,
+    epsilon: float = 0.01,
+    trials: int = 20_000,
+    dt: float = 0.001,
+    max_steps: int = 10_000,
+    integrator: str = "semi-implicit-euler",
+    record: bool = False,
+) -> dict[str, Any]: ...
+def evolve(
+    *,
+    seed: int = 0,
+    population: int = 100,
+    generations: int = 100,
+    crossover: float = 0.3,
+    mutation: float = 0.1,
+    elitism: int = 0,
+    alpha: float = 0.5,
+    gamma: float = 0.9999,
+    epsilon: float = 0.01,
+    trials: int = 20_000,
+    dt: float = 0.001,
+    max_steps: int = 10_000,
+    integrator: str = "semi-implicit-euler",
+    threads: int = 0,
+    callback: Callable[[dict[str, Any]], bool | None] | None = None,
 ) -> dict[str, Any]: ...

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from collections.abc import Callable
 from typing import Any
 
 from twolink_ve import _args, _core
@@ -112,16 +113,90 @@ def learn(
     )
 
 
-def evaluate_genome(
-    genome: Any, *, trials: int = 20_000, seed: int = 0, **kwargs: Any
+def _learning(
+    trials: int,
+    alpha: float,
+    gamma: float,
+    epsilon: float,
+    dt: float,
+    max_time: float,
+    integrator: str,
 ) -> dict[str, Any]:
-    """The GA's fitness of ``genome``: one learning run from an empty table (see :func:`learn`)."""
-    return learn(Genome.parse(genome).env_kwargs()["genome"], trials=trials, seed=seed, **kwargs)
+    dt = _args.real("dt", dt)
+    return {
+        "alpha": _args.real("alpha", alpha),
+        "gamma": _args.real("gamma", gamma),
+        "epsilon": _args.real("epsilon", epsilon),
+        "trials": _args.integer("trials", trials),
+        "dt": dt,
+        "max_steps": _args.integer("max_time / dt", round(_args.real("max_time", max_time) / dt)),
+        "integrator": _args.choice("integrator", integrator, _args.INTEGRATORS),
+    }
 
 
-def evolve(*args: Any, **kwargs: Any) -> Any:
-    """The genetic algorithm (Table 6) with a per-generation callback."""
-    fn = getattr(_core, "evolve", None)
-    if fn is None:
-        raise NotImplementedError("the native GA is not bound yet")
-    return fn(*args, **kwargs)
+def evaluate_genome(
+    genome: Any,
+    *,
+    trials: int = 20_000,
+    run_seed: int = 0,
+    alpha: float = 0.5,
+    gamma: float = 0.9999,
+    epsilon: float = 0.01,
+    dt: float = 0.001,
+    max_time: float = 10.0,
+    integrator: str = "semi-implicit-euler",
+    record: bool = False,
+) -> dict[str, Any]:
+    """The GA's fitness of ``genome``, exactly as ``evolve`` computes it: one learning run
+    from an empty table, seeded from ``run_seed`` and the genome (a genome that cannot act
+    is simulated once and counted ``trials`` times, which is exact). Returns the same
+    fields as :func:`learn`, plus ``genome``."""
+    return _core.evaluate_genome(
+        genome,
+        run_seed=_args.integer("run_seed", run_seed, 0, 2**64 - 1),
+        record=bool(record),
+        **_learning(trials, alpha, gamma, epsilon, dt, max_time, integrator),
+    )
+
+
+def evolve(
+    *,
+    seed: int = 0,
+    population: int = 100,
+    generations: int = 100,
+    crossover: float = 0.3,
+    mutation: float = 0.1,
+    elitism: int = 0,
+    trials: int = 20_000,
+    alpha: float = 0.5,
+    gamma: float = 0.9999,
+    epsilon: float = 0.01,
+    dt: float = 0.001,
+    max_time: float = 10.0,
+    integrator: str = "semi-implicit-euler",
+    threads: int = 0,
+    callback: Callable[[dict[str, Any]], bool | None] | None = None,
+) -> dict[str, Any]:
+    """Runs the simple GA of Table 6 over learning runs (the ``evolve`` binary's run, without
+    its files), with the GIL released while a generation is evaluated.
+
+    ``callback(record)`` is called after every generation with a dict: ``generation``,
+    ``mean_fitness``, ``best_fitness``, ``min_fitness``, ``best_genome``, ``learners``,
+    ``unique_genomes``, ``evaluations``, ``learning_runs``, ``steps``, ``seconds``,
+    ``population`` and ``fitness``; returning ``False`` stops the run. Returns
+    ``{"history": [record, ...], "best": {...}, "threads": n}``. ``threads=0`` uses one
+    thread per core; results do not depend on it.
+    """
+    if callback is not None and not callable(callback):
+        raise _core.InvalidParameterError(f"invalid callback {callback!r}: expected a callable")
+    return _core.evolve(
+        seed=_args.integer("seed", seed, 0, 2**64 - 1),
+        population=_args.integer("population", population, 1, 1 << 20),
+        generations=_args.integer("generations", generations, 1, 1 << 20),
+        crossover=_args.real("crossover", crossover),
+        mutation=_args.real("mutation", mutation),
+        elitism=_args.integer("elitism", elitism, 0, 1 << 20),
+        threads=_args.integer("threads", threads, 0, 256),
+        callback=callback,
+        **_learning(trials, alpha, gamma, epsilon, dt, max_time, integrator),
+    )
