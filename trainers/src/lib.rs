@@ -22,5 +22,5 @@ pub use fitness::{BatchCost, Evaluation, Evaluator, evaluate_genome, genome_seed
 pub use ga::{Ga, GaConfig, GenerationStats};
 pub use genome::{ALLELES, GENOME_LEN, Genome, Phenotype};
 pub use qlearning::{LearnConfig, LearnReport, Learner, Sample, learn};
-pub use qtable::{MAX_ACTIONS, QTable, select_bit};
+pub use qtable::{MAX_ACTIONS, QTable};
 pub use seeds::{mix, splitmix64};

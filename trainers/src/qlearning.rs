@@ -8,7 +8,7 @@ use twolink_env_core::{
 };
 
 use crate::error::{TrainError, in_range};
-use crate::qtable::{QTable, select_bit};
+use crate::qtable::QTable;
 
 /// Settings of one learning run (Table 2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -229,11 +229,11 @@ impl Run {
             return self.rng.random_range(0..n);
         }
         let ties = self.table.ties(s);
-        if ties & (ties - 1) == 0 {
-            ties.trailing_zeros() as usize
+        if ties == 1 {
+            self.table.first_greedy(s)
         } else {
-            let r = self.rng.random_range(0..ties.count_ones());
-            select_bit(ties, r) as usize
+            let r = self.rng.random_range(0..ties);
+            self.table.tied(s, r)
         }
     }
 
