@@ -1,0 +1,113 @@
+//! Whole GA runs: the same seed gives the same run on any number of threads, a resumed run
+//! equals an uninterrupted one, and identical genomes are learned once.
+
+use twolink_trainers::{Evolution, EvolveSettings, GaConfig, GenerationRecord, LearnConfig};
+
+fn small() -> EvolveSettings {
+    EvolveSettings {
+        seed: 17,
+        ga: GaConfig {
+            population: 24,
+            generations: 6,
+            ..GaConfig::default()
+        },
+        learning: LearnConfig {
+            trials: 40,
+            ..LearnConfig::default()
+        },
+    }
+}
+
+/// Rows without the wall time, the only field allowed to differ.
+fn results(h: &[GenerationRecord]) -> Vec<GenerationRecord> {
+    h.iter()
+        .map(|r| GenerationRecord {
+            seconds: 0.0,
+            ..r.clone()
+        })
+        .collect()
+}
+
+fn run(settings: EvolveSettings, threads: usize) -> Evolution {
+    let mut evo = Evolution::new(settings, threads).unwrap();
+    while !evo.finished() {
+        evo.step().unwrap();
+    }
+    evo
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run_on_one_thread_or_two() {
+    let a = run(small(), 1);
+    let b = run(small(), 2);
+    assert_eq!(results(a.history()), results(b.history()));
+    assert_eq!(a.best(), b.best());
+    assert_eq!(a.history().len(), 6);
+    let other = run(
+        EvolveSettings {
+            seed: 18,
+            ..small()
+        },
+        2,
+    );
+    assert_ne!(results(a.history()), results(other.history()));
+}
+
+#[test]
+fn a_resumed_run_equals_an_uninterrupted_one() {
+    let whole = run(small(), 2);
+    let mut first = Evolution::new(small(), 2).unwrap();
+    for _ in 0..3 {
+        first.step().unwrap();
+    }
+    // Through the checkpoint's serialised form, as on disk.
+    let text = serde_json::to_string(&first.checkpoint()).unwrap();
+    drop(first);
+    let mut resumed = Evolution::resume(serde_json::from_str(&text).unwrap(), 1).unwrap();
+    assert_eq!(resumed.history().len(), 3);
+    while !resumed.finished() {
+        resumed.step().unwrap();
+    }
+    assert_eq!(results(whole.history()), results(resumed.history()));
+    assert_eq!(whole.best(), resumed.best());
+}
+
+#[test]
+fn identical_genomes_are_learned_once_per_run() {
+    let evo = run(small(), 2);
+    let total: usize = evo.history().iter().map(|r| r.evaluations).sum();
+    let known = evo.evaluator().known().len();
+    assert_eq!(total, known, "each genome evaluated exactly once");
+    for r in evo.history() {
+        assert!(r.evaluations <= r.stats.unique_genomes);
+        assert!(r.learning_runs <= r.evaluations);
+        assert!(r.stats.learners <= 24);
+    }
+}
+
+#[test]
+fn fitness_statistics_are_consistent() {
+    let evo = run(small(), 2);
+    for r in evo.history() {
+        let s = &r.stats;
+        assert!(s.min_fitness as f64 <= s.mean_fitness && s.mean_fitness <= s.best_fitness as f64);
+        let best = evo.evaluator().get(&s.best_genome).unwrap();
+        assert_eq!(best.fitness, s.best_fitness);
+        // Fitness is 100·(successes − failures) over 40 trials.
+        assert!(s.best_fitness.abs() <= 4_000 && s.best_fitness % 100 == 0);
+    }
+}
+
+#[test]
+fn elitism_never_loses_the_best() {
+    let settings = EvolveSettings {
+        ga: GaConfig {
+            elitism: 2,
+            ..small().ga
+        },
+        ..small()
+    };
+    let evo = run(settings, 2);
+    let best: Vec<i64> = evo.history().iter().map(|r| r.stats.best_fitness).collect();
+    assert!(best.windows(2).all(|w| w[1] >= w[0]), "{best:?}");
+}

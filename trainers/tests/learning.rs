@@ -1,0 +1,219 @@
+//! The native learner against a plain re-statement of SPEC §5, and the SPEC §7 references.
+
+use rand::{Rng, RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use twolink_env_core::{ActionSet, Arm, Observed, Outcome};
+use twolink_trainers::{Genome, LearnConfig, Learner, evaluate_genome, genome_seed, learn};
+
+/// Q-learning exactly as SPEC §5 words it, with a plain table and a scan of the row at
+/// every step; it draws random numbers in the same order as the native learner.
+fn plain_q_learning(learner: &Learner, cfg: &LearnConfig, seed: u64) -> (Vec<Outcome>, u64) {
+    let n_a = learner.actions.len();
+    let mut q = vec![0.0f64; learner.observed.n_states() * n_a];
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let explore_below = (cfg.epsilon * 18_446_744_073_709_551_616.0) as u64;
+    let mut arm = Arm::new(learner.body, cfg.task, cfg.integrator).unwrap();
+    let (mut outcomes, mut steps) = (Vec::new(), 0u64);
+    for _ in 0..cfg.trials {
+        arm.reset();
+        let mut s = learner.observed.index(arm.state());
+        loop {
+            let row = &q[s * n_a..(s + 1) * n_a];
+            let a = if rng.next_u64() < explore_below {
+                rng.random_range(0..n_a)
+            } else {
+                let max = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let ties: Vec<usize> = (0..n_a).filter(|&a| row[a] == max).collect();
+                if ties.len() == 1 {
+                    ties[0]
+                } else {
+                    ties[rng.random_range(0..ties.len() as u32) as usize]
+                }
+            };
+            let step = arm.step(learner.actions.pairs()[a]);
+            let s2 = learner.observed.index(arm.state());
+            let next_max = q[s2 * n_a..(s2 + 1) * n_a]
+                .iter()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max);
+            let target = if step.outcome.is_terminal() {
+                step.reward
+            } else {
+                step.reward + cfg.gamma * next_max
+            };
+            q[s * n_a + a] = (1.0 - cfg.alpha) * q[s * n_a + a] + cfg.alpha * target;
+            if step.done() {
+                outcomes.push(step.outcome);
+                steps += u64::from(arm.steps());
+                break;
+            }
+            s = s2;
+        }
+    }
+    (outcomes, steps)
+}
+
+#[test]
+fn native_learner_equals_the_plain_statement_of_the_algorithm() {
+    let cases = [
+        ("1117845", 300),
+        ("0017845", 200),
+        ("1010000", 300),
+        ("0110503", 300),
+        ("1112290", 300),
+    ];
+    for (genes, trials) in cases {
+        let p = genes.parse::<Genome>().unwrap().phenotype();
+        let learner = Learner {
+            body: p.body,
+            observed: p.observed,
+            actions: p.actions,
+        };
+        let cfg = LearnConfig {
+            trials,
+            ..LearnConfig::default()
+        };
+        let native = learn(&learner, &cfg, 42, false).unwrap();
+        let (outcomes, steps) = plain_q_learning(&learner, &cfg, 42);
+        assert_eq!(native.outcomes, outcomes, "genome {genes}");
+        assert_eq!(native.steps, steps, "genome {genes}");
+    }
+    // The comparison learner with Table 8 actions.
+    let learner = Learner::paper_comparison();
+    let cfg = LearnConfig {
+        trials: 400,
+        ..LearnConfig::default()
+    };
+    let native = learn(&learner, &cfg, 9, false).unwrap();
+    assert_eq!(
+        (native.outcomes, native.steps),
+        plain_q_learning(&learner, &cfg, 9)
+    );
+}
+
+#[test]
+fn the_passive_short_cut_is_exact() {
+    // Without actions the full learning run and the single-trial short-cut agree on every
+    // trial's outcome.
+    for genes in [
+        "0007845", "1107845", "0000000", "0005555", "1009900", "0109012",
+    ] {
+        let genome: Genome = genes.parse().unwrap();
+        let p = genome.phenotype();
+        assert_eq!(p.actions, ActionSet::None);
+        let cfg = LearnConfig {
+            trials: 40,
+            ..LearnConfig::default()
+        };
+        let learner = Learner {
+            body: p.body,
+            observed: p.observed,
+            actions: p.actions,
+        };
+        let full = learn(&learner, &cfg, genome_seed(3, &genome), false).unwrap();
+        let short = evaluate_genome(&genome, &cfg, 3, false).unwrap();
+        assert_eq!(full.outcomes, short.outcomes, "{genes}");
+        assert_eq!(full.fitness, short.fitness, "{genes}");
+        assert_eq!(short.steps * 40, full.steps, "{genes}: steps of one trial");
+    }
+}
+
+#[test]
+fn spec_reference_numbers_of_the_evolved_and_the_still_body() {
+    let cfg = LearnConfig::default();
+    let best = evaluate_genome(&Genome::PAPER_BEST, &cfg, 0, true).unwrap();
+    assert_eq!(best.fitness, 2_000_000);
+    assert_eq!(
+        (best.successes, best.failures, best.timeouts),
+        (20_000, 0, 0)
+    );
+    assert_eq!(best.steps, 2_800);
+    let trial = best.last_trial.unwrap();
+    assert_eq!(trial.len(), 2_800);
+    assert!((trial.last().unwrap().t - 2.8).abs() < 1e-9);
+    assert_eq!(Outcome::of(&trial.last().unwrap().state), Outcome::Success);
+
+    let still = evaluate_genome(&"0000000".parse().unwrap(), &cfg, 0, false).unwrap();
+    assert_eq!(still.fitness, 0);
+    assert_eq!(still.timeouts, 20_000);
+}
+
+#[test]
+fn the_comparison_learner_learns_fast_then_plateaus() {
+    // SPEC §7: success rate about 0.1 over trials 1–1 000, about 0.6 over 1 001–2 000,
+    // later about 0.8–0.9, about 40 million steps in all (one seed; seeds vary).
+    let cfg = LearnConfig::default();
+    let r = learn(&Learner::paper_comparison(), &cfg, 0, false).unwrap();
+    let rate = r.success_rate(1000);
+    eprintln!("success rate per 1000 trials: {rate:?}; {} steps", r.steps);
+    assert!(rate[0].1 < 0.4, "first 1000 trials: {}", rate[0].1);
+    assert!(
+        (0.4..0.85).contains(&rate[1].1),
+        "trials 1001–2000: {}",
+        rate[1].1
+    );
+    let late: f64 = rate[10..].iter().map(|x| x.1).sum::<f64>() / 10.0;
+    assert!((0.7..0.95).contains(&late), "trials 10 001–20 000: {late}");
+    assert!(
+        (30_000_000..55_000_000).contains(&r.steps),
+        "{} steps",
+        r.steps
+    );
+    assert_eq!(
+        r.fitness,
+        100 * (i64::from(r.successes) - i64::from(r.failures))
+    );
+}
+
+#[test]
+fn observed_subsets_set_the_table_size() {
+    assert_eq!(Observed::ALL.n_states(), 10_000);
+    let cfg = LearnConfig {
+        trials: 5,
+        ..LearnConfig::default()
+    };
+    for genes in ["1017845", "0117845", "0017845", "1117845"] {
+        let g: Genome = genes.parse().unwrap();
+        let r = evaluate_genome(&g, &cfg, 1, false).unwrap();
+        assert_eq!(r.outcomes.len(), 5);
+        assert_eq!(r.successes + r.failures + r.timeouts, 5);
+    }
+}
+
+#[test]
+fn bad_learning_settings_are_named() {
+    let learner = Learner::paper_comparison();
+    for (cfg, name) in [
+        (
+            LearnConfig {
+                trials: 0,
+                ..LearnConfig::default()
+            },
+            "`trials`",
+        ),
+        (
+            LearnConfig {
+                alpha: f64::NAN,
+                ..LearnConfig::default()
+            },
+            "`alpha`",
+        ),
+        (
+            LearnConfig {
+                gamma: 1.5,
+                ..LearnConfig::default()
+            },
+            "`gamma`",
+        ),
+        (
+            LearnConfig {
+                epsilon: -0.1,
+                ..LearnConfig::default()
+            },
+            "`epsilon`",
+        ),
+    ] {
+        let e = learn(&learner, &cfg, 0, false).unwrap_err().to_string();
+        assert!(e.contains(name), "{e}");
+    }
+}
