@@ -7,9 +7,10 @@ import warnings
 
 import gymnasium as gym
 import pytest
-import twolink_ve
 from conftest import ACTION_MODES, OBS_MODES
 from gymnasium.utils.env_checker import check_env
+
+import twolink_ve
 
 
 @pytest.mark.parametrize("obs_mode", OBS_MODES)

@@ -11,6 +11,7 @@ import sys
 import gymnasium as gym
 import numpy as np
 import pytest
+
 import twolink_ve
 from twolink_ve import _core
 

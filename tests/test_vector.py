@@ -5,8 +5,9 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-import twolink_ve
 from gymnasium.vector import AutoresetMode, VectorEnv
+
+import twolink_ve
 
 
 def make_vec(n: int, **kw) -> VectorEnv:

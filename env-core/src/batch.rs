@@ -7,8 +7,9 @@
 use std::fmt;
 use std::str::FromStr;
 
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 use thiserror::Error;
 
@@ -16,7 +17,7 @@ use crate::actions::{ActionSet, TORQUE_LIMIT, clip_torque};
 use crate::arm::{Arm, Step};
 use crate::error::{EnvError, Result};
 use crate::integrator::Integrator;
-use crate::observation::{N_BINS, Observed};
+use crate::observation::{N_BINS, Observed, bin};
 use crate::params::ArmParams;
 use crate::state::ArmState;
 use crate::task::{FAILURE_BOX, Outcome, TaskParams};
@@ -420,12 +421,22 @@ impl Env {
         match self.cfg.obs_mode {
             ObsMode::Index => out[0] = self.cfg.observed.index(s) as i64,
             _ => {
-                let (b, n) = self.cfg.observed.bins(s);
-                if n == 0 {
-                    out[0] = 0;
+                // Bin by bin, straight into `out` (going through `Observed::bins`'s byte
+                // array here costs a store-forwarding stall per step); same order.
+                let o = self.cfg.observed;
+                let mut k = 0;
+                if o.angles {
+                    out[0] = i64::from(bin(s.q1));
+                    out[1] = i64::from(bin(s.q2));
+                    k = 2;
                 }
-                for (o, &v) in out.iter_mut().zip(&b[..n]) {
-                    *o = i64::from(v);
+                if o.rates {
+                    out[k] = i64::from(bin(s.dq1));
+                    out[k + 1] = i64::from(bin(s.dq2));
+                    k += 2;
+                }
+                if k == 0 {
+                    out[0] = 0;
                 }
             }
         }
@@ -564,6 +575,8 @@ pub struct Batch {
     threads: usize,
     /// `threads − 1` workers: the calling thread does its share too.
     pool: Option<rayon::ThreadPool>,
+    /// Counts parallel steps; a worker spinning after a step leaves when it changes.
+    epoch: Arc<AtomicU64>,
 }
 
 impl fmt::Debug for Batch {
@@ -639,6 +652,7 @@ impl Batch {
             envs,
             threads,
             pool,
+            epoch: Arc::new(AtomicU64::new(0)),
         })
     }
 
@@ -887,12 +901,22 @@ impl Batch {
                         }
                     }
                 };
+                // Wake any worker still spinning from the last step, then share the work.
+                self.epoch.fetch_add(1, Ordering::Release);
                 pool.in_place_scope(|s| {
                     for _ in 1..threads {
                         s.spawn(|_| run());
                     }
                     run();
                 });
+                // Keep the workers awake for a moment: an RL loop steps again within
+                // microseconds, and waking a sleeping thread (in a VM especially) can cost
+                // as much as a whole step of a few thousand sub-envs.
+                let seen = self.epoch.load(Ordering::Acquire);
+                for _ in 1..threads {
+                    let epoch = Arc::clone(&self.epoch);
+                    pool.spawn(move || spin_until_next_step(&epoch, seen));
+                }
             }
             _ => {
                 let out = ChunkOut {
@@ -905,6 +929,24 @@ impl Batch {
             }
         }
         Ok(())
+    }
+}
+
+/// How long a worker waits, spinning, for the next parallel step before it may sleep.
+const SPIN: Duration = Duration::from_micros(500);
+
+fn spin_until_next_step(epoch: &AtomicU64, seen: u64) {
+    let start = Instant::now();
+    loop {
+        for _ in 0..64 {
+            if epoch.load(Ordering::Acquire) != seen {
+                return;
+            }
+            std::hint::spin_loop();
+        }
+        if start.elapsed() >= SPIN {
+            return;
+        }
     }
 }
 

@@ -1,0 +1,312 @@
+"""Steps per second of TwoLinkVE's envs against Gymnasium's and EnvPool's, side by side.
+
+Run from the repository root after ``pip install -e ".[test,bench]"``::
+
+    .venv/bin/python benchmarks/bench_env.py            # writes benchmarks/results/env_speed.*
+
+Everything is measured in one run on one machine, so the ratios are what to read. Each
+figure is the best of ``--repeats`` timed windows of at least ``--seconds`` each, after a
+warm-up; actions come from a fixed, pre-drawn sequence so that sampling is not timed.
+
+Single env, through ``gym.make`` (TimeLimit, OrderEnforcing, PassiveEnvChecker):
+``TwoLinkVE-v0`` against ``Acrobot-v1`` (also a two-link arm) and against a no-op env with
+the same spaces and wrappers (the floor any Python env pays).
+
+Vector env, 1 … 65 536 sub-envs: the native vector env (``copy=False``: preallocated arrays;
+``copy=True``: Gymnasium's default) against ``SyncVectorEnv`` of ``Acrobot-v1``, CartPole-v1's
+own NumPy vector env and EnvPool's ``Acrobot-v1`` (if installed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime as dt
+import os
+import pathlib
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import twolink_ve
+
+SIZES = [1, 4, 16, 64, 256, 1024, 4096, 16384, 65536]
+RESULTS = pathlib.Path(__file__).parent / "results"
+
+
+class NoOpEnv(gym.Env):
+    """The cheapest possible env with TwoLinkVE's default spaces."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self) -> None:
+        self.observation_space = gym.spaces.MultiDiscrete([10, 10, 10, 10])
+        self.action_space = gym.spaces.Discrete(9)
+        self._obs = np.array([8, 8, 5, 5], dtype=np.int64)
+        self._info: dict[str, Any] = {}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        return self._obs, self._info
+
+    def step(self, action):
+        return self._obs, 0.0, False, False, self._info
+
+
+@dataclass
+class Row:
+    kind: str
+    env: str
+    num_envs: int
+    steps_per_s: float
+
+    @property
+    def ns_per_step(self) -> float:
+        return 1e9 / self.steps_per_s
+
+
+def timed(step: Callable[[int], None], batch: int, seconds: float, repeats: int) -> float:
+    """Best steps/s over ``repeats`` windows; ``step(i)`` advances every sub-env once."""
+    i = 0
+    end = time.perf_counter() + min(0.2, seconds)
+    while time.perf_counter() < end:  # warm-up
+        step(i)
+        i += 1
+    best = 0.0
+    for _ in range(repeats):
+        n = 0
+        t0 = time.perf_counter()
+        while True:
+            for _ in range(16):
+                step(i)
+                i += 1
+            n += 16
+            el = time.perf_counter() - t0
+            if el >= seconds:
+                break
+        best = max(best, n * batch / el)
+    return best
+
+
+def single(env_id: str, seconds: float, repeats: int, **kw: Any) -> float:
+    env = gym.make(env_id, **kw)
+    env.reset(seed=0)
+    n_actions = int(env.action_space.n)
+    actions = [int(a) for a in np.random.default_rng(0).integers(0, n_actions, 4096)]
+
+    def step(i: int) -> None:
+        _, _, term, trunc, _ = env.step(actions[i & 4095])
+        if term or trunc:
+            env.reset()
+
+    return timed(step, 1, seconds, repeats)
+
+
+def vector(
+    make: Callable[[int], Any],
+    n: int,
+    n_actions: int,
+    seconds: float,
+    repeats: int,
+    dtype=np.int64,
+):
+    envs = make(n)
+    envs.reset(seed=0)
+    rng = np.random.default_rng(0)
+    acts = [rng.integers(0, n_actions, n).astype(dtype) for _ in range(8)]
+
+    def step(i: int) -> None:
+        envs.step(acts[i & 7])
+
+    rate = timed(step, n, seconds, repeats)
+    envs.close()
+    return rate
+
+
+def machine() -> dict[str, str]:
+    cpu = platform.processor() or "?"
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
+        for line in out.splitlines():
+            if line.startswith("Model name:"):
+                cpu = line.split(":", 1)[1].strip()
+    except (OSError, subprocess.CalledProcessError):
+        pass
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return {"cpu": cpu, "cores": str(cores), "os": platform.platform()}
+
+
+def versions() -> dict[str, str]:
+    v = {
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "gymnasium": gym.__version__,
+        "twolink_ve": twolink_ve.__version__,
+    }
+    try:
+        import envpool
+
+        v["envpool"] = envpool.__version__
+    except ImportError:
+        v["envpool"] = "not installed"
+    return v
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--seconds", type=float, default=0.5, help="length of one timed window (s)")
+    p.add_argument("--repeats", type=int, default=3, help="timed windows per figure (best kept)")
+    p.add_argument("--max-sync", type=int, default=256, help="largest SyncVectorEnv measured")
+    p.add_argument("--sizes", type=int, nargs="*", default=SIZES)
+    p.add_argument("--out", type=pathlib.Path, default=RESULTS)
+    a = p.parse_args()
+    gym.register("BenchNoOp-v0", entry_point=NoOpEnv, max_episode_steps=10_000)
+    rows: list[Row] = []
+
+    def add(kind: str, env: str, n: int, rate: float) -> None:
+        rows.append(Row(kind, env, n, rate))
+        print(f"{kind:7s} {env:38s} {n:6d} {rate:14,.0f} steps/s", flush=True)
+
+    add("single", "TwoLinkVE-v0", 1, single("TwoLinkVE-v0", a.seconds, a.repeats))
+    add(
+        "single",
+        "TwoLinkVE-v0 (obs_mode=index)",
+        1,
+        single("TwoLinkVE-v0", a.seconds, a.repeats, obs_mode="index"),
+    )
+    add("single", "Acrobot-v1", 1, single("Acrobot-v1", a.seconds, a.repeats))
+    add("single", "no-op env, same wrappers", 1, single("BenchNoOp-v0", a.seconds, a.repeats))
+
+    def native(copy: bool) -> Callable[[int], Any]:
+        return lambda n: gym.make_vec(
+            "TwoLinkVE-v0", num_envs=n, vectorization_mode="vector_entry_point", copy=copy
+        )
+
+    try:
+        import envpool
+    except ImportError:
+        envpool = None
+
+    def sync(n: int) -> Any:
+        return gym.make_vec("Acrobot-v1", num_envs=n, vectorization_mode="sync")
+
+    def cart(n: int) -> Any:
+        return gym.make_vec("CartPole-v1", num_envs=n, vectorization_mode="vector_entry_point")
+
+    def pool(n: int) -> Any:
+        return envpool.make("Acrobot-v1", env_type="gymnasium", num_envs=n)
+
+    s = a.seconds, a.repeats
+    for n in a.sizes:
+        add("vector", "TwoLinkVE-v0 native (copy=False)", n, vector(native(False), n, 9, *s))
+        add("vector", "TwoLinkVE-v0 native (copy=True)", n, vector(native(True), n, 9, *s))
+        if n <= a.max_sync:
+            add("vector", "Acrobot-v1 SyncVectorEnv", n, vector(sync, n, 3, *s))
+        add("vector", "CartPole-v1 NumPy vector env", n, vector(cart, n, 2, *s))
+        if envpool is not None:
+            add("vector", "Acrobot-v1 EnvPool", n, vector(pool, n, 3, *s, np.int32))
+    write(rows, a)
+
+
+def write(rows: list[Row], a: argparse.Namespace) -> None:
+    a.out.mkdir(parents=True, exist_ok=True)
+    with open(a.out / "env_speed.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["kind", "env", "num_envs", "steps_per_s", "ns_per_step"])
+        for r in rows:
+            w.writerow([r.kind, r.env, r.num_envs, f"{r.steps_per_s:.0f}", f"{r.ns_per_step:.2f}"])
+
+    def get(env: str, n: int = 1) -> float | None:
+        return next((r.steps_per_s for r in rows if r.env == env and r.num_envs == n), None)
+
+    fast = "TwoLinkVE-v0 native (copy=False)"
+    now = dt.datetime.now(dt.timezone.utc)
+    lines = [
+        "# Environment speed",
+        "",
+        f"Made by `benchmarks/bench_env.py` on {now:%Y-%m-%d %H:%M} UTC"
+        f" (`{' '.join(sys.argv[1:]) or 'default arguments'}`): best of {a.repeats} windows of"
+        f" {a.seconds} s per figure, all in one run.",
+        "",
+        "| machine | |",
+        "|---|---|",
+        *[f"| {k} | {v} |" for k, v in machine().items()],
+        *[f"| {k} | {v} |" for k, v in versions().items()],
+        "",
+        "## Targets",
+        "",
+        "| target | measured | met |",
+        "|---|---|---|",
+    ]
+
+    def target(name: str, value: float | None, goal: float, fmt: str) -> None:
+        if value is None:
+            lines.append(f"| {name} | not measured | – |")
+        else:
+            lines.append(f"| {name} | {value:{fmt}} | {'yes' if value >= goal else 'no'} |")
+
+    one, acro, noop = get("TwoLinkVE-v0"), get("Acrobot-v1"), get("no-op env, same wrappers")
+    target("single env ≥ 25× Acrobot-v1", one / acro if one and acro else None, 25, ".1f")
+    target("single env ≥ 0.5× the no-op floor", one / noop if one and noop else None, 0.5, ".2f")
+    v4096 = get(fast, 4096)
+    target(
+        "vector env ≥ 50 M steps/s at 4 096 sub-envs", v4096 / 1e6 if v4096 else None, 50, ".1f"
+    )
+    pools = [r.steps_per_s for r in rows if r.env == "Acrobot-v1 EnvPool"]
+    target(
+        "vector env at 4 096 ≥ 100× EnvPool Acrobot-v1 (its best size)",
+        v4096 / max(pools) if v4096 and pools else None,
+        100,
+        ".0f",
+    )
+    v64k = get(fast, 65536)
+    if v4096 and v64k:
+        lines.append(
+            f"| cost per step flat from 4 096 to 65 536 (ratio of ns/step, ≤ 1.25) |"
+            f" {v4096 / v64k:.2f} | {'yes' if v4096 / v64k <= 1.25 else 'no'} |"
+        )
+    lines += [
+        "",
+        "## Single env (through `gym.make`'s wrappers)",
+        "",
+        "| env | steps/s | ns/step |",
+        "|---|---:|---:|",
+        *[
+            f"| {r.env} | {r.steps_per_s:,.0f} | {r.ns_per_step:,.0f} |"
+            for r in rows
+            if r.kind == "single"
+        ],
+        "",
+        "## Vector envs (steps/s summed over sub-envs)",
+        "",
+    ]
+    envs = list(dict.fromkeys(r.env for r in rows if r.kind == "vector"))
+    sizes = sorted({r.num_envs for r in rows if r.kind == "vector"})
+    lines.append("| num_envs | " + " | ".join(envs) + " |")
+    lines.append("|---:|" + "---:|" * len(envs))
+    for n in sizes:
+        cells = []
+        for e in envs:
+            v = get(e, n)
+            cells.append(f"{v:,.0f}" if v else "–")
+        lines.append(f"| {n:,} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Native vector env: one native call per batch with the GIL released, writing into",
+        "preallocated arrays; batches of at least 2 048 sub-envs are split over the CPUs.",
+        "`copy=True` (the default, like Gymnasium's vector envs) returns fresh arrays per step.",
+        "",
+    ]
+    (a.out / "env_speed.md").write_text("\n".join(lines))
+    print(f"wrote {a.out / 'env_speed.md'} and env_speed.csv")
+
+
+if __name__ == "__main__":
+    main()
