@@ -157,3 +157,10 @@ def test_trainer_bad_input() -> None:
         twolink_ve.learn(trials=0)
     with pytest.raises(InvalidGenomeError):
         twolink_ve.learn("12")
+
+
+def test_a_rust_panic_becomes_an_internal_error() -> None:
+    with pytest.raises(twolink_ve.InternalError, match="deliberate panic"):
+        twolink_ve._core._panic_for_tests()
+    # The interpreter and the module still work afterwards.
+    assert gym.make("TwoLinkVE-v0").reset(seed=0)[0].shape == (4,)

@@ -395,7 +395,7 @@ impl Env {
 
     /// Holds `tau` for up to `frame_skip` simulation steps, stopping at the first success,
     /// failure or truncation; the reward is the sum over the steps taken.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, tau: [f64; 2]) -> Step {
         let mut total = 0.0;
         let mut last = self.arm.step(tau);
@@ -984,24 +984,8 @@ struct ChunkOut<'a> {
     obs: ObsChunk<'a>,
 }
 
-#[inline(always)]
-fn torque_of(actions: &Actions<'_>, mode: ActionMode, i: usize) -> [f64; 2] {
-    match (actions, mode) {
-        // In range: checked by `check_actions`.
-        (Actions::Discrete(a), ActionMode::Discrete(set)) => set.pairs()[a[i] as usize],
-        (Actions::Continuous(a), _) => [
-            a[2 * i].clamp(-TORQUE_LIMIT, TORQUE_LIMIT),
-            a[2 * i + 1].clamp(-TORQUE_LIMIT, TORQUE_LIMIT),
-        ],
-        (Actions::Continuous32(a), _) => [
-            f64::from(a[2 * i]).clamp(-TORQUE_LIMIT, TORQUE_LIMIT),
-            f64::from(a[2 * i + 1]).clamp(-TORQUE_LIMIT, TORQUE_LIMIT),
-        ],
-        (Actions::Discrete(_), ActionMode::Continuous) => [0.0, 0.0],
-    }
-}
-
-#[inline(always)]
+/// Steps one chunk; the action and observation kinds are resolved once per chunk, not once
+/// per sub-env (the generic loop is compiled for each combination).
 fn step_chunk(
     envs: &mut [Env],
     pending: &mut [bool],
@@ -1014,16 +998,65 @@ fn step_chunk(
         reward,
         terminated,
         truncated,
-        mut obs,
+        obs,
     } = out;
+    let n = envs.len();
+    let flags = (pending, reward, terminated, truncated);
+    let clip = |x: f64| x.clamp(-TORQUE_LIMIT, TORQUE_LIMIT);
+    macro_rules! run {
+        ($tau:expr) => {
+            match obs {
+                ObsChunk::Int(o) => step_loop(envs, flags, $tau, |e: &Env, i: usize| {
+                    e.write_int_obs(&mut o[i * w..(i + 1) * w])
+                }),
+                ObsChunk::Float(o) => step_loop(envs, flags, $tau, |e: &Env, i: usize| {
+                    e.write_float_obs(&mut o[i * w..(i + 1) * w])
+                }),
+            }
+        };
+    }
+    match *actions {
+        Actions::Discrete(a) => {
+            let a = &a[offset..offset + n];
+            let pairs = match envs.first().map(|e| e.cfg.action_mode) {
+                Some(ActionMode::Discrete(set)) => set.pairs(),
+                _ => return,
+            };
+            // In range: checked by `check_actions`.
+            run!(|i: usize| pairs[a[i] as usize])
+        }
+        Actions::Continuous(a) => {
+            let a = &a[2 * offset..2 * (offset + n)];
+            run!(|i: usize| [clip(a[2 * i]), clip(a[2 * i + 1])])
+        }
+        Actions::Continuous32(a) => {
+            let a = &a[2 * offset..2 * (offset + n)];
+            run!(|i: usize| [clip(f64::from(a[2 * i])), clip(f64::from(a[2 * i + 1]))])
+        }
+    }
+}
+
+type Flags<'a> = (
+    &'a mut [bool],
+    &'a mut [f64],
+    &'a mut [bool],
+    &'a mut [bool],
+);
+
+#[inline(always)]
+fn step_loop(
+    envs: &mut [Env],
+    (pending, reward, terminated, truncated): Flags<'_>,
+    tau: impl Fn(usize) -> [f64; 2],
+    mut write_obs: impl FnMut(&Env, usize),
+) {
     for (i, e) in envs.iter_mut().enumerate() {
         let (r, term, trunc) = if pending[i] {
             e.reset();
             pending[i] = false;
             (0.0, false, false)
         } else {
-            let tau = torque_of(actions, e.cfg.action_mode, offset + i);
-            let st = e.step(tau);
+            let st = e.step(tau(i));
             let term = st.outcome != Outcome::Running;
             pending[i] = term | st.truncated;
             (st.reward, term, st.truncated)
@@ -1031,10 +1064,7 @@ fn step_chunk(
         reward[i] = r;
         terminated[i] = term;
         truncated[i] = trunc;
-        match &mut obs {
-            ObsChunk::Int(o) => e.write_int_obs(&mut o[i * w..(i + 1) * w]),
-            ObsChunk::Float(o) => e.write_float_obs(&mut o[i * w..(i + 1) * w]),
-        }
+        write_obs(e, i);
     }
 }
 

@@ -57,6 +57,18 @@ impl Args<'_> {
             frame_skip: count("frame_skip", self.frame_skip)?,
             start_noise: self.start_noise,
         };
+        // Name the keyword argument beside the core's field name (k1 is `stiffness[0]`…).
+        if let Err(e) = cfg.params.validate() {
+            let arg = match &e {
+                twolink_env_core::EnvError::InvalidParameter { name, .. } => match *name {
+                    "k1" | "k2" => " (from `stiffness` = (k1, k2), N·m/rad)",
+                    "c1" | "c2" => " (from `damping` = (c1, c2), N·m·s/rad)",
+                    _ => "",
+                },
+                _ => "",
+            };
+            return Err(err(Kind::Parameter, format!("{e}{arg}")));
+        }
         cfg.validate().py_err()?;
         Ok(cfg)
     }

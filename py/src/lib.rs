@@ -10,6 +10,13 @@ mod vector;
 
 use pyo3::prelude::*;
 
+/// Panics inside the binding's panic guard: lets the tests check that a Rust panic reaches
+/// Python as `InternalError`, never as a crash or a `BaseException`.
+#[pyfunction]
+fn _panic_for_tests() -> PyResult<()> {
+    errors::guard(|| panic!("deliberate panic for the tests"))
+}
+
 /// The native core of twolink_ve. Use the package, not this module.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -18,6 +25,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vector::CoreBatch>()?;
     m.add_function(wrap_pyfunction!(config::genome_phenotype, m)?)?;
     trainers::register(m)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("TORQUE_LIMIT", twolink_env_core::TORQUE_LIMIT)?;
     m.add("BIN_EDGES", twolink_env_core::BIN_EDGES.to_vec())?;
     m.add("PARALLEL_MIN", twolink_env_core::PARALLEL_MIN)?;
