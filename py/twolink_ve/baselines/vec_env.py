@@ -1,0 +1,162 @@
+"""An SB3 ``VecEnv`` over the native vector env: every sub-env stepped in Rust in one call.
+
+Stable-Baselines3 does not accept Gymnasium's ``VectorEnv``; it wants its own ``VecEnv``
+with *same-step* autoreset (a finished sub-env is reset inside the step that ended it, its
+last observation handed over in ``infos[i]["terminal_observation"]``). The native batch
+resets on the *next* step instead, so :class:`NativeVecEnv` resets finished sub-envs itself:
+
+* the start state of each new episode is drawn by one single :class:`TwoLinkVEEnv` per
+  sub-env, seeded exactly as SB3's ``DummyVecEnv`` seeds its envs (``seed + i``); so the
+  start states, with or without ``start_noise``, equal those of ``DummyVecEnv``;
+* the batch's sub-env is then restarted from that state (its pending autoreset cancelled),
+  and the start observation (computed natively by that single env) is returned.
+
+Nothing of the physics or the task is computed here. The result matches ``DummyVecEnv``
+over ``gym.make("TwoLinkVE-v0", ...)`` step for step (tests/test_baselines_vec_env.py).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import (
+    VecEnv,
+    VecEnvIndices,
+    VecEnvObs,
+    VecEnvStepReturn,
+)
+
+from twolink_ve import ENV_ID, TwoLinkVEEnv, TwoLinkVEVectorEnv
+from twolink_ve._core import InvalidParameterError
+
+__all__ = ["NativeVecEnv", "make_dummy_vec_env"]
+
+
+def _max_episode_steps() -> int:
+    return int(gym.spec(ENV_ID).max_episode_steps or 10_000)
+
+
+class NativeVecEnv(VecEnv):
+    """``n_envs`` sub-envs of ``TwoLinkVE-v0`` with the keyword arguments ``env_kwargs``
+    (those of :class:`twolink_ve.TwoLinkVEEnv`), as one SB3 ``VecEnv``.
+
+    ``threads`` are the native worker threads (used only for batches of 2048 sub-envs or
+    more; results do not depend on it). ``max_episode_steps`` mirrors the registration's
+    ``TimeLimit`` (10 000 env steps), as ``gym.make`` would add it.
+    """
+
+    def __init__(
+        self,
+        n_envs: int = 1,
+        env_kwargs: dict[str, Any] | None = None,
+        *,
+        threads: int = 1,
+        max_episode_steps: int | None = None,
+    ) -> None:
+        kwargs = dict(env_kwargs or {})
+        if "render_mode" in kwargs and kwargs["render_mode"] not in (None, "rgb_array"):
+            raise InvalidParameterError(
+                f"invalid render_mode {kwargs['render_mode']!r} for NativeVecEnv: "
+                "expected None or 'rgb_array'"
+            )
+        limit = _max_episode_steps() if max_episode_steps is None else max_episode_steps
+        self._vec = TwoLinkVEVectorEnv(
+            num_envs=n_envs, copy=False, threads=threads, max_episode_steps=limit, **kwargs
+        )
+        single = {k: v for k, v in kwargs.items() if k != "render_mode"}
+        # One single env per sub-env, only to draw start states (and their observations)
+        # with the same seeds and the same native noise generator as DummyVecEnv would.
+        self._starters = [TwoLinkVEEnv(**single) for _ in range(n_envs)]
+        self.env_kwargs = kwargs
+        self._actions: np.ndarray | None = None
+        super().__init__(n_envs, self._vec.single_observation_space, self._vec.single_action_space)
+
+    # -- SB3 VecEnv API -------------------------------------------------------------------
+
+    def reset(self) -> VecEnvObs:
+        n = self.num_envs
+        states = np.empty((n, 4), dtype=np.float64)
+        for i, env in enumerate(self._starters):
+            options = self._options[i] or None
+            _, info = env.reset(seed=self._seeds[i], options=options)
+            states[i] = info["state"]
+            self.reset_infos[i] = info
+        obs, _ = self._vec.reset(options={"init_state": states})
+        self._reset_seeds()
+        self._reset_options()
+        return obs.copy()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def step_wait(self) -> VecEnvStepReturn:
+        assert self._actions is not None, "step_async must be called before step_wait"
+        obs, rew, term, trunc, _ = self._vec.step(self._actions)
+        self._actions = None
+        obs = obs.copy()
+        dones = term | trunc
+        infos: list[dict[str, Any]] = [
+            {"TimeLimit.truncated": False} for _ in range(self.num_envs)
+        ]
+        for i in np.flatnonzero(dones):
+            infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+            infos[i]["terminal_observation"] = obs[i].copy()
+            start, self.reset_infos[i] = self._starters[i].reset()
+            self._vec._core.reset_to(int(i), self.reset_infos[i]["state"])
+            obs[i] = start
+        return obs, rew.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        self._vec.close()
+        for env in self._starters:
+            env.close()
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        images = self._vec.render()
+        return list(images) if images is not None else [None] * self.num_envs
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """Batch-wide attributes (``render_mode``, ``dt``, ``genome``, ``obs_mode``, …) of the
+        native vector env, else those of the single envs that draw the start states."""
+        idx = list(self._get_indices(indices))
+        if hasattr(self._vec, attr_name):
+            value = getattr(self._vec, attr_name)
+            return [value for _ in idx]
+        return [getattr(self._starters[i], attr_name) for i in idx]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        raise NotImplementedError(
+            "NativeVecEnv sub-envs share one native batch; build a new NativeVecEnv instead "
+            f"of setting {attr_name!r}"
+        )
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **kwargs: Any
+    ) -> list[Any]:
+        raise NotImplementedError(
+            f"NativeVecEnv cannot call {method_name!r} on single sub-envs: they are stepped "
+            "together natively"
+        )
+
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    # -- extras ---------------------------------------------------------------------------
+
+    def states(self) -> np.ndarray:
+        """Raw states of the sub-envs, ``(n_envs, 4)`` [q1, q2, q̇1, q̇2] (rad, rad/s)."""
+        return self._vec.states()
+
+
+def make_dummy_vec_env(n_envs: int = 1, env_kwargs: dict[str, Any] | None = None) -> VecEnv:
+    """SB3's ``DummyVecEnv`` over ``gym.make("TwoLinkVE-v0", **env_kwargs)``: the reference
+    :class:`NativeVecEnv` is checked against and compared with."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    kwargs = dict(env_kwargs or {})
+    return DummyVecEnv([lambda: gym.make(ENV_ID, **kwargs) for _ in range(n_envs)])

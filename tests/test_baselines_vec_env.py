@@ -1,0 +1,97 @@
+"""The SB3 VecEnv over the native vector env: step for step equal to SB3's DummyVecEnv, and
+accepted by SB3's own wrappers, checks and algorithms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from stable_baselines3 import PPO
+from stable_baselines3.common.env_checker import check_env
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.vec_env import VecCheckNan, VecMonitor
+
+import twolink_ve
+from twolink_ve.baselines.vec_env import NativeVecEnv, make_dummy_vec_env
+
+CASES = [
+    # Short trials so that many end (successes, failures and time-outs) in a few steps.
+    ({"obs_mode": "continuous", "max_time": 0.2}, 1000),
+    ({"obs_mode": "discrete", "start_noise": 0.05, "max_time": 0.15}, 1000),
+    ({"obs_mode": "index", "actions": "table5", "max_time": 0.1}, 1000),
+    # The evolved body: damped, trials end after about 2 800 steps.
+    (
+        {
+            "obs_mode": "continuous",
+            "actions": "continuous",
+            "stiffness": (0.4, 0.5),
+            "damping": (0.7, 0.8),
+            "start_noise": 0.02,
+        },
+        3000,
+    ),
+    ({"genome": "0007845"}, 3000),
+]
+
+
+@pytest.mark.parametrize(("kwargs", "steps"), CASES)
+def test_matches_dummy_vec_env_step_for_step(kwargs: dict, steps: int) -> None:
+    n = 3
+    native, dummy = NativeVecEnv(n, kwargs), make_dummy_vec_env(n, kwargs)
+    native.seed(7)
+    dummy.seed(7)
+    np.testing.assert_array_equal(native.reset(), dummy.reset())
+    native.action_space.seed(0)
+    ends = 0
+    for _ in range(steps):
+        actions = np.array([native.action_space.sample() for _ in range(n)])
+        a, b = native.step(actions), dummy.step(actions)
+        for x, y in zip(a[:3], b[:3], strict=True):
+            assert x.dtype == y.dtype
+            np.testing.assert_array_equal(x, y)
+        for ia, ib in zip(a[3], b[3], strict=True):
+            assert ia["TimeLimit.truncated"] == ib["TimeLimit.truncated"]
+            assert ("terminal_observation" in ia) == ("terminal_observation" in ib)
+            if "terminal_observation" in ib:
+                np.testing.assert_array_equal(
+                    ia["terminal_observation"], ib["terminal_observation"]
+                )
+                ends += 1
+    assert ends > 0
+
+
+def test_truncation_is_flagged_like_dummy() -> None:
+    kwargs = {"max_time": 0.01}  # action 0 of the bare arm: nothing moves, every trial times out
+    native = NativeVecEnv(2, kwargs)
+    native.reset()
+    for _ in range(9):
+        _, _, dones, _ = native.step(np.zeros(2, dtype=np.int64))
+        assert not dones.any()
+    _, rewards, dones, infos = native.step(np.zeros(2, dtype=np.int64))
+    assert dones.all() and not rewards.any()
+    assert all(i["TimeLimit.truncated"] for i in infos)
+
+
+def test_sb3_checks_wrappers_and_algorithms_accept_it() -> None:
+    kwargs = {"obs_mode": "continuous", "max_time": 0.05}
+    check_env(twolink_ve.TwoLinkVEEnv(**kwargs))
+    venv = VecMonitor(VecCheckNan(NativeVecEnv(4, kwargs), raise_exception=True))
+    assert venv.observation_space == twolink_ve.TwoLinkVEEnv(**kwargs).observation_space
+    model = PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    model.learn(256)
+    assert model.num_timesteps == 256
+    returns, lengths = evaluate_policy(
+        model, NativeVecEnv(2, kwargs), n_eval_episodes=2, return_episode_rewards=True, warn=False
+    )
+    assert len(returns) == 2 and all(1 <= x <= 50 for x in lengths)
+    assert venv.get_attr("render_mode") == [None] * 4
+    assert venv.env_is_wrapped(VecMonitor) == [False] * 4
+
+
+def test_bad_arguments_raise_value_errors() -> None:
+    with pytest.raises(ValueError, match="obs_mode"):
+        NativeVecEnv(2, {"obs_mode": "pixels"})
+    with pytest.raises(ValueError, match="render_mode"):
+        NativeVecEnv(2, {"render_mode": "human"})
