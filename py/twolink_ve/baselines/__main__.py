@@ -1,0 +1,157 @@
+"""``python -m twolink_ve.baselines {train,compare,report}``."""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import sys
+from typing import Any
+
+from twolink_ve import TwoLinkError
+from twolink_ve.baselines.hyperparams import ALGOS
+
+#: Env kwargs kept as text even when they look like numbers (a genome's leading zeros).
+TEXT_KWARGS = ("genome", "observe", "obs_mode", "actions", "integrator")
+
+
+def env_kwarg(text: str) -> tuple[str, Any]:
+    """``key:value`` (RL-Zoo's form); the value is a Python literal (``(0.4, 0.5)``, ``1e-3``)
+    or, if it is not one, text."""
+    key, sep, value = text.partition(":")
+    if not sep or not key.isidentifier():
+        raise argparse.ArgumentTypeError(f"invalid env kwarg {text!r}: expected key:value")
+    if key in TEXT_KWARGS:
+        return key, value
+    try:
+        return key, ast.literal_eval(value)
+    except (ValueError, SyntaxError):
+        return key, value
+
+
+def nonnegative(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid integer {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{v} is negative: expected an integer >= 0")
+    return v
+
+
+def positive(text: str) -> int:
+    v = nonnegative(text)
+    if v == 0:
+        raise argparse.ArgumentTypeError("expected an integer >= 1, got 0")
+    return v
+
+
+def parser() -> argparse.ArgumentParser:
+    from twolink_ve.baselines.compare import LEARNERS
+
+    p = argparse.ArgumentParser(
+        prog="python -m twolink_ve.baselines",
+        description="Stable-Baselines3 baselines on TwoLinkVE-v0 and the comparison with "
+        "the paper's native Q-learner.",
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+
+    t = sub.add_parser("train", help="train one SB3 agent")
+    t.add_argument("--algo", required=True, choices=ALGOS)
+    t.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        type=env_kwarg,
+        default=[],
+        metavar="KEY:VALUE",
+        help="TwoLinkVE-v0 arguments, e.g. genome:0017845 or stiffness:(0.4,0.5) "
+        "damping:(0.7,0.8) (the hyperparameter file's env_kwargs are the defaults)",
+    )
+    t.add_argument("--timesteps", type=positive, help="env-step budget (default: the file's)")
+    t.add_argument("--seed", type=nonnegative, default=0)
+    t.add_argument("--out", default="runs", help="parent of the run folder (default: runs)")
+    t.add_argument("--body", help="body name: selects a TwoLinkVE-v0:<body> section")
+    t.add_argument("--hyperparams", metavar="DIR", help="folder of <algo>.yml files")
+    t.add_argument("--n-envs", type=positive, help="sub-envs (default: the file's n_envs)")
+    t.add_argument("--eval-freq", type=nonnegative, default=50_000, help="env steps")
+    t.add_argument("--eval-episodes", type=positive, default=1)
+    t.add_argument("--tensorboard", action="store_true", help="TensorBoard logs in RUN/tb")
+    t.add_argument("--vec-env", choices=("native", "dummy"), default="native")
+    t.add_argument("--torch-threads", type=positive, default=1)
+
+    c = sub.add_parser("compare", help="learners x bodies x seeds on one env-step budget")
+    c.add_argument("--budget", type=positive, required=True, help="env steps per run")
+    c.add_argument("--seeds", type=positive, default=3)
+    c.add_argument("--out", required=True, help="compare folder (resumed if it exists)")
+    c.add_argument(
+        "--evolve-run",
+        metavar="DIR",
+        help="evolve run folder whose best.json gives the third body "
+        "(default: the paper's best, 0007845, then not run twice)",
+    )
+    c.add_argument("--learners", nargs="+", choices=LEARNERS, default=list(LEARNERS))
+    c.add_argument("--hyperparams", metavar="DIR", help="folder of <algo>.yml files")
+    c.add_argument("--eval-freq", type=nonnegative, help="env steps (default: budget/5)")
+    c.add_argument("--points", type=positive, default=50, help="points per learning curve")
+    c.add_argument(
+        "--max-time", type=float, default=10.0, help="trial length T_max in s (default 10)"
+    )
+
+    r = sub.add_parser("report", help="rewrite report.md and the plot of a compare folder")
+    r.add_argument("out")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        if args.command == "train":
+            from twolink_ve.baselines.train import TrainConfig, prepare, run
+
+            p = prepare(
+                TrainConfig(
+                    algo=args.algo,
+                    timesteps=args.timesteps,
+                    seed=args.seed,
+                    out=args.out,
+                    env_kwargs=dict(args.env_kwargs),
+                    body=args.body,
+                    hyperparams=args.hyperparams,
+                    n_envs=args.n_envs,
+                    eval_freq=args.eval_freq,
+                    eval_episodes=args.eval_episodes,
+                    tensorboard=args.tensorboard,
+                    vec_env=args.vec_env,
+                    torch_threads=args.torch_threads,
+                )
+            )
+            print(f"run folder: {p.run_dir}", file=sys.stderr)
+            run(p)
+        elif args.command == "compare":
+            from twolink_ve.baselines.compare import CompareConfig, prepare, run
+
+            plan = prepare(
+                CompareConfig(
+                    budget=args.budget,
+                    seeds=args.seeds,
+                    out=args.out,
+                    evolve_run=args.evolve_run,
+                    learners=tuple(args.learners),
+                    hyperparams=args.hyperparams,
+                    eval_freq=args.eval_freq,
+                    points=args.points,
+                    max_time=args.max_time,
+                )
+            )
+            print(f"report: {run(plan)}", file=sys.stderr)
+        else:
+            from twolink_ve.baselines.report import write
+
+            print(f"report: {write(args.out)}", file=sys.stderr)
+    except (TwoLinkError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,148 @@
+"""RL-Zoo-style hyperparameter files: ``benchmarks/hyperparams/<algo>.yml``.
+
+A file holds one section per env id (``TwoLinkVE-v0``) and, optionally, sections
+``TwoLinkVE-v0:<body>`` whose keys override the env's section for that body. Besides the
+algorithm's constructor arguments a section may hold:
+
+* ``n_envs`` (sub-envs of the native vector env), ``n_timesteps`` (the default budget),
+  ``policy`` (``MlpPolicy``);
+* ``policy_kwargs``: a mapping (``net_arch``, ``activation_fn`` by name: ``tanh``, ``relu``,
+  ``elu``, ``leaky_relu``), not a Python string as RL-Zoo writes it (nothing is evaluated);
+* ``env_kwargs``: keyword arguments of ``TwoLinkVE-v0``; those given on the command line win;
+* ``noise_type`` (``normal`` or ``ornstein-uhlenbeck``) and ``noise_std`` for TD3/SAC;
+* a learning rate or clip range written ``lin_<x>``: a linear schedule from x to 0.
+"""
+
+from __future__ import annotations
+
+import inspect
+from pathlib import Path
+from typing import Any
+
+from twolink_ve._core import InvalidParameterError
+
+__all__ = ["ALGOS", "CONTINUOUS_ONLY", "DISCRETE_ONLY", "algo_class", "default_dir", "load"]
+
+ALGOS = ("ppo", "a2c", "dqn", "sac", "td3")
+"""Algorithms of ``train``, by their SB3 names in lower case."""
+DISCRETE_ONLY = ("dqn",)
+"""Algorithms that need a discrete action set (Table 8, Table 5 or none)."""
+CONTINUOUS_ONLY = ("sac", "td3")
+"""Algorithms that need ``actions="continuous"``."""
+
+SPECIAL_KEYS = (
+    "n_envs",
+    "n_timesteps",
+    "policy",
+    "policy_kwargs",
+    "env_kwargs",
+    "noise_type",
+    "noise_std",
+)
+_ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
+
+
+def default_dir() -> Path:
+    """``benchmarks/hyperparams`` of the source tree this package was installed from."""
+    return Path(__file__).resolve().parents[3] / "benchmarks" / "hyperparams"
+
+
+def algo_class(algo: str) -> type:
+    import stable_baselines3 as sb3
+
+    return {"ppo": sb3.PPO, "a2c": sb3.A2C, "dqn": sb3.DQN, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+
+
+def check_algo(algo: Any) -> str:
+    if algo not in ALGOS:
+        raise InvalidParameterError(
+            f"unknown algo {algo!r}: expected one of {', '.join(repr(a) for a in ALGOS)}"
+        )
+    return algo
+
+
+def load(algo: str, env_id: str, body: str | None = None, directory: Path | None = None) -> dict:
+    """The merged section of ``<directory>/<algo>.yml`` for ``env_id`` (and ``body``),
+    checked against the algorithm's constructor. Raises ``InvalidParameterError``."""
+    import yaml
+
+    check_algo(algo)
+    path = Path(directory if directory is not None else default_dir()) / f"{algo}.yml"
+    if not path.is_file():
+        raise InvalidParameterError(
+            f"no hyperparameter file {path}: pass --hyperparams DIR holding {algo}.yml"
+        )
+    with path.open() as f:
+        data = yaml.safe_load(f) or {}
+    if not isinstance(data, dict) or env_id not in data:
+        raise InvalidParameterError(f"{path} has no section {env_id!r}")
+    params = dict(data[env_id] or {})
+    key = f"{env_id}:{body}" if body else None
+    if key is not None and key in data:
+        override = dict(data[key] or {})
+        for k in ("policy_kwargs", "env_kwargs"):
+            if k in override and k in params:
+                override[k] = {**params[k], **override[k]}
+        params.update(override)
+    accepted = set(inspect.signature(algo_class(algo).__init__).parameters) - {"self", "env"}
+    unknown = sorted(set(params) - accepted - set(SPECIAL_KEYS))
+    if unknown:
+        raise InvalidParameterError(
+            f"{path} [{key if key in data else env_id}]: unknown keys {unknown} for {algo}"
+        )
+    for k in ("policy_kwargs", "env_kwargs"):
+        if not isinstance(params.get(k, {}), dict):
+            raise InvalidParameterError(f"{path}: `{k}` must be a mapping")
+    act = params.get("policy_kwargs", {}).get("activation_fn")
+    if act is not None and act not in _ACTIVATIONS:
+        raise InvalidParameterError(
+            f"{path}: activation_fn {act!r}: expected one of {', '.join(_ACTIVATIONS)}"
+        )
+    n_envs = params.get("n_envs", 1)
+    if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
+        raise InvalidParameterError(f"{path}: n_envs = {n_envs!r}: expected an integer >= 1")
+    if params.get("noise_type") not in (None, "normal", "ornstein-uhlenbeck"):
+        raise InvalidParameterError(
+            f"{path}: noise_type {params['noise_type']!r}: expected 'normal' or "
+            "'ornstein-uhlenbeck'"
+        )
+    return params
+
+
+def _linear(start: float):
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * start
+
+    return schedule
+
+
+def constructor_kwargs(params: dict, n_actions: int | None) -> dict:
+    """The algorithm's keyword arguments from a loaded section (schedules, activation
+    functions and action noise built)."""
+    import numpy as np
+    import torch
+
+    kwargs = {k: v for k, v in params.items() if k not in SPECIAL_KEYS}
+    for k in ("learning_rate", "clip_range"):
+        v = kwargs.get(k)
+        if isinstance(v, str) and v.startswith("lin_"):
+            kwargs[k] = _linear(float(v[4:]))
+    pk = dict(params.get("policy_kwargs", {}))
+    if "activation_fn" in pk:
+        pk["activation_fn"] = {
+            "tanh": torch.nn.Tanh,
+            "relu": torch.nn.ReLU,
+            "elu": torch.nn.ELU,
+            "leaky_relu": torch.nn.LeakyReLU,
+        }[pk["activation_fn"]]
+    if pk:
+        kwargs["policy_kwargs"] = pk
+    if params.get("noise_type") and n_actions:
+        from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+        cls = (
+            NormalActionNoise if params["noise_type"] == "normal" else OrnsteinUhlenbeckActionNoise
+        )
+        std = float(params.get("noise_std", 0.1))
+        kwargs["action_noise"] = cls(np.zeros(n_actions), std * np.ones(n_actions))
+    return kwargs

@@ -1,0 +1,330 @@
+"""``train``: one Stable-Baselines3 agent on ``TwoLinkVE-v0``.
+
+A run folder ``{out}/{env_id}__{algo}__{seed}__{timestamp}`` receives:
+
+* ``config.yml`` — everything the run was made from: algorithm, hyperparameters (as
+  loaded), env kwargs, seed, budget, evaluation settings, versions, machine, command;
+* ``monitor.csv`` — SB3's ``VecMonitor`` log, one row per training episode (r, l, t);
+* ``episodes.csv`` — the same episodes with the env-step count at their end and outcome;
+* ``evaluations.csv`` — the periodic greedy evaluation on a separate env: env steps,
+  success rate, mean return and length;
+* ``model.zip`` — the trained model; ``tb/`` — TensorBoard logs with ``--tensorboard``;
+* ``summary.json`` — written last: the run's measures (``metrics.py``), wall time, env
+  steps/s. A folder without it is an unfinished run.
+
+Every argument is checked before any work starts (:func:`prepare`).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from twolink_ve import ENV_ID
+from twolink_ve._core import InvalidParameterError
+from twolink_ve.baselines import hyperparams as hp
+from twolink_ve.baselines import metrics
+from twolink_ve.baselines.provenance import command, provenance
+
+__all__ = ["TrainConfig", "prepare", "run", "run_name"]
+
+#: Env kwargs the genome sets itself; hyperparameter files' values for them are dropped
+#: when the command line gives a genome.
+GENOME_SETS = ("stiffness", "damping", "observe", "actions")
+
+
+@dataclass
+class TrainConfig:
+    """Arguments of one training run (the CLI's flags)."""
+
+    algo: str
+    timesteps: int | None = None
+    """Env-step budget (all sub-envs together); default: the file's ``n_timesteps``."""
+    seed: int = 0
+    out: str = "runs"
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    body: str | None = None
+    """Name of the body, for the ``TwoLinkVE-v0:<body>`` section of the hyperparameters."""
+    hyperparams: str | None = None
+    """Folder of ``<algo>.yml`` files; default: ``benchmarks/hyperparams`` of the source tree."""
+    n_envs: int | None = None
+    eval_freq: int = 50_000
+    """Env steps between greedy evaluations (0: only at the end)."""
+    eval_episodes: int = 1
+    """Episodes per evaluation. The start state and the physics are deterministic, so with
+    ``start_noise=0`` every greedy episode is the same and one suffices."""
+    tensorboard: bool = False
+    save_model: bool = True
+    torch_threads: int = 1
+    vec_env: str = "native"
+    """``native`` (:class:`NativeVecEnv`) or ``dummy`` (SB3's ``DummyVecEnv``)."""
+    run_name: str | None = None
+    """Folder name; default ``{env_id}__{algo}__{seed}__{timestamp}``."""
+
+
+@dataclass
+class Prepared:
+    cfg: TrainConfig
+    params: dict[str, Any]
+    env_kwargs: dict[str, Any]
+    timesteps: int
+    n_envs: int
+    run_dir: Path
+
+
+def run_name(algo: str, seed: int, timestamp: int | None = None) -> str:
+    return f"{ENV_ID}__{algo}__{seed}__{int(time.time()) if timestamp is None else timestamp}"
+
+
+def _int(name: str, value: Any, lo: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
+        raise InvalidParameterError(f"invalid {name} {value!r}: expected an integer >= {lo}")
+    return int(value)
+
+
+def merge_env_kwargs(file_kwargs: dict[str, Any], cli_kwargs: dict[str, Any]) -> dict[str, Any]:
+    base = dict(file_kwargs)
+    if cli_kwargs.get("genome") is not None:
+        for k in GENOME_SETS:
+            base.pop(k, None)
+    return {**base, **cli_kwargs}
+
+
+def check_actions(algo: str, action_space: Any, env_kwargs: dict[str, Any]) -> None:
+    from gymnasium import spaces
+
+    discrete = isinstance(action_space, spaces.Discrete)
+    where = (
+        f"genome {env_kwargs['genome']!r} sets the actions"
+        if env_kwargs.get("genome") is not None
+        else f"actions={env_kwargs.get('actions', 'table8')!r}"
+    )
+    if algo in hp.DISCRETE_ONLY and not discrete:
+        raise InvalidParameterError(
+            f"{algo} needs a discrete action set ('table8', 'table5' or 'none'), but {where}"
+        )
+    if algo in hp.CONTINUOUS_ONLY and discrete:
+        raise InvalidParameterError(
+            f"{algo} needs actions='continuous', but {where}; give the body by stiffness= and "
+            "damping= instead of a genome"
+        )
+
+
+def prepare(cfg: TrainConfig) -> Prepared:
+    """Checks every argument and builds nothing that lasts; raises ``InvalidParameterError``
+    (a ``ValueError``) on the first bad one."""
+    import gymnasium as gym
+
+    hp.check_algo(cfg.algo)
+    seed = _int("seed", cfg.seed, 0)
+    if not isinstance(cfg.env_kwargs, dict):
+        raise InvalidParameterError(f"invalid env kwargs {cfg.env_kwargs!r}: expected a mapping")
+    if cfg.vec_env not in ("native", "dummy"):
+        raise InvalidParameterError(
+            f"invalid vec_env {cfg.vec_env!r}: expected 'native' or 'dummy'"
+        )
+    if "render_mode" in cfg.env_kwargs:
+        raise InvalidParameterError("render_mode is not a training argument")
+    _int("eval_freq", cfg.eval_freq, 0)
+    _int("eval_episodes", cfg.eval_episodes, 1)
+    _int("torch_threads", cfg.torch_threads, 1)
+    directory = Path(cfg.hyperparams) if cfg.hyperparams else None
+    params = hp.load(cfg.algo, ENV_ID, cfg.body, directory)
+    timesteps = _int(
+        "timesteps (env-step budget)",
+        cfg.timesteps if cfg.timesteps is not None else params.get("n_timesteps", 1_000_000),
+        1,
+    )
+    n_envs = _int("n_envs", cfg.n_envs if cfg.n_envs is not None else params.get("n_envs", 1), 1)
+    env_kwargs = merge_env_kwargs(params.get("env_kwargs", {}), cfg.env_kwargs)
+    if cfg.algo in hp.CONTINUOUS_ONLY and env_kwargs.get("genome") is None:
+        env_kwargs.setdefault("actions", "continuous")
+    probe = gym.make(ENV_ID, **env_kwargs)  # validates every env argument natively
+    check_actions(cfg.algo, probe.action_space, env_kwargs)
+    probe.close()
+    if cfg.tensorboard:
+        try:
+            import tensorboard  # noqa: F401
+        except ImportError:
+            raise InvalidParameterError(
+                "--tensorboard needs the tensorboard package (pip install tensorboard)"
+            ) from None
+    name = cfg.run_name or run_name(cfg.algo, seed)
+    run_dir = Path(cfg.out) / name
+    if run_dir.exists() and any(run_dir.iterdir()):
+        raise InvalidParameterError(f"run folder {run_dir} exists and is not empty")
+    return Prepared(cfg, params, env_kwargs, timesteps, n_envs, run_dir)
+
+
+def _make_vec(kind: str, n: int, env_kwargs: dict[str, Any]):
+    from twolink_ve.baselines.vec_env import NativeVecEnv, make_dummy_vec_env
+
+    return NativeVecEnv(n, env_kwargs) if kind == "native" else make_dummy_vec_env(n, env_kwargs)
+
+
+def _callbacks(p: Prepared, eval_env: Any, log: dict[str, Any]):
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    cfg = p.cfg
+
+    class Record(BaseCallback):
+        """Logs each finished training episode with the env-step count at its end, and
+        evaluates the greedy policy every ``eval_freq`` env steps."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.next_eval = cfg.eval_freq if cfg.eval_freq > 0 else None
+            self.episodes: list[tuple[int, int, float, int]] = []
+            self.evals: list[dict[str, Any]] = []
+            self.eval_seconds = 0.0
+
+        def evaluate(self) -> None:
+            t0 = time.perf_counter()
+            returns, lengths = evaluate_policy(
+                self.model,
+                eval_env,
+                n_eval_episodes=cfg.eval_episodes,
+                deterministic=True,
+                return_episode_rewards=True,
+                warn=False,
+            )
+            dt = time.perf_counter() - t0
+            self.eval_seconds += dt
+            r = np.asarray(returns)
+            self.evals.append(
+                {
+                    "env_steps": int(self.num_timesteps),
+                    "success_rate": float((r > 0).mean()),
+                    "mean_return": float(r.mean()),
+                    "mean_length": float(np.mean(lengths)),
+                    "seconds": dt,
+                }
+            )
+
+        def _on_step(self) -> bool:
+            for i, done in enumerate(self.locals["dones"]):
+                if done:
+                    e = self.locals["infos"][i]["episode"]
+                    # Rewards are 0 except the terminal +100 (success) or −100 (failure).
+                    outcome = 1 if e["r"] > 0 else (2 if e["r"] < 0 else 0)
+                    self.episodes.append((int(self.num_timesteps), outcome, e["r"], e["l"]))
+            if self.next_eval is not None and self.num_timesteps >= self.next_eval:
+                self.evaluate()
+                while self.next_eval <= self.num_timesteps:
+                    self.next_eval += cfg.eval_freq
+            return True
+
+        def _on_training_end(self) -> None:
+            if not self.evals or self.evals[-1]["env_steps"] != self.num_timesteps:
+                self.evaluate()
+            log["record"] = self
+
+    return Record()
+
+
+def run(p: Prepared, *, quiet: bool = False) -> dict[str, Any]:
+    """Trains, writes the run folder (see the module doc) and returns the summary."""
+    import torch
+    import yaml
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    cfg = p.cfg
+    torch.set_num_threads(cfg.torch_threads)
+    p.run_dir.mkdir(parents=True, exist_ok=True)
+    config = {
+        "env_id": ENV_ID,
+        "algo": cfg.algo,
+        "seed": cfg.seed,
+        "timesteps": p.timesteps,
+        "n_envs": p.n_envs,
+        "body": cfg.body,
+        "env_kwargs": p.env_kwargs,
+        "hyperparams": p.params,
+        "train_config": asdict(cfg),
+        "command": command(),
+        "success_window": metrics.WINDOW,
+        **provenance(),
+    }
+    with (p.run_dir / "config.yml").open("w") as f:
+        yaml.safe_dump(_plain(config), f, sort_keys=False, allow_unicode=True)
+
+    venv = VecMonitor(
+        _make_vec(cfg.vec_env, p.n_envs, p.env_kwargs), str(p.run_dir / "monitor.csv")
+    )
+    eval_env = _make_vec(cfg.vec_env, 1, p.env_kwargs)
+    eval_env.seed(cfg.seed + 1_000_000)
+    n_actions = int(np.prod(venv.action_space.shape)) if venv.action_space.shape else None
+    cls = hp.algo_class(cfg.algo)
+    kwargs = hp.constructor_kwargs(p.params, n_actions)
+    model = cls(
+        p.params.get("policy", "MlpPolicy"),
+        venv,
+        seed=cfg.seed,
+        verbose=0,
+        device="cpu",
+        tensorboard_log=str(p.run_dir / "tb") if cfg.tensorboard else None,
+        **kwargs,
+    )
+    log: dict[str, Any] = {}
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=p.timesteps, callback=_callbacks(p, eval_env, log))
+    wall = time.perf_counter() - t0
+    rec = log["record"]
+    if cfg.save_model:
+        model.save(p.run_dir / "model.zip")
+    venv.close()
+    eval_env.close()
+
+    with (p.run_dir / "episodes.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["env_steps", "outcome", "return", "length"])
+        for end, outcome, ret, length in rec.episodes:
+            w.writerow([end, ("timeout", "success", "failure")[outcome], ret, length])
+    with (p.run_dir / "evaluations.csv").open("w", newline="") as f:
+        w = csv.DictWriter(
+            f, fieldnames=["env_steps", "success_rate", "mean_return", "mean_length", "seconds"]
+        )
+        w.writeheader()
+        w.writerows(rec.evals)
+
+    ends = np.array([e[0] for e in rec.episodes], dtype=np.int64)
+    outcomes = np.array([e[1] for e in rec.episodes], dtype=np.int64)
+    ep = metrics.Episodes.listed(ends, outcomes == 1)
+    train_seconds = wall - rec.eval_seconds
+    summary = {
+        "algo": cfg.algo,
+        "seed": cfg.seed,
+        "budget": p.timesteps,
+        "env_steps": int(model.num_timesteps),
+        **metrics.summary(ep, p.timesteps),
+        "failures": int((outcomes[: ep.count_by(p.timesteps)] == 2).sum()),
+        "eval_success_rate": rec.evals[-1]["success_rate"],
+        "wall_seconds": wall,
+        "eval_seconds": rec.eval_seconds,
+        "env_steps_per_s": model.num_timesteps / train_seconds if train_seconds > 0 else None,
+    }
+    tmp = p.run_dir / "summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2) + "\n")
+    os.replace(tmp, p.run_dir / "summary.json")
+    if not quiet:
+        print(json.dumps(summary, indent=2))
+    return {"summary": summary, "episodes": (ends, outcomes), "evals": rec.evals}
+
+
+def _plain(x: Any) -> Any:
+    """Plain YAML-safe data (tuples as lists, NumPy scalars as numbers)."""
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.generic):
+        return x.item()
+    return x

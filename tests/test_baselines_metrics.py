@@ -1,0 +1,67 @@
+"""The success measures (defined once for every learner) and the native learner on an
+env-step budget, whose per-trial step counts are derived exactly."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import twolink_ve
+from twolink_ve.baselines import metrics, native
+
+
+def _episodes(ends: list[int], success: list[bool]) -> metrics.Episodes:
+    return metrics.Episodes.listed(np.array(ends), np.array(success))
+
+
+def test_success_rate_is_over_the_last_window_of_ended_episodes() -> None:
+    ep = _episodes([10, 20, 30, 40], [False, True, True, False])
+    assert metrics.success_rate(ep, 5) is None  # nothing has ended yet
+    assert metrics.success_rate(ep, 20) == 0.5
+    assert metrics.success_rate(ep, 39, window=2) == 1.0
+    assert metrics.success_rate(ep, 40, window=2) == 0.5
+    assert metrics.curve(ep, np.array([10, 40]), window=3) == [0.0, 2 / 3]
+
+
+def test_first_success_and_steps_to_90_percent() -> None:
+    success = [False] * 3 + [True] * 12
+    ep = _episodes(list(range(100, 1600, 100)), success)
+    assert metrics.first_success(ep, budget=1500) == 400
+    assert metrics.first_success(ep, budget=399) is None
+    # Window 10: episodes 3..12 (the 12th ends at 1 200) are the first 10 with 9 successes.
+    assert metrics.steps_to_rate(ep, budget=1500, rate=0.9, window=10) == 1200
+    assert metrics.steps_to_rate(ep, budget=1199, rate=0.9, window=10) is None
+    # Fewer than a window of episodes never counts as 90 %.
+    assert metrics.steps_to_rate(_episodes([5], [True]), budget=10, window=10) is None
+    s = metrics.summary(ep, budget=1500, window=10)
+    assert s["episodes"] == 15 and s["successes"] == 12 and s["success_rate"] == 1.0
+
+
+def test_native_runs_are_prefixes_of_longer_runs() -> None:
+    long = twolink_ve.learn(trials=40, seed=5)
+    for n in (1, 7, 20):
+        short = twolink_ve.learn(trials=n, seed=5)
+        np.testing.assert_array_equal(short["outcomes"], long["outcomes"][:n])
+
+
+def test_native_step_counts_match_trial_by_trial_runs() -> None:
+    learner = {"observe": "all", "actions": "table8"}
+    budget = 6000
+    ep, info = native.run(learner, seed=2, budget=budget)
+    steps = [twolink_ve.learn(**learner, trials=n, seed=2)["steps"] for n in range(1, 60)]
+    n = sum(s <= budget for s in steps)
+    assert info["trials"] == n and info["env_steps"] == steps[n - 1]
+    assert [ep.end_of(j) for j in range(n)] == steps[:n]
+    for t in (0, 34, 35, 1000, 4321, budget):
+        assert ep.count_by(t) == sum(s <= t for s in steps[:n])
+
+
+@pytest.mark.parametrize("budget", [1, 2_799, 2_800, 28_000])
+def test_passive_evolved_body_on_a_budget(budget: int) -> None:
+    ep, info = native.run(
+        {"stiffness": (0.4, 0.5), "damping": (0.7, 0.8), "observe": "none", "actions": "none"},
+        seed=0,
+        budget=budget,
+    )
+    assert info["trials"] == budget // 2_800 and info["env_steps"] == 2_800 * (budget // 2_800)
+    assert metrics.steps_to_rate(ep, budget) == (28_000 if budget >= 28_000 else None)

@@ -1,0 +1,201 @@
+"""``python -m twolink_ve.baselines train|compare`` at tiny budgets: the run folders, the
+report, same seed → same result, a resumed compare equal to an uninterrupted one, and bad
+arguments refused before any work starts."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("yaml")
+
+from twolink_ve import ENV_ID
+from twolink_ve.baselines import compare, train
+from twolink_ve.baselines.__main__ import main
+
+TINY = {
+    "ppo": "n_envs: 2\n  n_steps: 64\n  batch_size: 64\n  n_epochs: 1\n  gamma: 0.999\n",
+    "a2c": "n_envs: 2\n  n_steps: 8\n",
+    "dqn": "n_envs: 2\n  learning_starts: 100\n  buffer_size: 2000\n  batch_size: 32\n",
+    "sac": "n_envs: 2\n  learning_starts: 100\n  buffer_size: 2000\n  batch_size: 32\n"
+    "  env_kwargs:\n    actions: continuous\n",
+    "td3": "n_envs: 2\n  learning_starts: 100\n  buffer_size: 2000\n  batch_size: 32\n"
+    "  noise_type: normal\n  noise_std: 0.1\n",
+}
+
+
+@pytest.fixture
+def hyperparams(tmp_path: Path) -> str:
+    """Small networks and rollouts: the code paths of the real files, in a fraction of the
+    time."""
+    d = tmp_path / "hyperparams"
+    d.mkdir()
+    for algo, body in TINY.items():
+        (d / f"{algo}.yml").write_text(
+            f"{ENV_ID}:\n  policy: MlpPolicy\n  policy_kwargs:\n    net_arch: [16]\n"
+            f"  env_kwargs:\n    obs_mode: continuous\n  {body}"
+        )
+    return str(d)
+
+
+def _train(hyperparams: str, out: Path, algo: str = "ppo", *extra: str) -> Path:
+    argv = ["train", "--algo", algo, "--timesteps", "1000", "--seed", "3", "--out", str(out)]
+    assert main([*argv, "--hyperparams", hyperparams, "--eval-freq", "500", *extra]) == 0
+    (run,) = out.iterdir()
+    return run
+
+
+def test_train_writes_a_complete_run_folder(hyperparams: str, tmp_path: Path) -> None:
+    run = _train(hyperparams, tmp_path / "runs", "ppo", "--env-kwargs", "max_time:0.2")
+    assert run.name.startswith(f"{ENV_ID}__ppo__3__")
+    for f in ("config.yml", "monitor.csv", "episodes.csv", "evaluations.csv", "model.zip"):
+        assert (run / f).is_file(), f
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["env_steps"] >= 1000 and summary["episodes"] > 0
+    import yaml
+
+    config = yaml.safe_load((run / "config.yml").read_text())
+    assert config["env_kwargs"] == {"obs_mode": "continuous", "max_time": 0.2}
+    assert config["hyperparams"]["n_steps"] == 64 and config["versions"]["stable-baselines3"]
+
+
+@pytest.mark.parametrize("algo", ["a2c", "dqn", "sac", "td3"])
+def test_train_every_algorithm(hyperparams: str, tmp_path: Path, algo: str) -> None:
+    run = _train(hyperparams, tmp_path / "runs", algo, "--env-kwargs", "max_time:0.1")
+    assert json.loads((run / "summary.json").read_text())["env_steps"] >= 1000
+
+
+def test_same_seed_same_result(hyperparams: str, tmp_path: Path) -> None:
+    a = _train(hyperparams, tmp_path / "a", "ppo", "--env-kwargs", "max_time:0.1")
+    b = _train(hyperparams, tmp_path / "b", "ppo", "--env-kwargs", "max_time:0.1")
+    assert (a / "episodes.csv").read_text() == (b / "episodes.csv").read_text()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["train", "--algo", "qlearning"], "invalid choice"),
+        (["train", "--algo", "ppo", "--timesteps", "-5"], "negative"),
+        (["compare", "--budget", "-1", "--out", "X"], "negative"),
+        (["compare", "--budget", "100", "--out", "X", "--learners", "trpo"], "invalid choice"),
+        (["train", "--algo", "ppo", "--env-kwargs", "genome"], "key:value"),
+    ],
+)
+def test_bad_arguments_are_argparse_errors(
+    argv: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as e:
+        main([a.replace("X", str(tmp_path / "c")) for a in argv])
+    assert e.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    ("algo", "kwargs", "message"),
+    [
+        ("dqn", ["actions:continuous"], "dqn needs a discrete action set"),
+        ("sac", ["actions:table8"], "sac needs actions='continuous'"),
+        ("td3", ["genome:0017845"], "genome '0017845' sets the actions"),
+        ("ppo", ["obs_mode:pixels"], "obs_mode"),
+        ("ppo", ["stiffness:(-1,0)"], "k1"),
+    ],
+)
+def test_unusable_action_sets_and_bad_env_kwargs_fail_before_work(
+    hyperparams: str,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    algo: str,
+    kwargs: list[str],
+    message: str,
+) -> None:
+    out = tmp_path / "runs"
+    argv = ["train", "--algo", algo, "--out", str(out), "--hyperparams", hyperparams]
+    assert main([*argv, "--env-kwargs", *kwargs]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_python_api_errors_are_value_errors(hyperparams: str, tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="unknown algo"):
+        train.prepare(train.TrainConfig(algo="trpo", out=str(tmp_path)))
+    with pytest.raises(ValueError, match="timesteps"):
+        train.prepare(train.TrainConfig(algo="ppo", timesteps=-3, hyperparams=hyperparams))
+    with pytest.raises(ValueError, match="budget"):
+        compare.prepare(compare.CompareConfig(budget=-10, out=str(tmp_path / "c")))
+    with pytest.raises(ValueError, match="evolve-run"):
+        compare.prepare(
+            compare.CompareConfig(budget=10, out=str(tmp_path / "c"), evolve_run=str(tmp_path))
+        )
+    assert not (tmp_path / "c").exists()
+
+
+def _compare(out: Path, hyperparams: str, **kw) -> compare.Plan:
+    return compare.prepare(
+        compare.CompareConfig(
+            budget=2000,
+            seeds=1,
+            out=str(out),
+            learners=("qlearning", "ppo", "passive"),
+            hyperparams=hyperparams,
+            points=10,
+            eval_freq=0,
+            max_time=0.3,
+            **kw,
+        )
+    )
+
+
+def _cells(out: Path) -> dict[str, dict]:
+    cells = {}
+    for p in sorted((out / "cells").glob("*.json")):
+        c = json.loads(p.read_text())
+        cells[p.name] = {k: v for k, v in c.items() if k not in compare.TIMING_KEYS}
+    return cells
+
+
+def test_compare_smoke_and_resume_equals_uninterrupted(
+    hyperparams: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("matplotlib")
+    whole = tmp_path / "whole"
+    compare.run(_compare(whole, hyperparams))
+    report = (whole / "report.md").read_text()
+    assert "2,000 env steps" in report and "Q-learning (paper, native)" in report
+    assert (whole / "learning_curves.png").stat().st_size > 0
+    # paper-evolved and the default evolve-best are one body: 2 bodies x 3 learners.
+    assert len(_cells(whole)) == 6
+
+    split = tmp_path / "split"
+    compare.run(_compare(split, hyperparams), stop_after=2)
+    assert len(_cells(split)) == 2
+    # A run killed mid-way leaves a folder without summary.json: it is removed and rerun.
+    assert not compare.cell_path(split, "bare", "passive", 0).exists()
+    stale = split / "runs" / "paper-evolved" / f"{ENV_ID}__ppo__0__123"
+    stale.mkdir(parents=True)
+    (stale / "config.yml").write_text("partial")
+    compare.run(_compare(split, hyperparams))
+    assert "resuming: 2 of 6 cells already done" in capsys.readouterr().err
+    assert not stale.exists()
+    assert _cells(split) == _cells(whole)
+
+    with pytest.raises(ValueError, match="other settings"):
+        compare.prepare(compare.CompareConfig(budget=4000, out=str(split)))
+
+
+def test_native_learner_budget_is_filled_with_whole_trials() -> None:
+    cell = compare._native_cell(
+        compare.Plan(compare.CompareConfig(budget=20_000, points=4), compare.bodies(None)),
+        compare.bodies(None)[1],
+        "passive",
+        0,
+    )
+    # The evolved body alone succeeds at step 2 800 of every trial (SPEC §7).
+    assert cell["trials"] == 7 and cell["env_steps"] == 19_600
+    assert cell["steps_to_first_success"] == 2_800
+    assert cell["success_rate"] == 1.0 and cell["curve"][0] == 1.0
+    assert np.isclose(cell["curve_steps"][-1], 20_000)
