@@ -1,0 +1,129 @@
+"""The paper's native Q-learner at the paper's scale (N = 20 000 trials), on the env-step
+axis, for the bodies of the comparison: how many env steps the deep learners' budget is
+short of.
+
+``python -m twolink_ve.baselines.paper_scale --out FILE.md [--trials N] [--seeds K]``
+
+Curve points are taken at whole trials (every ``N / points`` trials), each point's env-step
+count read exactly as the total steps of a run of that many trials with the same seed (see
+``native.py``). The success measures are those of ``metrics.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import twolink_ve
+from twolink_ve.baselines import metrics
+from twolink_ve.baselines.compare import QLEARNING, bodies
+from twolink_ve.baselines.provenance import command, provenance
+from twolink_ve.baselines.report import censored_median, mean_ci
+
+
+def one(learner: dict, seed: int, trials: int, points: int) -> dict:
+    t0 = time.perf_counter()
+    full = twolink_ve.learn(**learner, trials=trials, seed=seed)
+    wall = time.perf_counter() - t0
+    success = np.asarray(full["outcomes"]) == 1
+    cache = {trials: int(full["steps"])}
+
+    def steps(n: int) -> int:
+        if n not in cache:
+            cache[n] = int(twolink_ve.learn(**learner, trials=n, seed=seed)["steps"])
+        return cache[n]
+
+    w = metrics.WINDOW
+    hits = np.flatnonzero(success)
+    first = steps(int(hits[0]) + 1) if len(hits) else None
+    s = np.concatenate([[0], np.cumsum(success, dtype=np.int64)])
+    ok = np.flatnonzero((s[w:] - s[:-w]) / w >= 0.9 - 1e-12)
+    ninety_trial = int(ok[0]) + w if len(ok) else None
+    checkpoints = sorted({max(1, round(trials * k / points)) for k in range(1, points + 1)})
+    return {
+        "seed": seed,
+        "steps": int(full["steps"]),
+        "wall_seconds": wall,
+        "success_first_1000": float(success[:1000].mean()),
+        "success_1001_2000": float(success[1000:2000].mean()) if trials > 1000 else None,
+        "success_last_1000": float(success[-1000:].mean()),
+        "first_success_steps": first,
+        "ninety_trial": ninety_trial,
+        "ninety_steps": steps(ninety_trial) if ninety_trial is not None else None,
+        "curve_trials": checkpoints,
+        "curve_steps": [steps(n) for n in checkpoints],
+        "curve": [float(success[max(0, n - w) : n].mean()) for n in checkpoints],
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m twolink_ve.baselines.paper_scale")
+    p.add_argument("--out", required=True, help="Markdown file; a .json beside it")
+    p.add_argument("--trials", type=int, default=20_000)
+    p.add_argument("--seeds", type=int, default=3)
+    p.add_argument("--points", type=int, default=20)
+    p.add_argument("--evolve-run", metavar="DIR")
+    args = p.parse_args(argv)
+    if args.trials < 1 or args.seeds < 1 or args.points < 1:
+        p.error("--trials, --seeds and --points must be >= 1")
+    results = {}
+    for b in bodies(args.evolve_run):
+        learner = {
+            "stiffness": b.stiffness,
+            "damping": b.damping,
+            "observe": "all",
+            "actions": "table8",
+            **QLEARNING,
+        }
+        results[b.name] = [one(learner, s, args.trials, args.points) for s in range(args.seeds)]
+        print(f"{b.name}: done", file=sys.stderr)
+    out = Path(args.out)
+    out.with_suffix(".json").write_text(json.dumps(results, indent=1) + "\n")
+    prov = provenance()
+    v = prov["versions"]
+
+    def ci(xs: list, digits: int = 2) -> str:
+        m, h = mean_ci([x for x in xs if x is not None])
+        return "–" if np.isnan(m) else f"{m:.{digits}f} ± {h:.{digits}f}"
+
+    def med(xs: list) -> str:
+        m, k = censored_median(xs)
+        return f"not reached ({k}/{len(xs)})" if m is None else f"{m:,.0f} ({k}/{len(xs)})"
+
+    lines = [
+        "# The paper's Q-learner at the paper's scale",
+        "",
+        f"Made by `{command()}` on {time.strftime('%Y-%m-%d')} (twolink-ve {v['twolink-ve']}, "
+        f"git {prov['git_commit']}). Tabular Q-learning (native), α = {QLEARNING['alpha']}, "
+        f"γ = {QLEARNING['gamma']}, ε = {QLEARNING['epsilon']}, all four variables in the "
+        f"Table 4 bins, Table 8 actions, {args.trials:,} trials per run, seeds "
+        f"0..{args.seeds - 1}; mean ± 95 % t interval over seeds; steps to first / 90 % "
+        f"success: median over seeds (reached/seeds), success rate over the last "
+        f"{metrics.WINDOW} trials as in the comparison.",
+        "",
+        "| body | env steps of the run (M) | success, trials 1–1 000 | trials 1 001–2 000 "
+        "| last 1 000 trials | env steps to first success | env steps to 90 % success "
+        "| trials to 90 % success |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, rs in results.items():
+        lines.append(
+            f"| {name} | {ci([r['steps'] / 1e6 for r in rs], 1)} | "
+            f"{ci([r['success_first_1000'] for r in rs])} | "
+            f"{ci([r['success_1001_2000'] for r in rs])} | "
+            f"{ci([r['success_last_1000'] for r in rs])} | "
+            f"{med([r['first_success_steps'] for r in rs])} | "
+            f"{med([r['ninety_steps'] for r in rs])} | {med([r['ninety_trial'] for r in rs])} |"
+        )
+    lines += ["", f"Curves (success rate against env steps, per seed): `{out.stem}.json`.", ""]
+    out.write_text("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
