@@ -319,8 +319,20 @@ impl SplitMix64 {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Env {
     arm: Arm,
-    cfg: EnvConfig,
+    // The rest of the configuration; body, task and integrator live in `arm` only, which
+    // keeps a sub-env small (a batch of 65 536 stays cache-friendly).
+    cfg: Modes,
     rng: SplitMix64,
+}
+
+/// The parts of an [`EnvConfig`] that the [`Arm`] does not hold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Modes {
+    observed: Observed,
+    obs_mode: ObsMode,
+    action_mode: ActionMode,
+    frame_skip: u32,
+    start_noise: f64,
 }
 
 impl Env {
@@ -329,7 +341,13 @@ impl Env {
         cfg.validate()?;
         Ok(Self {
             arm: Arm::new(cfg.params, cfg.task, cfg.integrator)?,
-            cfg,
+            cfg: Modes {
+                observed: cfg.observed,
+                obs_mode: cfg.obs_mode,
+                action_mode: cfg.action_mode,
+                frame_skip: cfg.frame_skip,
+                start_noise: cfg.start_noise,
+            },
             rng: SplitMix64::default(),
         })
     }
@@ -346,7 +364,7 @@ impl Env {
         self.arm.reset();
         let noise = self.cfg.start_noise;
         if noise > 0.0 {
-            let mut s = self.cfg.task.start.to_array();
+            let mut s = self.arm.task().start.to_array();
             for x in &mut s {
                 *x += noise * self.rng.symmetric();
             }
@@ -483,16 +501,23 @@ impl Env {
         &self.arm
     }
 
-    /// The configuration.
-    pub const fn config(&self) -> &EnvConfig {
-        &self.cfg
+    /// The configuration (body, task and integrator as the arm holds them now).
+    pub fn config(&self) -> EnvConfig {
+        EnvConfig {
+            params: *self.arm.params(),
+            task: *self.arm.task(),
+            integrator: self.arm.integrator(),
+            observed: self.cfg.observed,
+            obs_mode: self.cfg.obs_mode,
+            action_mode: self.cfg.action_mode,
+            frame_skip: self.cfg.frame_skip,
+            start_noise: self.cfg.start_noise,
+        }
     }
 
     /// Replaces the body, keeping state and step count.
     pub fn set_params(&mut self, params: ArmParams) -> Result<()> {
-        self.arm.set_params(params)?;
-        self.cfg.params = params;
-        Ok(())
+        self.arm.set_params(params)
     }
 }
 
