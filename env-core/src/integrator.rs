@@ -40,10 +40,10 @@ impl Integrator {
         match self {
             Integrator::SemiImplicitEuler => {
                 let a = dynamics.acceleration(s, tau);
-                s.dq1 += a.x * dt;
-                s.dq2 += a.y * dt;
-                s.q1 += s.dq1 * dt;
-                s.q2 += s.dq2 * dt;
+                s.dq1 = a.x.mul_add(dt, s.dq1);
+                s.dq2 = a.y.mul_add(dt, s.dq2);
+                s.q1 = s.dq1.mul_add(dt, s.q1);
+                s.q2 = s.dq2.mul_add(dt, s.q2);
             }
             Integrator::Rk4 => rk4(dynamics, s, tau, dt),
         }

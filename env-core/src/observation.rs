@@ -99,9 +99,22 @@ impl Observed {
     /// ```
     #[inline(always)]
     pub fn index(self, s: &ArmState) -> usize {
-        let (b, n) = self.bins(s);
-        b[..n]
-            .iter()
-            .fold(0usize, |acc, &d| acc * 10 + usize::from(d))
+        // All four bins at once: one comparison of the four variables per edge, which
+        // compiles to a handful of vector instructions.
+        let x = s.to_array();
+        let mut n = [0u64; 4];
+        for e in BIN_EDGES {
+            for (c, &v) in n.iter_mut().zip(&x) {
+                *c += u64::from(e <= v);
+            }
+        }
+        let angles = (n[0] * 10 + n[1]) as usize;
+        let rates = (n[2] * 10 + n[3]) as usize;
+        match (self.angles, self.rates) {
+            (true, true) => angles * 100 + rates,
+            (true, false) => angles,
+            (false, true) => rates,
+            (false, false) => 0,
+        }
     }
 }

@@ -4,7 +4,7 @@
 //! elbow angle's sine and cosine sit on that chain. Within |x| ≤ 1 rad (all states of a
 //! trial, which fails at q2 < −0.9 or q2 ≥ 0.7) the Taylor series truncated after x¹⁷ for
 //! sin and x¹⁸ for cos is exact to below 10⁻¹⁷, and Estrin's scheme evaluates it in a few
-//! parallel multiply-adds. Elsewhere the standard library is used.
+//! parallel fused multiply-adds. Elsewhere the standard library is used.
 
 /// 1/(2k+1)! with alternating signs, k = 0..=8.
 const SIN: [f64; 9] = [
@@ -44,21 +44,21 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let y2 = y * y;
     let y4 = y2 * y2;
     let y8 = y4 * y4;
-    let s01 = SIN[0] + SIN[1] * y;
-    let s23 = SIN[2] + SIN[3] * y;
-    let s45 = SIN[4] + SIN[5] * y;
-    let s67 = SIN[6] + SIN[7] * y;
-    let s03 = s01 + s23 * y2;
-    let s47 = s45 + s67 * y2;
-    let s = (s03 + s47 * y4) + SIN[8] * y8;
-    let c01 = COS[0] + COS[1] * y;
-    let c23 = COS[2] + COS[3] * y;
-    let c45 = COS[4] + COS[5] * y;
-    let c67 = COS[6] + COS[7] * y;
-    let c89 = COS[8] + COS[9] * y;
-    let c03 = c01 + c23 * y2;
-    let c47 = c45 + c67 * y2;
-    let c = (c03 + c47 * y4) + c89 * y8;
+    let s01 = SIN[1].mul_add(y, SIN[0]);
+    let s23 = SIN[3].mul_add(y, SIN[2]);
+    let s45 = SIN[5].mul_add(y, SIN[4]);
+    let s67 = SIN[7].mul_add(y, SIN[6]);
+    let s03 = s23.mul_add(y2, s01);
+    let s47 = s67.mul_add(y2, s45);
+    let s = SIN[8].mul_add(y8, s47.mul_add(y4, s03));
+    let c01 = COS[1].mul_add(y, COS[0]);
+    let c23 = COS[3].mul_add(y, COS[2]);
+    let c45 = COS[5].mul_add(y, COS[4]);
+    let c67 = COS[7].mul_add(y, COS[6]);
+    let c89 = COS[9].mul_add(y, COS[8]);
+    let c03 = c23.mul_add(y2, c01);
+    let c47 = c67.mul_add(y2, c45);
+    let c = c89.mul_add(y8, c47.mul_add(y4, c03));
     (x * s, c)
 }
 

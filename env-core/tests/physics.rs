@@ -206,3 +206,27 @@ fn invalid_parameters_name_the_field() {
         assert!(err.contains(&format!("`{field}`")), "{err}");
     }
 }
+
+#[test]
+fn the_fast_acceleration_agrees_with_the_textbook_solve() {
+    let p = ArmParams::default()
+        .with_springs(0.4, 0.5)
+        .with_dampers(0.7, 0.8);
+    let d = Dynamics::new(&p).unwrap();
+    let mut worst: f64 = 0.0;
+    for i in 0..2000 {
+        let f = f64::from(i);
+        let s = ArmState::from_array([
+            (f * 0.37).sin(),
+            (f * 0.11).cos() * 2.5,
+            (f * 0.23).sin() * 3.0,
+            (f * 0.07).cos() * 3.0,
+        ]);
+        let tau = [(f * 0.5).sin() * 0.5, (f * 0.3).cos() * 0.5];
+        let fast = d.acceleration(&s, tau);
+        let slow = d.acceleration_reference(&s, tau);
+        let scale = slow.abs().max().max(1.0);
+        worst = worst.max((fast - slow).abs().max() / scale);
+    }
+    assert!(worst < 1e-12, "relative disagreement {worst}");
+}

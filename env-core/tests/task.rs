@@ -32,6 +32,42 @@ fn every_bin_edge_of_table4_is_a_closed_lower_bound() {
 }
 
 #[test]
+fn the_state_index_equals_the_bins_of_each_variable_everywhere() {
+    let observe = [
+        Observed::ALL,
+        Observed::NONE,
+        Observed {
+            angles: true,
+            rates: false,
+        },
+        Observed {
+            angles: false,
+            rates: true,
+        },
+    ];
+    let mut edge_values = vec![-5.0, 5.0, 0.0];
+    for &e in &BIN_EDGES {
+        edge_values.extend([e, next_down(e), f64::from_bits(e.to_bits() ^ 1)]);
+    }
+    for (i, &a) in edge_values.iter().enumerate() {
+        for (j, &b) in edge_values.iter().enumerate() {
+            let s = ArmState::from_array([a, b, edge_values[(i + j) % edge_values.len()], b]);
+            let digits = s.to_array().map(|x| usize::from(bin(x)));
+            for o in observe {
+                let mut want = 0;
+                if o.angles {
+                    want = digits[0] * 10 + digits[1];
+                }
+                if o.rates {
+                    want = want * 100 + digits[2] * 10 + digits[3];
+                }
+                assert_eq!(o.index(&s), want, "{s:?} {o:?}");
+            }
+        }
+    }
+}
+
+#[test]
 fn state_index_orders_variables_most_significant_first() {
     let s = ArmState::from_array([-0.95, 0.75, 0.0, -0.2]);
     // bins: q1 0, q2 9, dq1 5, dq2 4

@@ -146,7 +146,28 @@ impl QTable {
         let at = s * leaves;
         let values = &mut self.values[at..at + leaves];
         let nodes = &mut self.nodes[at..at + leaves];
+        let old = values[a];
+        if old == v {
+            // Common while a state is new: 0 stays 0. The tree is unchanged.
+            return;
+        }
         values[a] = v;
+        let root = nodes[1];
+        if v > old && root.count == 1 && root.arg as usize == a {
+            // The only maximal action grows (the common update of a greedy action whose
+            // value rises): it is the maximum of every subtree on its path, alone.
+            let only = Node {
+                max: v,
+                count: 1,
+                arg: a as u32,
+            };
+            let mut i = (leaves + a) >> 1;
+            while i >= 1 {
+                nodes[i] = only;
+                i >>= 1;
+            }
+            return;
+        }
         let mut up = Node {
             max: v,
             count: 1,
