@@ -140,7 +140,13 @@ def machine() -> dict[str, str]:
     except (OSError, subprocess.CalledProcessError):
         pass
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return {"cpu": cpu, "cores": str(cores), "os": platform.platform()}
+    load = " / ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
+    return {
+        "cpu": cpu,
+        "cores": str(cores),
+        "os": platform.platform(),
+        "load average at the end (1, 5, 15 min)": load,
+    }
 
 
 def versions() -> dict[str, str]:
@@ -168,6 +174,8 @@ def main() -> None:
     p.add_argument("--out", type=pathlib.Path, default=RESULTS)
     a = p.parse_args()
     gym.register("BenchNoOp-v0", entry_point=NoOpEnv, max_episode_steps=10_000)
+    if hasattr(os, "getloadavg"):
+        print("load average at the start: " + " / ".join(f"{x:.2f}" for x in os.getloadavg()))
     rows: list[Row] = []
 
     def add(kind: str, env: str, n: int, rate: float) -> None:

@@ -118,6 +118,9 @@ def test_step_before_reset_follows_gymnasium() -> None:
         gym.make("TwoLinkVE-v0").step(0)
     with pytest.raises(gym.error.ResetNeeded):
         twolink_ve.TwoLinkVEEnv().step(0)
+    envs = gym.make_vec("TwoLinkVE-v0", 2, vectorization_mode="vector_entry_point")
+    with pytest.raises(gym.error.ResetNeeded):
+        envs.step([0, 0])
 
 
 def test_vector_bad_input() -> None:

@@ -6,6 +6,7 @@ import os
 from typing import Any
 
 import numpy as np
+from gymnasium.error import ResetNeeded
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -142,6 +143,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         self._trunc = np.zeros(n, dtype=np.bool_)
         self._continuous = self._core.n_actions is None
         self._seeded = False
+        self._has_reset = False
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -172,6 +174,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
                 )
             init = options.get("init_state")
         self._core.reset(native, self._obs)
+        self._has_reset = True
         if init is not None:
             try:
                 states = np.asarray(init, dtype=np.float64)
@@ -186,6 +189,8 @@ class TwoLinkVEVectorEnv(VectorEnv):
         return obs, {}
 
     def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if not self._has_reset:
+            raise ResetNeeded("Cannot call `step` before `reset`.")
         a = actions
         if self._continuous:
             if type(a) is not np.ndarray or a.dtype not in (np.float32, np.float64):
