@@ -1,8 +1,10 @@
-//! Cost of one physics step and of one classified task step.
+//! Cost of one physics step: latency (one arm, each step waiting for the last, as in a
+//! learner) and throughput (eight independent arms, as in a vector env), beside the
+//! textbook anchor (matrices, a linear solve and the C library's sine and cosine).
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use twolink_env_core::{Arm, ArmParams, ArmState, Dynamics, Integrator, Observed, TaskParams};
 
 fn physics(c: &mut Criterion) {
@@ -10,17 +12,43 @@ fn physics(c: &mut Criterion) {
         .with_dampers(0.7, 0.8)
         .with_springs(0.4, 0.5);
     let dynamics = Dynamics::new(&body).unwrap();
-    let mut g = c.benchmark_group("physics");
+    let dt = 0.001;
+    let mut g = c.benchmark_group("physics_step");
     for integrator in [Integrator::SemiImplicitEuler, Integrator::Rk4] {
-        g.bench_function(format!("integrate/{integrator}"), |b| {
+        g.bench_function(format!("latency/{integrator}"), |b| {
             let mut s = ArmState::PAPER_START;
             b.iter(|| {
-                integrator.step(&dynamics, &mut s, black_box([0.1, -0.1]), 0.001);
+                integrator.step(&dynamics, &mut s, black_box([0.1, -0.1]), dt);
                 black_box(&s);
             })
         });
     }
-    g.bench_function("arm_step+index/semi-implicit-euler", |b| {
+    g.bench_function("latency/anchor_textbook_euler", |b| {
+        let mut s = ArmState::PAPER_START;
+        b.iter(|| {
+            let a = dynamics.acceleration_reference(&s, black_box([0.1, -0.1]));
+            s.dq1 += a.x * dt;
+            s.dq2 += a.y * dt;
+            s.q1 += s.dq1 * dt;
+            s.q2 += s.dq2 * dt;
+            black_box(&s);
+        })
+    });
+    g.throughput(Throughput::Elements(8));
+    g.bench_function("throughput_8_arms/semi-implicit-euler", |b| {
+        let mut arms = [ArmState::PAPER_START; 8];
+        for (i, s) in arms.iter_mut().enumerate() {
+            s.q2 -= 0.01 * i as f64;
+        }
+        b.iter(|| {
+            for s in arms.iter_mut() {
+                Integrator::SemiImplicitEuler.step(&dynamics, s, black_box([0.1, -0.1]), dt);
+            }
+            black_box(&arms);
+        })
+    });
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("arm_step_classify_index/semi-implicit-euler", |b| {
         let mut arm = Arm::new(body, TaskParams::default(), Integrator::default()).unwrap();
         b.iter(|| {
             let st = arm.step(black_box([0.0, 0.0]));

@@ -14,6 +14,7 @@ pub mod output;
 pub mod plots;
 mod qlearning;
 mod qtable;
+pub mod reference;
 mod seeds;
 
 pub use error::{GenomeError, TrainError};

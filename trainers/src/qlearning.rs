@@ -156,7 +156,7 @@ impl LearnReport {
 }
 
 /// The ε threshold on a uniform `u64`: explore when a draw is below it.
-fn epsilon_threshold(epsilon: f64) -> u64 {
+pub(crate) fn epsilon_threshold(epsilon: f64) -> u64 {
     if epsilon >= 1.0 {
         u64::MAX
     } else {

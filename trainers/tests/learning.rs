@@ -1,56 +1,11 @@
 //! The native learner against a plain re-statement of SPEC §5, and the SPEC §7 references.
 
-use rand::{Rng, RngExt, SeedableRng};
-use rand_pcg::Pcg64Mcg;
-use twolink_env_core::{ActionSet, Arm, Observed, Outcome};
+use twolink_env_core::{ActionSet, Observed, Outcome};
+use twolink_trainers::reference::{Physics, plain_learn};
 use twolink_trainers::{Genome, LearnConfig, Learner, evaluate_genome, genome_seed, learn};
 
-/// Q-learning exactly as SPEC §5 words it, with a plain table and a scan of the row at
-/// every step; it draws random numbers in the same order as the native learner.
 fn plain_q_learning(learner: &Learner, cfg: &LearnConfig, seed: u64) -> (Vec<Outcome>, u64) {
-    let n_a = learner.actions.len();
-    let mut q = vec![0.0f64; learner.observed.n_states() * n_a];
-    let mut rng = Pcg64Mcg::seed_from_u64(seed);
-    let explore_below = (cfg.epsilon * 18_446_744_073_709_551_616.0) as u64;
-    let mut arm = Arm::new(learner.body, cfg.task, cfg.integrator).unwrap();
-    let (mut outcomes, mut steps) = (Vec::new(), 0u64);
-    for _ in 0..cfg.trials {
-        arm.reset();
-        let mut s = learner.observed.index(arm.state());
-        loop {
-            let row = &q[s * n_a..(s + 1) * n_a];
-            let a = if rng.next_u64() < explore_below {
-                rng.random_range(0..n_a)
-            } else {
-                let max = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let ties: Vec<usize> = (0..n_a).filter(|&a| row[a] == max).collect();
-                if ties.len() == 1 {
-                    ties[0]
-                } else {
-                    ties[rng.random_range(0..ties.len() as u32) as usize]
-                }
-            };
-            let step = arm.step(learner.actions.pairs()[a]);
-            let s2 = learner.observed.index(arm.state());
-            let next_max = q[s2 * n_a..(s2 + 1) * n_a]
-                .iter()
-                .copied()
-                .fold(f64::NEG_INFINITY, f64::max);
-            let target = if step.outcome.is_terminal() {
-                step.reward
-            } else {
-                step.reward + cfg.gamma * next_max
-            };
-            q[s * n_a + a] = (1.0 - cfg.alpha) * q[s * n_a + a] + cfg.alpha * target;
-            if step.done() {
-                outcomes.push(step.outcome);
-                steps += u64::from(arm.steps());
-                break;
-            }
-            s = s2;
-        }
-    }
-    (outcomes, steps)
+    plain_learn(learner, cfg, seed, Physics::Native).unwrap()
 }
 
 #[test]

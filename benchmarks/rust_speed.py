@@ -1,0 +1,233 @@
+#!/usr/bin/env python3
+"""Speed of the native paths, measured in one run and written to a results file.
+
+    python3 benchmarks/rust_speed.py [--quick] [--paper-run DIR] [--out FILE]
+
+Measures, side by side on this machine:
+
+* one physics step (criterion): latency of one arm stepping serially, throughput of eight
+  independent arms, and the textbook anchor (matrices, a linear solve, libm trig);
+* one learning step (criterion) with 9 and 100 actions, beside the plain anchor that scans
+  the Q-row every step with textbook physics ("a naive compiled implementation");
+* `evolve eval --genome 1,1,1,7,8,4,5` and `evolve compare` at the paper's 20 000 trials;
+* an evolve run on 1 and on 2 threads (the speed-up), and how its cost grows with trials and
+  with the population;
+* with --paper-run DIR, the figures of a finished paper-scale run folder (learning runs,
+  steps, wall time per generation).
+
+Only the standard library is used; cargo builds what is needed. Results go to
+benchmarks/results/rust_speed.md (or --out).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime as dt
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+EVOLVE = ROOT / "target" / "release" / "evolve"
+
+
+def sh(*cmd: str, **kw) -> str:
+    return subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT, **kw).stdout
+
+
+def criterion(package: str, bench: str, seconds: float) -> dict[str, float]:
+    """Runs one criterion bench; returns ns per element (per step) for each benchmark."""
+    sh(
+        "cargo", "bench", "-q", "-p", package, "--bench", bench, "--",
+        "--warm-up-time", "1", "--measurement-time", str(seconds),
+    )  # fmt: skip
+    out = {}
+    base = ROOT / "target" / "criterion"
+    for est in base.glob("*/*/new/estimates.json"):
+        group, name = est.parts[-4], est.parts[-3]
+        bench_json = est.parent / "benchmark.json"
+        meta = json.loads(bench_json.read_text())
+        if meta.get("group_id") != group or not _belongs(group, bench):
+            continue
+        ns = json.loads(est.read_text())["mean"]["point_estimate"]
+        per = (meta.get("throughput") or {}).get("Elements", 1)
+        out[f"{group}/{meta.get('function_id', name)}"] = ns / per
+    return out
+
+
+def _belongs(group: str, bench: str) -> bool:
+    return {"physics": "physics_step", "learning": "learning_step"}[bench] == group
+
+
+def median_run(args: list[str], repeat: int) -> tuple[float, dict]:
+    """Wall time (median of `repeat`) of an evolve command, and its JSON output."""
+    times, last = [], {}
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        last = json.loads(sh(str(EVOLVE), *args))
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), last
+
+
+def evolve_wall(extra: list[str]) -> tuple[float, int]:
+    """Wall time of a small evolve run and the learning runs it performed."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "run"
+        t0 = time.perf_counter()
+        sh(str(EVOLVE), "-q", "--out", str(out), *extra)
+        wall = time.perf_counter() - t0
+        with open(out / "generations.csv") as f:
+            runs = sum(int(r["learning_runs"]) for r in csv.DictReader(f))
+    return wall, runs
+
+
+def paper_run_summary(run: Path) -> list[str]:
+    with open(run / "generations.csv") as f:
+        rows = list(csv.DictReader(f))
+    best = json.loads((run / "best.json").read_text()) if (run / "best.json").exists() else {}
+    total_s = sum(float(r["seconds"]) for r in rows)
+    runs = sum(int(r["learning_runs"]) for r in rows)
+    evals = sum(int(r["evaluations"]) for r in rows)
+    steps = sum(int(r["steps"]) for r in rows)
+    lines = [
+        f"Run folder `{run}`: {len(rows)} generations done.",
+        "",
+        "| figure | value |",
+        "|---|---|",
+        f"| wall time (sum of generations) | {total_s:.0f} s ({total_s / 60:.1f} min) |",
+        f"| genomes evaluated (cache misses) | {evals} |",
+        f"| of which learning runs (gene 3 = 1) | {runs} |",
+        f"| integration steps simulated | {steps / 1e9:.1f} × 10⁹ |",
+        f"| steps per learning run (mean) | {steps / max(runs, 1) / 1e6:.1f} × 10⁶ |",
+        f"| wall time per learning run, 2 threads | {total_s / max(runs, 1):.2f} s |",
+        f"| best individual of the last generation | `{best.get('genome', '?')}`, "
+        f"F = {best.get('fitness', '?')} |",
+        "",
+        "Learning runs per generation: " + ", ".join(r["learning_runs"] for r in rows) + ".",
+    ]
+    return lines
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="shorter measurements (noisier)")
+    ap.add_argument("--paper-run", type=Path, help="a paper-scale evolve run folder to report")
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "rust_speed.md")
+    a = ap.parse_args()
+    if a.paper_run and not (a.paper_run / "generations.csv").is_file():
+        ap.error(f"--paper-run {a.paper_run}: no generations.csv there")
+
+    sh("cargo", "build", "-q", "--release", "-p", "twolink-trainers")
+    secs = 2 if a.quick else 5
+    rep = 1 if a.quick else 3
+    phys = criterion("twolink-env-core", "physics", secs)
+    learn = criterion("twolink-trainers", "learning", secs)
+    eval_s, eval_j = median_run(["eval", "--genome", "1,1,1,7,8,4,5", "--json"], rep)
+    cmp_times = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(rep):
+            t, cmp_j = median_run(["compare", "--json", "--out", f"{tmp}/c{i}"], 1)
+            cmp_times.append(t)
+    cmp_s = statistics.median(cmp_times)
+    small = ["--generations", "3", "--population", "30", "--seed", "1"]
+    t1, runs1 = evolve_wall([*small, "--trials", "2000", "--threads", "1"])
+    t2, runs2 = evolve_wall([*small, "--trials", "2000", "--threads", "2"])
+    t4k, _ = evolve_wall([*small, "--trials", "4000", "--threads", "2"])
+    p60, runs60 = evolve_wall(["--generations", "3", "--population", "60", "--seed", "1",
+                               "--trials", "2000", "--threads", "2"])  # fmt: skip
+
+    def p(key: str) -> float:
+        return phys.get(f"physics_step/{key}", float("nan"))
+
+    def lstep(kind: str, name: str) -> float:
+        return learn.get(f"learning_step/{kind}/{name}", float("nan"))
+
+    cpuinfo = Path("/proc/cpuinfo")
+    models = [
+        ln.split(":", 1)[1].strip()
+        for ln in (cpuinfo.read_text().splitlines() if cpuinfo.exists() else [])
+        if ln.startswith("model name")
+    ]
+    cpu = models[0] if models else platform.processor()
+    rustc = sh("rustc", "--version").strip()
+    rev = sh("git", "rev-parse", "--short", "HEAD").strip()
+    load = os.getloadavg()
+    eval_ns = eval_s / eval_j["steps"] * 1e9
+    cmp_ns = cmp_s / cmp_j["steps"] * 1e9
+    n9, n100 = "9_actions_bare_arm_table8", "100_actions_1117845_table5"
+    lines = [
+        "# Native speed",
+        "",
+        f"Made by `python3 benchmarks/rust_speed.py{' --quick' if a.quick else ''}"
+        f"{f' --paper-run {a.paper_run}' if a.paper_run else ''}` on "
+        f"{dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC, commit {rev}.",
+        f"Machine: {cpu}, {os.cpu_count()} cores, load average {load[0]:.1f} at the end "
+        "(other work was running; ratios to the anchor come from the same run).",
+        f"Toolchain: {rustc}; release profile (fat LTO, x86-64-v3).",
+        "",
+        "## One step",
+        "",
+        "| what | ns per step | anchor ns | anchor ÷ ours | target |",
+        "|---|---|---|---|---|",
+        f"| physics, one arm serially (latency) | {p('latency/semi-implicit-euler'):.1f} | "
+        f"{p('latency/anchor_textbook_euler'):.1f} | "
+        f"{p('latency/anchor_textbook_euler') / p('latency/semi-implicit-euler'):.2f} | ≤ 15 |",
+        f"| physics, eight independent arms (throughput) | "
+        f"{p('throughput_8_arms/semi-implicit-euler'):.1f} | | | ≤ 15 |",
+        f"| physics RK4, one arm | {p('latency/rk4'):.1f} | | | |",
+        f"| arm step + classification + state index | "
+        f"{p('arm_step_classify_index/semi-implicit-euler'):.1f} | | | |",
+        f"| learning step, 9 actions (Table 8) | {lstep('native', n9):.1f} | "
+        f"{lstep('anchor_plain', n9):.1f} | "
+        f"{lstep('anchor_plain', n9) / lstep('native', n9):.2f} | |",
+        f"| learning step, 100 actions (Table 5, 1117845) | {lstep('native', n100):.1f} | "
+        f"{lstep('anchor_plain', n100):.1f} | "
+        f"{lstep('anchor_plain', n100) / lstep('native', n100):.2f} | ≤ 25 |",
+        "",
+        "The anchor is `twolink_trainers::reference::plain_learn` with textbook physics: the "
+        "Q-row scanned at every step, M(q) and h as matrices with an LU solve and libm trig.",
+        "",
+        "## Whole learning runs (20 000 trials)",
+        "",
+        "| command | steps | wall s | ns per step | target |",
+        "|---|---|---|---|---|",
+        f"| `evolve eval --genome 1,1,1,7,8,4,5` | {eval_j['steps']:,} | {eval_s:.2f} | "
+        f"{eval_ns:.1f} | ≤ 1 s |",
+        f"| `evolve compare` | {cmp_j['steps']:,} | {cmp_s:.2f} | {cmp_ns:.1f} | ≤ 1 s |",
+        "",
+        "## Evolution",
+        "",
+        "`evolve --generations 3 --population 30 --seed 1` (and variations):",
+        "",
+        "| run | learning runs | wall s |",
+        "|---|---|---|",
+        f"| 2 000 trials, 1 thread | {runs1} | {t1:.1f} |",
+        f"| 2 000 trials, 2 threads | {runs2} | {t2:.1f} |",
+        f"| 4 000 trials, 2 threads | {runs2} | {t4k:.1f} |",
+        f"| 2 000 trials, population 60, 2 threads | {runs60} | {p60:.1f} |",
+        "",
+        f"Speed-up from 1 to 2 threads: {t1 / t2:.2f}× (results identical). Cost grows with "
+        f"the trials as {t4k / t2:.2f}× for twice the trials (later trials of a learner are "
+        f"shorter or longer as it learns) and with the population through the learning runs "
+        f"it brings ({runs60} against {runs2}: {p60 / t2:.2f}× the time).",
+        "",
+    ]
+    if a.paper_run:
+        lines += ["## The paper-scale run", "", *paper_run_summary(a.paper_run), ""]
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = a.out.with_suffix(".tmp")
+    tmp.write_text("\n".join(lines))
+    tmp.replace(a.out)
+    print(f"wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

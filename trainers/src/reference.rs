@@ -1,0 +1,95 @@
+//! Q-learning written the plain way, as SPEC §5 words it: a flat table whose row is scanned
+//! at every step. It is the oracle the native learner is tested against (trial for trial,
+//! drawing the same random numbers) and, with textbook physics, the "naive implementation"
+//! anchor of the benchmarks. Not for production use: it is slow on purpose.
+
+use rand::{Rng, RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use twolink_env_core::{Arm, ArmState, Dynamics, Outcome};
+
+use crate::error::TrainError;
+use crate::qlearning::{LearnConfig, Learner, epsilon_threshold};
+
+/// Which physics the plain learner steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Physics {
+    /// The project's [`Arm`]: results equal the native learner's exactly.
+    Native,
+    /// Inertia matrix and bias as matrices, a linear solve and the C library's sine and
+    /// cosine at every step, then semi-implicit Euler: what a first implementation does.
+    Textbook,
+}
+
+/// Outcome of every trial and the steps simulated.
+pub fn plain_learn(
+    learner: &Learner,
+    cfg: &LearnConfig,
+    seed: u64,
+    physics: Physics,
+) -> Result<(Vec<Outcome>, u64), TrainError> {
+    cfg.validate()?;
+    let n_a = learner.actions.len();
+    let pairs = learner.actions.pairs();
+    let mut q = vec![0.0f64; learner.observed.n_states() * n_a];
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let explore_below = epsilon_threshold(cfg.epsilon);
+    let mut arm = Arm::new(learner.body, cfg.task, cfg.integrator)?;
+    let dynamics = Dynamics::new(&learner.body)?;
+    let (mut outcomes, mut steps) = (Vec::with_capacity(cfg.trials as usize), 0u64);
+    let row_max = |q: &[f64], s: usize| {
+        q[s * n_a..(s + 1) * n_a]
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    for _ in 0..cfg.trials {
+        arm.reset();
+        let mut state: ArmState = cfg.task.start;
+        let mut k = 0u32;
+        let mut s = learner.observed.index(&state);
+        loop {
+            let a = if rng.next_u64() < explore_below {
+                rng.random_range(0..n_a)
+            } else {
+                let max = row_max(&q, s);
+                let ties: Vec<usize> = (0..n_a).filter(|&a| q[s * n_a + a] == max).collect();
+                if ties.len() == 1 {
+                    ties[0]
+                } else {
+                    ties[rng.random_range(0..ties.len() as u32) as usize]
+                }
+            };
+            let (outcome, truncated) = match physics {
+                Physics::Native => {
+                    let st = arm.step(pairs[a]);
+                    state = *arm.state();
+                    (st.outcome, st.truncated)
+                }
+                Physics::Textbook => {
+                    let acc = dynamics.acceleration_reference(&state, pairs[a]);
+                    state.dq1 += acc.x * cfg.task.dt;
+                    state.dq2 += acc.y * cfg.task.dt;
+                    state.q1 += state.dq1 * cfg.task.dt;
+                    state.q2 += state.dq2 * cfg.task.dt;
+                    let o = Outcome::of(&state);
+                    (o, !o.is_terminal() && k + 1 >= cfg.task.max_steps)
+                }
+            };
+            k += 1;
+            let s2 = learner.observed.index(&state);
+            let target = if outcome.is_terminal() {
+                outcome.reward()
+            } else {
+                outcome.reward() + cfg.gamma * row_max(&q, s2)
+            };
+            q[s * n_a + a] = (1.0 - cfg.alpha) * q[s * n_a + a] + cfg.alpha * target;
+            if outcome.is_terminal() || truncated {
+                outcomes.push(outcome);
+                steps += u64::from(k);
+                break;
+            }
+            s = s2;
+        }
+    }
+    Ok((outcomes, steps))
+}
