@@ -49,7 +49,16 @@ fn draw_fitness(path: &Path, history: &[GenerationRecord], trials: u32) -> Resul
     let e = |x: &dyn std::fmt::Display| x.to_string();
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
-    let scale = 1e6;
+    let biggest = history
+        .iter()
+        .map(|r| r.stats.best_fitness.abs().max(r.stats.min_fitness.abs()))
+        .max()
+        .unwrap_or(0);
+    let (scale, unit) = if biggest >= 100_000 {
+        (1e6, " (×10⁶)")
+    } else {
+        (1.0, "")
+    };
     let n = history.len().max(1) as f64;
     let (y0, y1) = bounds(history.iter().flat_map(|r| {
         [
@@ -70,7 +79,8 @@ fn draw_fitness(path: &Path, history: &[GenerationRecord], trials: u32) -> Resul
     chart
         .configure_mesh()
         .x_desc("generation")
-        .y_desc(format!("fitness, Σ rewards over {trials} trials (×10⁶)"))
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_desc(format!("fitness, Σ rewards over {trials} trials{unit}"))
         .label_style((FONT, 16))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
@@ -145,7 +155,7 @@ fn draw_response(
     let t_end = rows.last().map_or(1.0, |r| r.0).max(1e-3);
     let specs: [(&str, [usize; 2], [&str; 2]); 2] = [
         ("joint angle (rad)", [0, 1], ["q1", "q2"]),
-        ("joint rate (rad/s)", [2, 3], ["q̇1", "q̇2"]),
+        ("joint rate (rad/s)", [2, 3], ["dq1/dt", "dq2/dt"]),
     ];
     for (panel, (ylabel, idx, names)) in panels.iter().zip(specs) {
         let (y0, y1) = bounds(
@@ -262,6 +272,7 @@ fn draw_success(path: &Path, rates: &[(usize, f64)], window: usize) -> Result<()
     chart
         .configure_mesh()
         .x_desc("trials")
+        .x_label_formatter(&|x| format!("{x:.0}"))
         .y_desc(format!("success rate per {window} trials"))
         .label_style((FONT, 16))
         .light_line_style(RGBColor(235, 235, 235))
