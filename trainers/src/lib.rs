@@ -15,6 +15,7 @@ pub mod plots;
 mod qlearning;
 mod qtable;
 pub mod reference;
+pub mod run_dir;
 mod seeds;
 
 pub use error::{GenomeError, TrainError};

@@ -6,6 +6,7 @@ use std::time::{Instant, SystemTime, UNIX_EPOCH};
 use anyhow::{Context, anyhow};
 use serde::Serialize;
 use twolink_trainers::output::{self, GenomeSummary};
+use twolink_trainers::run_dir::{self, RunDir};
 use twolink_trainers::{
     Evolution, EvolveSettings, Genome, LearnConfig, LearnReport, Learner, evaluate_genome, learn,
     mix, plots,
@@ -81,7 +82,7 @@ fn settings_from(args: &RunArgs) -> Result<EvolveSettings, Failure> {
 }
 
 fn evolve(args: &RunArgs) -> Result<(), Failure> {
-    let (mut evo, dir) = match &args.resume {
+    let (mut evo, run) = match &args.resume {
         Some(dir) => {
             if args.learn.trials.is_some()
                 || args.learn.seed.is_some()
@@ -91,11 +92,8 @@ fn evolve(args: &RunArgs) -> Result<(), Failure> {
                     "--resume continues a run with its own settings: drop --trials, --seed and --integrator"
                 )));
             }
-            let cp = output::read_checkpoint(dir).map_err(bad_input)?;
-            (
-                Evolution::resume(cp, args.threads).map_err(bad_input)?,
-                dir.clone(),
-            )
+            let (run, cp) = RunDir::open(dir).map_err(bad_input)?;
+            (Evolution::resume(cp, args.threads).map_err(bad_input)?, run)
         }
         None => {
             let settings = settings_from(args)?;
@@ -104,13 +102,7 @@ fn evolve(args: &RunArgs) -> Result<(), Failure> {
                 .out
                 .clone()
                 .unwrap_or_else(|| default_dir("evolve", settings.seed));
-            output::create_run_dir(&dir).map_err(bad_input)?;
-            output::write_atomic(
-                &dir.join("config.toml"),
-                output::settings_toml(&settings).as_bytes(),
-            )
-            .map_err(failed)?;
-            (evo, dir)
+            (evo, RunDir::create(&dir, &settings).map_err(bad_input)?)
         }
     };
     let total = evo.settings().ga.generations;
@@ -122,23 +114,18 @@ fn evolve(args: &RunArgs) -> Result<(), Failure> {
             evo.settings().learning.trials,
             evo.settings().seed,
             evo.threads(),
-            dir.display()
+            run.path().display()
         );
     }
     let progress = Progress::new(total, evo.history().len(), args.quiet);
     let started = Instant::now();
     while !evo.finished() {
         let row = evo.step().map_err(failed)?.clone();
-        output::write_checkpoint(&dir, &evo.checkpoint()).map_err(failed)?;
-        output::write_atomic(
-            &dir.join("generations.csv"),
-            output::generations_csv(evo.history()).as_bytes(),
-        )
-        .map_err(failed)?;
+        run.save_generation(&evo).map_err(failed)?;
         progress.generation(&row, total);
     }
     progress.finish();
-    finish_run(&evo, &dir)?;
+    run.finish(&evo).map_err(failed)?;
     if !args.quiet {
         let runs: usize = evo.history().iter().map(|r| r.learning_runs).sum();
         let (best, e) = evo.best().expect("at least one generation");
@@ -148,39 +135,9 @@ fn evolve(args: &RunArgs) -> Result<(), Failure> {
             runs,
             best,
             e.fitness,
-            dir.display()
+            run.path().display()
         );
     }
-    Ok(())
-}
-
-/// The final files: best.json, response of its last trial, and the fitness figure.
-fn finish_run(evo: &Evolution, dir: &Path) -> Result<(), Failure> {
-    let s = evo.settings();
-    let (best, _) = evo.best().expect("at least one generation");
-    // Learning again with the same seed gives the same run; this time its last trial is kept.
-    let report = evaluate_genome(&best, &s.learning, s.seed, true).map_err(failed)?;
-    #[derive(Serialize)]
-    struct Best {
-        #[serde(flatten)]
-        summary: GenomeSummary,
-        generation: usize,
-        seed: u64,
-    }
-    let best_json = Best {
-        summary: GenomeSummary::new(best, &(&report).into()),
-        generation: evo.history().len(),
-        seed: s.seed,
-    };
-    output::write_json(&dir.join("best.json"), &best_json).map_err(failed)?;
-    write_response(
-        dir,
-        &report,
-        s.learning.task.start.to_array(),
-        &format!("Response of the best individual {best}, its last trial (cf. Fig. 6)"),
-    )?;
-    plots::fitness_png(&dir.join("fitness.png"), evo.history(), s.learning.trials)
-        .map_err(failed)?;
     Ok(())
 }
 
@@ -190,13 +147,7 @@ fn write_response(
     start: [f64; 4],
     title: &str,
 ) -> Result<(), Failure> {
-    let samples = report.last_trial.as_deref().unwrap_or_default();
-    output::write_atomic(
-        &dir.join("response.csv"),
-        output::response_csv(start, samples).as_bytes(),
-    )
-    .map_err(failed)?;
-    plots::response_png(&dir.join("response.png"), title, start, samples).map_err(failed)
+    run_dir::write_response(dir, report, start, title).map_err(failed)
 }
 
 #[derive(Serialize)]
