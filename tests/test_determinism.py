@@ -71,3 +71,23 @@ def test_copies_continue_exactly(how: str) -> None:
         if ra[2] or ra[3]:
             oa, ob = env.reset()[0], twin.reset()[0]
             assert np.array_equal(oa, ob)
+
+
+def test_fast_step_binding_respects_subclasses_and_human_mode() -> None:
+    from twolink_ve import TwoLinkVEEnv
+
+    class Counting(TwoLinkVEEnv):
+        calls = 0
+
+        def step(self, action):
+            Counting.calls += 1
+            return super().step(action)
+
+    env = Counting()
+    env.reset(seed=0)
+    env.step(0)
+    assert Counting.calls == 1
+    plain = TwoLinkVEEnv()
+    twin = pickle.loads(pickle.dumps(plain))
+    twin.reset(seed=0)
+    assert twin.step(0)[1] == 0.0

@@ -218,6 +218,14 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
         steps_per_frame = 1.0 / (self.metadata["render_fps"] * self.dt)
         self._frame_every = max(1, round(steps_per_frame))
         self._since_frame = 0
+        self._bind_fast_step()
+
+    def _bind_fast_step(self) -> None:
+        # Without a window to refresh, `step` is exactly the native step: bind it on the
+        # instance and save a Python frame per step (about a tenth of the cost through
+        # gym.make's wrappers). A subclass that overrides `step` keeps its own.
+        if self.render_mode != "human" and type(self).step is TwoLinkVEEnv.step:
+            self.step = self._core.step  # type: ignore[method-assign]
 
     # -- Gymnasium API ---------------------------------------------------------------------
 
@@ -302,6 +310,7 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
         d = self.__dict__.copy()
         d["_core"] = self._core.snapshot()
         d["_renderer"] = None
+        d.pop("step", None)
         return d
 
     def __setstate__(self, d: dict[str, Any]) -> None:
@@ -309,6 +318,7 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
         self.__dict__.update(d)
         self._core = CoreEnv(**self._core_kwargs)
         self._core.restore(snapshot)
+        self._bind_fast_step()
 
 
 def make_spaces(core: Any, obs_mode: str) -> tuple[spaces.Space, spaces.Space]:
