@@ -172,6 +172,7 @@ def main() -> None:
     p.add_argument("--max-sync", type=int, default=256, help="largest SyncVectorEnv measured")
     p.add_argument("--sizes", type=int, nargs="*", default=SIZES)
     p.add_argument("--out", type=pathlib.Path, default=RESULTS)
+    p.add_argument("--note", default="", help="a remark to print under the table's header")
     a = p.parse_args()
     gym.register("BenchNoOp-v0", entry_point=NoOpEnv, max_episode_steps=10_000)
     if hasattr(os, "getloadavg"):
@@ -243,6 +244,7 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
         f" (`{' '.join(sys.argv[1:]) or 'default arguments'}`): best of {a.repeats} windows of"
         f" {a.seconds} s per figure, all in one run.",
         "",
+        *([a.note, ""] if a.note else []),
         "| machine | |",
         "|---|---|",
         *[f"| {k} | {v} |" for k, v in machine().items()],
