@@ -16,11 +16,14 @@ mod actions;
 mod arm;
 mod batch;
 mod dynamics;
+mod env;
 mod error;
 mod integrator;
+mod modes;
 mod observation;
 mod params;
 mod render;
+mod rng;
 mod state;
 mod task;
 mod trig;
@@ -29,15 +32,15 @@ pub use actions::{
     ActionSet, TABLE5_PAIRS, TABLE5_TORQUES, TABLE8_TORQUES, TORQUE_LIMIT, clip_torque,
 };
 pub use arm::{Arm, Step};
-pub use batch::{
-    ActionMode, Actions, Batch, BatchError, Env, EnvConfig, ObsBuf, ObsMode, Outputs, PARALLEL_MIN,
-    SplitMix64,
-};
+pub use batch::{Actions, Batch, BatchError, ObsBuf, Outputs, PARALLEL_MIN};
 pub use dynamics::Dynamics;
+pub use env::Env;
 pub use error::{EnvError, Result};
 pub use integrator::Integrator;
+pub use modes::{ActionMode, EnvConfig, ObsMode};
 pub use observation::{BIN_EDGES, N_BINS, Observed, bin};
 pub use params::ArmParams;
 pub use render::{Frame, render};
+pub use rng::{SplitMix64, splitmix64};
 pub use state::ArmState;
 pub use task::{FAILURE_BOX, FAILURE_REWARD, Outcome, SUCCESS_BOX, SUCCESS_REWARD, TaskParams};

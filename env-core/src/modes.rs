@@ -1,0 +1,271 @@
+//! The shape of a Gymnasium-style env on the arm: observation and action modes and the
+//! whole configuration of one env ([`EnvConfig`]).
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::actions::{ActionSet, TORQUE_LIMIT};
+use crate::error::{EnvError, Result};
+use crate::integrator::Integrator;
+use crate::observation::{N_BINS, Observed};
+use crate::params::ArmParams;
+use crate::state::ArmState;
+use crate::task::{FAILURE_BOX, TaskParams};
+
+/// How an observation is presented.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum ObsMode {
+    /// The Table 4 bins (0..=9) of the observed variables, one integer each.
+    #[default]
+    Discrete,
+    /// The tabular state index of SPEC §3 (assumption A5), one integer.
+    Index,
+    /// The raw observed variables (rad, rad/s) as `f32`.
+    Continuous,
+}
+
+impl ObsMode {
+    /// Accepted names, as shown in error messages.
+    pub const NAMES: &'static str = "\"discrete\", \"index\", \"continuous\"";
+
+    /// The canonical name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ObsMode::Discrete => "discrete",
+            ObsMode::Index => "index",
+            ObsMode::Continuous => "continuous",
+        }
+    }
+
+    /// Values per observation. With nothing observed, `Discrete` and `Continuous` still write
+    /// one constant 0 so that every space has a non-empty shape.
+    pub const fn width(self, observed: Observed) -> usize {
+        match self {
+            ObsMode::Index => 1,
+            ObsMode::Discrete | ObsMode::Continuous => {
+                let n = observed.n_vars();
+                if n == 0 { 1 } else { n }
+            }
+        }
+    }
+
+    /// Whether observations are integers (`Discrete`, `Index`) rather than floats.
+    pub const fn is_integer(self) -> bool {
+        !matches!(self, ObsMode::Continuous)
+    }
+}
+
+impl fmt::Display for ObsMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for ObsMode {
+    type Err = EnvError;
+
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "discrete" => Ok(ObsMode::Discrete),
+            "index" => Ok(ObsMode::Index),
+            "continuous" => Ok(ObsMode::Continuous),
+            _ => Err(EnvError::UnknownName {
+                what: "observation mode",
+                given: s.to_owned(),
+                expected: Self::NAMES,
+            }),
+        }
+    }
+}
+
+/// How actions are given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ActionMode {
+    /// An index into a discrete torque set.
+    Discrete(ActionSet),
+    /// Two torques (N·m), checked finite and clipped to ±[`TORQUE_LIMIT`].
+    Continuous,
+}
+
+impl Default for ActionMode {
+    fn default() -> Self {
+        ActionMode::Discrete(ActionSet::Table8)
+    }
+}
+
+impl ActionMode {
+    /// Accepted names, as shown in error messages.
+    pub const NAMES: &'static str = "\"table8\", \"table5\", \"none\", \"continuous\"";
+
+    /// The canonical name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ActionMode::Discrete(set) => set.name(),
+            ActionMode::Continuous => "continuous",
+        }
+    }
+
+    /// Number of discrete actions, or `None` for continuous torques.
+    pub const fn n_actions(self) -> Option<usize> {
+        match self {
+            ActionMode::Discrete(set) => Some(set.len()),
+            ActionMode::Continuous => None,
+        }
+    }
+}
+
+impl fmt::Display for ActionMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for ActionMode {
+    type Err = EnvError;
+
+    fn from_str(s: &str) -> Result<Self> {
+        if s == "continuous" {
+            return Ok(ActionMode::Continuous);
+        }
+        ActionSet::from_str(s)
+            .map(ActionMode::Discrete)
+            .map_err(|_| EnvError::UnknownName {
+                what: "action mode",
+                given: s.to_owned(),
+                expected: Self::NAMES,
+            })
+    }
+}
+
+/// Everything that defines one environment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvConfig {
+    /// The body (default: the bare arm of the paper's comparison).
+    pub params: ArmParams,
+    /// Time step, time limit and start state (default: the paper's).
+    pub task: TaskParams,
+    /// Integration scheme (default: semi-implicit Euler, assumption A3).
+    pub integrator: Integrator,
+    /// Which variables the observation holds (default: all four).
+    pub observed: Observed,
+    /// How the observation is presented (default: Table 4 bins).
+    pub obs_mode: ObsMode,
+    /// How actions are given (default: Table 8, 9 actions).
+    pub action_mode: ActionMode,
+    /// Simulation steps per env step, the action held throughout (steps, default: 1).
+    pub frame_skip: u32,
+    /// Half-width of the uniform noise added to each start variable at reset
+    /// (rad and rad/s, default: 0.0: the paper's exact start).
+    pub start_noise: f64,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            params: ArmParams::default(),
+            task: TaskParams::default(),
+            integrator: Integrator::default(),
+            observed: Observed::ALL,
+            obs_mode: ObsMode::Discrete,
+            action_mode: ActionMode::default(),
+            frame_skip: 1,
+            start_noise: 0.0,
+        }
+    }
+}
+
+impl EnvConfig {
+    /// Checks body, task, frame skip (≥ 1) and start noise (finite, ≥ 0).
+    pub fn validate(&self) -> Result<()> {
+        self.params.validate()?;
+        self.task.validate()?;
+        if self.frame_skip == 0 {
+            return Err(EnvError::InvalidParameter {
+                name: "frame_skip",
+                value: 0.0,
+                expected: "an integer >= 1",
+            });
+        }
+        let (lo, hi) = FAILURE_BOX;
+        let inside = self
+            .task
+            .start
+            .to_array()
+            .iter()
+            .all(|&x| lo <= x - self.start_noise && x + self.start_noise < hi);
+        if !(self.start_noise.is_finite() && self.start_noise >= 0.0 && inside) {
+            return Err(EnvError::InvalidParameter {
+                name: "start_noise",
+                value: self.start_noise,
+                expected: "a finite number >= 0 keeping every start variable ± noise inside \
+                           the allowed box -0.9 <= x < 0.7",
+            });
+        }
+        Ok(())
+    }
+
+    /// Values per observation (see [`ObsMode::width`]).
+    pub const fn obs_width(&self) -> usize {
+        self.obs_mode.width(self.observed)
+    }
+
+    /// Upper bounds (exclusive) of each integer observation: 10 per bin, `10^n` for the index.
+    pub fn obs_nvec(&self) -> Vec<u64> {
+        match self.obs_mode {
+            ObsMode::Index => vec![self.observed.n_states() as u64],
+            ObsMode::Discrete if self.observed.n_vars() == 0 => vec![1],
+            _ => vec![N_BINS as u64; self.obs_width()],
+        }
+    }
+
+    /// Bounds `(low, high)` of each continuous observation value (rad, rad/s), in
+    /// observation order.
+    ///
+    /// Every state of a trial before its end lies in the allowed box `[−0.9, 0.7)` (Table 3);
+    /// the terminal state may leave it by one simulation step. With `a` a bound on |q̈| over
+    /// the box (from M(q)⁻¹, the Coriolis terms, the springs, dampers and the ±0.5 N·m torque
+    /// limit), one step moves a rate by at most `a·dt` and an angle by at most
+    /// `(0.9 + a·dt)·dt`; the bounds add twice that to the box.
+    pub fn obs_bounds(&self) -> Result<Vec<(f64, f64)>> {
+        let dynamics = crate::dynamics::Dynamics::new(&self.params)?;
+        let (lo, hi) = FAILURE_BOX;
+        let v = lo.abs().max(hi.abs());
+        // det M = a·d − d² − b²·cos²q2 is smallest and adj M largest at cos q2 = 1.
+        let m = dynamics.mass_matrix(0.0);
+        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        let adj = (m[(1, 1)].abs() + m[(0, 1)].abs()).max(m[(0, 0)].abs() + m[(0, 1)].abs());
+        let inv = adj / det;
+        // |h| is largest at sin q2 = ±1 with both rates at their largest magnitude.
+        let worst = ArmState::from_array([0.0, std::f64::consts::FRAC_PI_2, -v, -v]);
+        let h = dynamics.bias(&worst);
+        let p = &self.params;
+        let rhs = TORQUE_LIMIT + h.x.abs().max(h.y.abs()) + v * p.k1.max(p.k2) + v * p.c1.max(p.c2);
+        let acc = inv * rhs;
+        let dt = self.task.dt;
+        let dv = 2.0 * acc * dt;
+        let dq = 2.0 * (v + acc * dt) * dt;
+        let mut out = Vec::new();
+        if self.observed.angles {
+            out.extend([(lo - dq, hi + dq); 2]);
+        }
+        if self.observed.rates {
+            out.extend([(lo - dv, hi + dv); 2]);
+        }
+        if out.is_empty() {
+            out.push((0.0, 0.0));
+        }
+        Ok(out)
+    }
+
+    /// Names of the observed raw variables, in observation order.
+    pub fn observed_names(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        if self.observed.angles {
+            v.extend(&ArmState::NAMES[..2]);
+        }
+        if self.observed.rates {
+            v.extend(&ArmState::NAMES[2..]);
+        }
+        v
+    }
+}
