@@ -91,7 +91,8 @@ def evolve_wall(extra: list[str]) -> tuple[float, int]:
 def paper_run_summary(run: Path) -> list[str]:
     with open(run / "generations.csv") as f:
         rows = list(csv.DictReader(f))
-    best = json.loads((run / "best.json").read_text()) if (run / "best.json").exists() else {}
+    best = (run / "best.json").exists()
+    last = rows[-1]
     total_s = sum(float(r["seconds"]) for r in rows)
     runs = sum(int(r["learning_runs"]) for r in rows)
     evals = sum(int(r["evaluations"]) for r in rows)
@@ -107,8 +108,9 @@ def paper_run_summary(run: Path) -> list[str]:
         f"| integration steps simulated | {steps / 1e9:.1f} × 10⁹ |",
         f"| steps per learning run (mean) | {steps / max(runs, 1) / 1e6:.1f} × 10⁶ |",
         f"| wall time per learning run, 2 threads | {total_s / max(runs, 1):.2f} s |",
-        f"| best individual of the last generation | `{best.get('genome', '?')}`, "
-        f"F = {best.get('fitness', '?')} |",
+        f"| best individual of the last generation done | `{last['best_genome']}`, "
+        f"F = {last['best_fitness']} |",
+        f"| run finished (best.json written) | {'yes' if best else 'no'} |",
         "",
         "Learning runs per generation: " + ", ".join(r["learning_runs"] for r in rows) + ".",
     ]
