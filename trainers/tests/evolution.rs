@@ -111,3 +111,17 @@ fn elitism_never_loses_the_best() {
     let best: Vec<i64> = evo.history().iter().map(|r| r.stats.best_fitness).collect();
     assert!(best.windows(2).all(|w| w[1] >= w[0]), "{best:?}");
 }
+
+#[test]
+fn the_shipped_paper_config_is_the_papers_settings() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../benchmarks/configs/paper.toml"
+    );
+    let settings = twolink_trainers::output::read_settings(std::path::Path::new(path)).unwrap();
+    assert_eq!(settings, EvolveSettings::default());
+    assert_eq!(settings.ga.population, 100);
+    assert_eq!(settings.ga.generations, 100);
+    assert_eq!(settings.learning.trials, 20_000);
+    assert_eq!(settings.learning.gamma, 0.9999);
+}
