@@ -2,7 +2,6 @@
 //! frame skip and seeded start noise. The Python env and every sub-env of a [`crate::Batch`]
 //! run this type.
 
-
 use crate::actions::clip_torque;
 use crate::arm::{Arm, Step};
 use crate::error::{EnvError, Result};
