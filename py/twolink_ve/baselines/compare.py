@@ -198,6 +198,7 @@ def prepare(cfg: CompareConfig) -> Plan:
     saved = plan.out / "compare.json"
     if saved.exists():
         old = json.loads(saved.read_text())["settings"]
+        old.setdefault("max_time", 10.0)  # folders from before the option: the paper's 10 s
         if old != json.loads(json.dumps(plan.settings)):
             diff = sorted(k for k in plan.settings if old.get(k) != plan.settings[k])
             raise InvalidParameterError(

@@ -109,7 +109,7 @@ def _fmt_int(m: tuple[float, float]) -> str:
 
 def _success(a: dict[str, Any]) -> str:
     text = _fmt_ci(a["success_rate"], none="no episode ended")
-    if a["no_episode"] > 0:
+    if 0 < a["no_episode"] < a["n"]:
         text += f" (no episode ended in {a['no_episode']} of {a['n']} seeds)"
     return text
 
@@ -144,11 +144,18 @@ def table(agg: dict, settings: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _steps_label(x: float, _pos: int) -> str:
+    if abs(x) >= 1e6:
+        return f"{x / 1e6:g}M"
+    return f"{x / 1e3:g}k" if abs(x) >= 1e3 else f"{x:g}"
+
+
 def plot(agg: dict, settings: dict[str, Any], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
     names = [b["name"] for b in settings["bodies"]]
     fig, axes = plt.subplots(1, len(names), figsize=(5.2 * len(names), 4.2), squeeze=False)
@@ -173,6 +180,7 @@ def plot(agg: dict, settings: dict[str, Any], path: Path) -> None:
                 )
         ax.set_title(f"body: {body}")
         ax.set_xlabel("env steps (1 ms each)")
+        ax.xaxis.set_major_formatter(FuncFormatter(_steps_label))
         ax.set_ylim(-0.03, 1.03)
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel(f"success rate (last {settings['success_window']} episodes)")
