@@ -1,0 +1,73 @@
+env_id: TwoLinkVE-v0
+algo: sac
+seed: 0
+timesteps: 400000
+n_envs: 16
+body: evolve-best
+env_kwargs:
+  obs_mode: continuous
+  actions: continuous
+  stiffness:
+  - 0.9
+  - 0.9
+  damping:
+  - 0.7
+  - 0.7
+hyperparams:
+  n_envs: 16
+  n_timesteps: 1000000
+  policy: MlpPolicy
+  learning_rate: 0.0003
+  buffer_size: 200000
+  learning_starts: 10000
+  batch_size: 256
+  gamma: 0.999
+  tau: 0.005
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  policy_kwargs:
+    net_arch:
+    - 64
+    - 64
+  env_kwargs:
+    obs_mode: continuous
+    actions: continuous
+train_config:
+  algo: sac
+  timesteps: 400000
+  seed: 0
+  out: benchmarks/results/baselines/compare/runs/evolve-best
+  env_kwargs:
+    stiffness:
+    - 0.9
+    - 0.9
+    damping:
+    - 0.7
+    - 0.7
+  body: evolve-best
+  hyperparams: null
+  n_envs: null
+  eval_freq: 80000
+  eval_episodes: 1
+  tensorboard: false
+  save_model: true
+  torch_threads: 1
+  vec_env: native
+  run_name: TwoLinkVE-v0__sac__0__1797183709
+command: .venv/bin/python -m twolink_ve.baselines compare --budget 400000 --seeds
+  3 --out benchmarks/results/baselines/compare --evolve-run benchmarks/results/baselines/evolve-run
+success_window: 10
+versions:
+  twolink-ve: 0.1.0
+  stable-baselines3: 2.9.2
+  torch: 2.15.0
+  gymnasium: 1.4.0
+  numpy: 2.4.6
+  python: 3.11.7
+git_commit: 861bc5f536b3c7219f029d277c47e29c0a0e3ce8
+machine:
+  cpu: Intel(R) Xeon(R) Processor
+  cores: 2
+  platform: Linux-6.18.44-fc-v1607-x86_64-with-glibc2.36
+  torch_threads: 1
