@@ -161,12 +161,16 @@ def _cells(out: Path) -> dict[str, dict]:
 def test_compare_smoke_and_resume_equals_uninterrupted(
     hyperparams: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    pytest.importorskip("matplotlib")
     whole = tmp_path / "whole"
     compare.run(_compare(whole, hyperparams))
     report = (whole / "report.md").read_text()
     assert "2,000 env steps" in report and "Q-learning (paper, native)" in report
-    assert (whole / "learning_curves.png").stat().st_size > 0
+    try:
+        import matplotlib  # noqa: F401
+
+        assert (whole / "learning_curves.png").stat().st_size > 0
+    except ImportError:
+        assert "No plot" in report
     # paper-evolved and the default evolve-best are one body: 2 bodies x 3 learners.
     assert len(_cells(whole)) == 6
 

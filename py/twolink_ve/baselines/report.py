@@ -215,7 +215,11 @@ def write(out: Path) -> Path:
         w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
         w.writeheader()
         w.writerows(cells)
-    plot(agg, settings, out / "learning_curves.png")
+    try:
+        plot(agg, settings, out / "learning_curves.png")
+        figure = "![learning curves](learning_curves.png)"
+    except ImportError:
+        figure = '(No plot: matplotlib is not installed; `pip install -e ".[baselines]"`.)'
     notes = out / "notes.md"
     v = meta["versions"]
     m = meta["machine"]
@@ -266,7 +270,7 @@ def write(out: Path) -> Path:
         "## Results",
         *table(agg, settings),
         "",
-        "![learning curves](learning_curves.png)",
+        figure,
         "",
         "Per-seed numbers: `cells.csv`; per-cell curves and evaluations: `cells/*.json`.",
         "",
