@@ -85,18 +85,7 @@ fn learn_py<'py>(
             observed: Observed { angles, rates },
             actions: actions.parse::<ActionSet>().py_err()?,
         };
-        let cfg = LearnConfig {
-            alpha,
-            gamma,
-            epsilon,
-            trials,
-            task: TaskParams {
-                dt,
-                max_steps,
-                start: ArmState::PAPER_START,
-            },
-            integrator: integrator.parse::<Integrator>().py_err()?,
-        };
+        let cfg = learn_config(alpha, gamma, epsilon, trials, dt, max_steps, integrator)?;
         let report = py.detach(|| learn(&learner, &cfg, seed, record)).py_err()?;
         report_dict(py, &report)
     })
