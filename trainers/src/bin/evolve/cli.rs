@@ -68,7 +68,7 @@ pub struct RunArgs {
     /// Mutation probability per gene [default: 0.1].
     #[arg(long, value_name = "P", conflicts_with = "resume")]
     pub mutation: Option<f64>,
-    /// Worker threads; 0 uses every core. Results do not depend on it [default: 0].
+    /// Worker threads; 0 uses every core. Results do not depend on it.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub threads: usize,
     /// Print nothing but errors.
