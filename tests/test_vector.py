@@ -135,3 +135,22 @@ def test_render_rgb_array() -> None:
     envs.reset(seed=0)
     frames = envs.render()
     assert len(frames) == 2 and frames[0].shape == (48, 64, 3) and frames[0].dtype == np.uint8
+
+
+def test_reset_to_starts_one_sub_env_at_once() -> None:
+    envs = twolink_ve.TwoLinkVEVectorEnv(num_envs=3)
+    envs.reset(seed=1)
+    envs.step(np.zeros(3, dtype=np.int64))
+    state = [0.05, -0.02, 0.0, 0.0]
+    envs.reset_to(1, state)
+    np.testing.assert_array_equal(envs.states()[1], state)
+    assert envs.times()[1] == 0.0
+    assert envs.times()[0] > 0.0
+    # Step 0 of the new trial: the target box holds it, so the next step succeeds there.
+    _, reward, terminated, _, _ = envs.step(np.zeros(3, dtype=np.int64))
+    assert terminated[1] and reward[1] == 100.0
+    assert not terminated[0]
+    with pytest.raises(ValueError, match="index"):
+        envs.reset_to(3, state)
+    with pytest.raises(ValueError):
+        envs.reset_to(0, [0.0, float("nan"), 0.0, 0.0])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -224,6 +225,12 @@ class TwoLinkVEVectorEnv(VectorEnv):
     def bodies(self) -> np.ndarray:
         """Per sub-env k1, k2 (N·m/rad), c1, c2 (N·m·s/rad), shape ``(num_envs, 4)``."""
         return self._core.bodies()
+
+    def reset_to(self, index: int, state: Sequence[float] | np.ndarray) -> None:
+        """Starts sub-env ``index`` afresh from ``state`` = [q1, q2, q̇1, q̇2] (rad, rad/s) at
+        once, at step 0; a pending next-step autoreset of that sub-env is dropped. For
+        wrappers that reset a finished sub-env in the same step (SB3's convention)."""
+        self._core.reset_to(_args.integer("index", index, 0, self.num_envs - 1), state)
 
     def set_body(
         self, index: int, stiffness: tuple[float, float], damping: tuple[float, float]

@@ -105,7 +105,7 @@ class NativeVecEnv(VecEnv):
             infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
             infos[i]["terminal_observation"] = obs[i].copy()
             start, self.reset_infos[i] = self._starters[i].reset()
-            self._vec._core.reset_to(int(i), self.reset_infos[i]["state"])
+            self._vec.reset_to(int(i), self.reset_infos[i]["state"])
             obs[i] = start
         return obs, rew.astype(np.float32), dones, infos
 
