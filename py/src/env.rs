@@ -108,6 +108,13 @@ impl CoreEnv {
         Ok(d)
     }
 
+    /// After a reset of either kind: the trial has begun; returns `(obs, info)`.
+    fn started<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        self.has_reset = true;
+        self.last = Outcome::Running;
+        self.reset_result(py)
+    }
+
     fn reset_result<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         PyTuple::new(py, [observation(py, &self.env)?, self.info(py)?.into_any()])
     }
@@ -179,9 +186,7 @@ impl CoreEnv {
     fn reset<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         guard(|| {
             self.env.reset();
-            self.has_reset = true;
-            self.last = Outcome::Running;
-            self.reset_result(py)
+            self.started(py)
         })
     }
 
@@ -194,9 +199,7 @@ impl CoreEnv {
         guard(|| {
             let s = state_of(state)?;
             self.env.reset_to(s).py_err()?;
-            self.has_reset = true;
-            self.last = Outcome::Running;
-            self.reset_result(py)
+            self.started(py)
         })
     }
 

@@ -125,3 +125,33 @@ fn the_shipped_paper_config_is_the_papers_settings() {
     assert_eq!(settings.learning.trials, 20_000);
     assert_eq!(settings.learning.gamma, 0.9999);
 }
+
+#[test]
+fn fitness_computed_elsewhere_gives_the_same_run() {
+    // What a cluster driver does: evaluate the new genomes itself, then hand them over.
+    use twolink_trainers::{BatchCost, Evaluation, evaluate_genome};
+    let whole = run(small(), 2);
+    let s = small();
+    let mut outside = Evolution::new(s, 1).unwrap();
+    while !outside.finished() {
+        let mut genomes = outside.ga().population().to_vec();
+        genomes.sort_unstable();
+        genomes.dedup();
+        genomes.retain(|g| outside.evaluator().get(g).is_none());
+        let known: Vec<_> = genomes
+            .iter()
+            .map(|g| {
+                let r = evaluate_genome(g, &s.learning, s.seed, false).unwrap();
+                (*g, Evaluation::from(&r))
+            })
+            .collect();
+        let cost = BatchCost {
+            evaluations: known.len(),
+            learning_runs: known.iter().filter(|(g, _)| g.learns()).count(),
+            steps: known.iter().map(|(_, e)| e.steps).sum(),
+        };
+        outside.step_with(known, cost).unwrap();
+    }
+    assert_eq!(results(whole.history()), results(outside.history()));
+    assert_eq!(whole.best(), outside.best());
+}
