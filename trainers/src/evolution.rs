@@ -66,6 +66,14 @@ pub struct Checkpoint {
 /// The current checkpoint format.
 pub const CHECKPOINT_VERSION: u32 = 1;
 
+fn bad_evaluation(genome: Genome, expected: &'static str) -> TrainError {
+    TrainError::InvalidSetting {
+        name: "evaluations",
+        value: format!("with genome {genome}"),
+        expected,
+    }
+}
+
 /// A run of the GA with its evaluator.
 pub struct Evolution {
     settings: EvolveSettings,
@@ -179,6 +187,57 @@ impl Evolution {
             steps: cost.steps + extra.steps,
         };
         self.record(population, fitness, cost, start)
+    }
+
+    /// The genomes of the current generation whose fitness is not known yet, each once,
+    /// learners first: what a driver evaluating elsewhere must compute before
+    /// [`Evolution::tell`]. Empty when every genome is in the cache.
+    pub fn ask(&self) -> Vec<Genome> {
+        self.evaluator.pending(self.ga.population())
+    }
+
+    /// The strict form of [`Evolution::step_with`] for drivers: `evaluations` must hold
+    /// exactly the genomes of [`Evolution::ask`], in any order, each once, with figures that
+    /// add up to the run's trials. `seconds` is the generation's wall time as the driver
+    /// measured it (it is the row's `seconds`).
+    pub fn tell(
+        &mut self,
+        evaluations: Vec<(Genome, Evaluation)>,
+        seconds: f64,
+    ) -> Result<&GenerationRecord, TrainError> {
+        let mut asked = self.ask();
+        asked.sort_unstable();
+        let mut given: Vec<Genome> = evaluations.iter().map(|(g, _)| *g).collect();
+        given.sort_unstable();
+        for pair in given.windows(2) {
+            if pair[0] == pair[1] {
+                return Err(bad_evaluation(pair[0], "each asked genome once"));
+            }
+        }
+        if let Some(g) = given.iter().find(|g| asked.binary_search(g).is_err()) {
+            return Err(bad_evaluation(*g, "only genomes that ask() returned"));
+        }
+        if let Some(g) = asked.iter().find(|g| given.binary_search(g).is_err()) {
+            return Err(TrainError::InvalidSetting {
+                name: "evaluations",
+                value: format!("without genome {g}"),
+                expected: "an evaluation of every genome that ask() returned",
+            });
+        }
+        let trials = u64::from(self.settings.learning.trials);
+        if let Some((g, _)) = evaluations.iter().find(|(_, e)| {
+            u64::from(e.successes) + u64::from(e.failures) + u64::from(e.timeouts) != trials
+        }) {
+            return Err(bad_evaluation(
+                *g,
+                "successes + failures + timeouts equal to the run's trials",
+            ));
+        }
+        let cost = BatchCost::of(&evaluations);
+        self.step_with(evaluations, cost)?;
+        let row = self.history.last_mut().expect("step_with pushed a row");
+        row.seconds = seconds;
+        Ok(row)
     }
 
     fn record(

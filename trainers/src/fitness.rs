@@ -101,6 +101,20 @@ pub struct BatchCost {
     pub steps: u64,
 }
 
+impl BatchCost {
+    /// The cost of freshly evaluated genomes: how many, how many of them learned, and their
+    /// steps.
+    pub fn of<'a>(entries: impl IntoIterator<Item = &'a (Genome, Evaluation)>) -> Self {
+        let mut cost = Self::default();
+        for (g, e) in entries {
+            cost.evaluations += 1;
+            cost.learning_runs += usize::from(g.learns());
+            cost.steps += e.steps;
+        }
+        cost
+    }
+}
+
 /// Evaluates populations in parallel, remembering every genome's figures for the run.
 pub struct Evaluator {
     cfg: LearnConfig,
@@ -151,8 +165,10 @@ impl Evaluator {
         self.cache.get(genome)
     }
 
-    /// Fitness of each genome (same order); new genomes are learned in parallel, each once.
-    pub fn evaluate(&mut self, genomes: &[Genome]) -> Result<(Vec<i64>, BatchCost), TrainError> {
+    /// The genomes of `genomes` not evaluated yet, each once, in the order they are best
+    /// computed: learners first (they are the long tasks, so threads stay busy to the end),
+    /// each group sorted.
+    pub fn pending(&self, genomes: &[Genome]) -> Vec<Genome> {
         let mut todo: Vec<Genome> = genomes
             .iter()
             .filter(|g| !self.cache.contains_key(g))
@@ -160,8 +176,13 @@ impl Evaluator {
             .collect();
         todo.sort_unstable();
         todo.dedup();
-        // Learners first: they are the long tasks, so the threads stay busy to the end.
         todo.sort_by_key(|g| !g.learns());
+        todo
+    }
+
+    /// Fitness of each genome (same order); new genomes are learned in parallel, each once.
+    pub fn evaluate(&mut self, genomes: &[Genome]) -> Result<(Vec<i64>, BatchCost), TrainError> {
+        let todo = self.pending(genomes);
         let (cfg, seed) = (self.cfg, self.seed);
         let results: Vec<Result<(Genome, Evaluation), TrainError>> = self.pool.install(|| {
             todo.par_iter()
@@ -169,14 +190,9 @@ impl Evaluator {
                 .map(|g| evaluate_genome(g, &cfg, seed, false).map(|r| (*g, Evaluation::from(&r))))
                 .collect()
         });
-        let mut cost = BatchCost::default();
-        for r in results {
-            let (g, e) = r?;
-            cost.evaluations += 1;
-            cost.learning_runs += usize::from(g.learns());
-            cost.steps += e.steps;
-            self.cache.insert(g, e);
-        }
+        let fresh = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+        let cost = BatchCost::of(&fresh);
+        self.cache.extend(fresh);
         let fitness = genomes.iter().map(|g| self.cache[g].fitness).collect();
         Ok((fitness, cost))
     }

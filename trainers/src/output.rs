@@ -254,19 +254,28 @@ pub fn parse_settings(text: &str) -> Result<EvolveSettings, String> {
 /// Name of the checkpoint file inside a run folder.
 pub const CHECKPOINT_FILE: &str = "checkpoint.json";
 
+/// A checkpoint as the JSON text of `checkpoint.json`.
+pub fn checkpoint_json(cp: &Checkpoint) -> String {
+    serde_json::to_string(cp).expect("checkpoint is plain data")
+}
+
+/// Parses the JSON text of a checkpoint (the parser's words on failure).
+pub fn parse_checkpoint(text: &[u8]) -> Result<Checkpoint, String> {
+    serde_json::from_slice(text).map_err(|e| e.to_string())
+}
+
 /// Saves a checkpoint atomically.
 pub fn write_checkpoint(dir: &Path, cp: &Checkpoint) -> Result<(), OutputError> {
-    let text = serde_json::to_vec(cp).expect("checkpoint is plain data");
-    write_atomic(&dir.join(CHECKPOINT_FILE), &text)
+    write_atomic(&dir.join(CHECKPOINT_FILE), checkpoint_json(cp).as_bytes())
 }
 
 /// Loads the checkpoint of a run folder.
 pub fn read_checkpoint(dir: &Path) -> Result<Checkpoint, OutputError> {
     let path = dir.join(CHECKPOINT_FILE);
     let text = fs::read(&path).map_err(io("read", &path))?;
-    serde_json::from_slice(&text).map_err(|e| OutputError::Invalid {
+    parse_checkpoint(&text).map_err(|message| OutputError::Invalid {
         path,
         what: "evolve checkpoint",
-        message: e.to_string(),
+        message,
     })
 }

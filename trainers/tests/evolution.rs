@@ -155,3 +155,71 @@ fn fitness_computed_elsewhere_gives_the_same_run() {
     assert_eq!(results(whole.history()), results(outside.history()));
     assert_eq!(whole.best(), outside.best());
 }
+
+#[test]
+fn ask_and_tell_give_the_same_run_in_any_order() {
+    use twolink_trainers::{Evaluation, evaluate_genome};
+    let whole = run(small(), 2);
+    let s = small();
+    let mut driven = Evolution::new(s, 1).unwrap();
+    while !driven.finished() {
+        let asked = driven.ask();
+        let mut sorted = asked.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        assert_eq!(sorted.len(), asked.len(), "each genome asked once");
+        assert!(asked.iter().all(|g| driven.evaluator().get(g).is_none()));
+        // Results come back in any order, as from a cluster.
+        let mut known: Vec<_> = asked
+            .iter()
+            .map(|g| {
+                let r = evaluate_genome(g, &s.learning, s.seed, false).unwrap();
+                (*g, Evaluation::from(&r))
+            })
+            .collect();
+        known.reverse();
+        let row = driven.tell(known, 1.5).unwrap();
+        assert_eq!(row.seconds, 1.5);
+    }
+    assert_eq!(results(whole.history()), results(driven.history()));
+    assert_eq!(whole.best(), driven.best());
+}
+
+#[test]
+fn tell_refuses_evaluations_that_do_not_fit_the_question() {
+    use twolink_trainers::{Evaluation, evaluate_genome};
+    let s = small();
+    let mut evo = Evolution::new(s, 1).unwrap();
+    let asked = evo.ask();
+    let known: Vec<_> = asked
+        .iter()
+        .map(|g| {
+            let r = evaluate_genome(g, &s.learning, s.seed, false).unwrap();
+            (*g, Evaluation::from(&r))
+        })
+        .collect();
+    let missing = evo.tell(known[1..].to_vec(), 0.0).unwrap_err().to_string();
+    assert!(
+        missing.contains(&format!("without genome {}", asked[0])),
+        "{missing}"
+    );
+    let twice = [known.clone(), known[..1].to_vec()].concat();
+    let e = evo.tell(twice, 0.0).unwrap_err().to_string();
+    assert!(e.contains("each asked genome once"), "{e}");
+    let mut wrong = known.clone();
+    wrong[0].1.timeouts += 1;
+    let e = evo.tell(wrong, 0.0).unwrap_err().to_string();
+    assert!(
+        e.contains(&asked[0].to_string()) && e.contains("trials"),
+        "{e}"
+    );
+    // Nothing was consumed by the refusals: the right answer still works.
+    assert_eq!(evo.history().len(), 0);
+    evo.tell(known.clone(), 0.0).unwrap();
+    assert_eq!(evo.history().len(), 1);
+    let stale = evo.tell(known, 0.0).unwrap_err().to_string();
+    assert!(
+        stale.contains("only genomes that ask() returned"),
+        "{stale}"
+    );
+}
