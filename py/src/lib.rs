@@ -5,6 +5,7 @@
 mod config;
 mod env;
 mod errors;
+mod evolution;
 mod trainers;
 mod vector;
 
@@ -25,6 +26,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vector::CoreBatch>()?;
     m.add_function(wrap_pyfunction!(config::genome_phenotype, m)?)?;
     trainers::register(m)?;
+    evolution::register(m)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("TORQUE_LIMIT", twolink_env_core::TORQUE_LIMIT)?;
     m.add("BIN_EDGES", twolink_env_core::BIN_EDGES.to_vec())?;

@@ -12,6 +12,7 @@ use twolink_trainers::{
 
 use crate::config::parse_genome;
 use crate::errors::{IntoPy, Kind, err, guard};
+use crate::evolution::{evaluation_dict, row_dict};
 
 /// Outcome codes of `outcomes` arrays: 0 timeout, 1 success, 2 failure.
 fn outcome_code(o: Outcome) -> u8 {
@@ -153,19 +154,7 @@ fn record_dict<'py>(
     population: &[Genome],
     evo: &Evolution,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    let s = &r.stats;
-    d.set_item("generation", s.generation)?;
-    d.set_item("mean_fitness", s.mean_fitness)?;
-    d.set_item("best_fitness", s.best_fitness)?;
-    d.set_item("min_fitness", s.min_fitness)?;
-    d.set_item("best_genome", s.best_genome.to_string())?;
-    d.set_item("learners", s.learners)?;
-    d.set_item("unique_genomes", s.unique_genomes)?;
-    d.set_item("evaluations", r.evaluations)?;
-    d.set_item("learning_runs", r.learning_runs)?;
-    d.set_item("steps", r.steps)?;
-    d.set_item("seconds", r.seconds)?;
+    let d = row_dict(py, r)?;
     let names: Vec<String> = population.iter().map(|g| g.to_string()).collect();
     let fitness: Vec<Option<i64>> = population
         .iter()
@@ -232,16 +221,7 @@ fn evolve_py<'py>(
         let out = PyDict::new(py);
         out.set_item("history", history)?;
         match evo.best() {
-            Some((g, e)) => {
-                let best = PyDict::new(py);
-                best.set_item("genome", g.to_string())?;
-                best.set_item("fitness", e.fitness)?;
-                best.set_item("successes", e.successes)?;
-                best.set_item("failures", e.failures)?;
-                best.set_item("timeouts", e.timeouts)?;
-                best.set_item("steps", e.steps)?;
-                out.set_item("best", best)?;
-            }
+            Some((g, e)) => out.set_item("best", evaluation_dict(py, &g, &e)?)?,
             None => out.set_item("best", py.None())?,
         }
         out.set_item("threads", evo.threads())?;

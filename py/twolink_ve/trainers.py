@@ -1,15 +1,36 @@
 """Python access to the native trainers (``twolink-trainers``): the same code paths as the
-``evolve`` binary, run with the GIL released, returning plain data."""
+``evolve`` binary, run with the GIL released, returning plain data — single learning runs,
+the GA's fitness, whole GA runs, and the GA ask/tell for drivers that compute fitness
+elsewhere (:class:`GeneticAlgorithm`, :class:`Evolution`, :class:`RunDir`,
+:func:`evaluate_genomes`)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import os
+import pathlib
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
+from numbers import Integral
 from typing import Any
+
+import numpy as np
 
 from twolink_ve import _args, _core
 
-__all__ = ["Genome", "evaluate_genome", "evolve", "learn", "phenotype"]
+__all__ = [
+    "EVALUATION_KEYS",
+    "Evolution",
+    "GeneticAlgorithm",
+    "Genome",
+    "RunDir",
+    "evaluate_genome",
+    "evaluate_genomes",
+    "evolve",
+    "genome_array",
+    "learn",
+    "merge_evaluations",
+    "phenotype",
+]
 
 
 @dataclass(frozen=True)
@@ -200,3 +221,372 @@ def evolve(
         callback=callback,
         **_learning(trials, alpha, gamma, epsilon, dt, max_time, integrator),
     )
+
+
+# ---------------------------------------------------------------------------------------------
+# The GA ask/tell, a whole run, its folder, and batches of genomes: what a driver that
+# evaluates fitness elsewhere (e.g. on a Ray cluster: ``python -m twolink_ve.evolve``) needs.
+
+U64_MAX = 2**64 - 1
+EVALUATION_KEYS = ("genomes", "fitness", "successes", "failures", "timeouts", "steps")
+"""Keys of an evaluations dict: ``genomes`` (n, 7) and one int64 value per genome each."""
+
+
+def genome_array(genomes: Any) -> np.ndarray:
+    """Genomes as an ``(n, 7)`` int64 array: from such an array, rows of seven ints, or a
+    sequence of genome strings or :class:`Genome` objects. Genes are checked natively."""
+    if isinstance(genomes, (str, Genome)):
+        genomes = [genomes]
+    if not isinstance(genomes, np.ndarray):
+        rows = list(genomes)
+        if any(isinstance(r, (str, Genome)) for r in rows):
+            rows = [Genome.parse(r).genes for r in rows]
+        genomes = np.array(rows, dtype=object) if rows else np.empty((0, 7), dtype=np.int64)
+    a = np.asarray(genomes)
+    if a.ndim != 2 or a.shape[1] != 7:
+        raise _core.InvalidGenomeError(
+            f"invalid genomes of shape {a.shape}: expected (n, 7), one genome of 7 genes per row"
+        )
+    if a.dtype.kind not in "iu" and not all(
+        isinstance(x, Integral) and not isinstance(x, bool) for x in a.flat
+    ):
+        raise _core.InvalidGenomeError(
+            f"invalid genomes of dtype {a.dtype}: expected integer genes (0..=1 or 0..=9)"
+        )
+    try:
+        return a.astype(np.int64)
+    except OverflowError:
+        raise _core.InvalidGenomeError(
+            "invalid genomes: a gene does not fit an integer (expected 0..=1 or 0..=9)"
+        ) from None
+
+
+def _int_column(name: str, values: Any, n: int) -> np.ndarray:
+    a = np.asarray(values)
+    if a.shape != (n,) or (n and a.dtype.kind not in "iu"):
+        raise _core.InvalidParameterError(
+            f"invalid `{name}` of shape {a.shape} and dtype {a.dtype}: expected {n} integers, "
+            "one per genome"
+        )
+    if a.dtype == np.uint64 and n and int(a.max()) > 2**63 - 1:
+        raise _core.InvalidParameterError(f"invalid `{name}`: a value exceeds 2**63 - 1")
+    return a.astype(np.int64)
+
+
+def evaluate_genomes(genomes: Any, settings: str, *, threads: int = 0) -> dict[str, np.ndarray]:
+    """The GA's fitness of many genomes under a run's settings (``settings`` is the TOML text
+    of its ``config.toml``, e.g. :attr:`Evolution.settings_toml`): each genome learned once,
+    on ``threads`` threads (0: every core) with the GIL released, exactly as ``evolve``
+    computes it. Returns the evaluations dict of :data:`EVALUATION_KEYS`, in the order of
+    ``genomes``: what :meth:`Evolution.tell` takes."""
+    if not isinstance(settings, str):
+        raise _core.InvalidParameterError(
+            f"invalid settings {settings!r}: expected the TOML text of a run's config.toml"
+        )
+    return _core.evaluate_batch(
+        genome_array(genomes), settings, threads=_args.integer("threads", threads, 0, 1024)
+    )
+
+
+def merge_evaluations(parts: Iterable[Mapping[str, Any]]) -> dict[str, np.ndarray]:
+    """One evaluations dict of several (e.g. the batches of one generation), in the order
+    given."""
+    parts = list(parts)
+    if not parts:
+        return {
+            k: np.empty((0, 7) if k == "genomes" else (0,), dtype=np.int64)
+            for k in EVALUATION_KEYS
+        }
+    return {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in EVALUATION_KEYS}
+
+
+class GeneticAlgorithm:
+    """The simple GA of Table 6 on its own, ask/tell: :meth:`ask` gives the genomes of the
+    current generation, :meth:`tell` takes one fitness per genome and breeds the next. The
+    same GA as the ``evolve`` binary: fed the fitness that :func:`evaluate_genome` computes,
+    it breeds exactly the generations of :func:`evolve` (roulette on F − F_min, one-point
+    crossover, per-gene mutation, optional elitism; each generation's random numbers seeded
+    from ``seed`` and the generation alone).
+    """
+
+    def __init__(
+        self,
+        *,
+        population: int = 100,
+        generations: int = 100,
+        crossover: float = 0.3,
+        mutation: float = 0.1,
+        elitism: int = 0,
+        seed: int = 0,
+    ) -> None:
+        self._ga = _core.GeneticAlgorithm(
+            population=_args.integer("population", population, 1, 1 << 20),
+            generations=_args.integer("generations", generations, 1, 1 << 20),
+            crossover=_args.real("crossover", crossover),
+            mutation=_args.real("mutation", mutation),
+            elitism=_args.integer("elitism", elitism, 0, 1 << 20),
+            seed=_args.integer("seed", seed, 0, U64_MAX),
+        )
+
+    def ask(self) -> np.ndarray:
+        """The current generation: ``(population, 7)`` uint8, one genome per row."""
+        return self._ga.ask()
+
+    def tell(self, fitness: Any) -> dict[str, Any]:
+        """Takes the fitness of every genome of :meth:`ask` (same order; integers), breeds
+        the next generation and returns this one's figures: ``generation``,
+        ``mean_fitness``, ``best_fitness``, ``min_fitness``, ``best_genome``, ``learners``,
+        ``unique_genomes``."""
+        if self.finished:
+            raise _core.InvalidParameterError(
+                f"the GA is finished: all {self.generation - 1} generations were told"
+            )
+        a = np.asarray(fitness)
+        if a.ndim != 1 or (a.size and a.dtype.kind not in "iu"):
+            raise _core.InvalidParameterError(
+                f"invalid fitness of shape {a.shape} and dtype {a.dtype}: expected one integer "
+                "per genome of ask()"
+            )
+        return self._ga.tell(_int_column("fitness", a, a.shape[0]))
+
+    @property
+    def generation(self) -> int:
+        """The current generation, from 1."""
+        return self._ga.generation
+
+    @property
+    def finished(self) -> bool:
+        """Whether every generation has been told its fitness."""
+        return self._ga.finished
+
+
+def _optional(name: str, value: Any, lo: int, hi: int) -> int | None:
+    return None if value is None else _args.integer(name, value, lo, hi)
+
+
+class Evolution:
+    """A whole evolution run, ask/tell: the GA, the run's fitness cache (a genome is learned
+    at most once per run), the rows of ``generations.csv`` and the checkpoint — the native
+    ``Evolution`` that the ``evolve`` binary runs.
+
+    Settings come from the TOML file ``config`` (default: the paper's settings), each
+    keyword given overriding it, exactly as ``evolve --config FILE --population N ...``.
+    A driver loops::
+
+        while not evo.finished:
+            genomes = evo.ask()                  # not yet known, each once, learners first
+            results = ...                        # evaluate_genomes(genomes, evo.settings_toml)
+            row = evo.tell(results, seconds=t)   # any order; breeds the next generation
+
+    :meth:`step` does both here, on ``threads`` threads.
+    """
+
+    def __init__(
+        self,
+        config: str | os.PathLike[str] | None = None,
+        *,
+        seed: int | None = None,
+        population: int | None = None,
+        generations: int | None = None,
+        crossover: float | None = None,
+        mutation: float | None = None,
+        elitism: int | None = None,
+        trials: int | None = None,
+        integrator: str | None = None,
+        threads: int = 0,
+    ) -> None:
+        if config is not None and not isinstance(config, (str, os.PathLike)):
+            raise _core.InvalidParameterError(
+                f"invalid config {config!r}: expected the path of a TOML file"
+            )
+        self._evo = _core.Evolution(
+            config=None if config is None else os.fspath(config),
+            seed=_optional("seed", seed, 0, U64_MAX),
+            population=_optional("population", population, 0, 1 << 20),
+            generations=_optional("generations", generations, 0, 1 << 20),
+            crossover=None if crossover is None else _args.real("crossover", crossover),
+            mutation=None if mutation is None else _args.real("mutation", mutation),
+            elitism=_optional("elitism", elitism, 0, 1 << 20),
+            trials=_optional("trials", trials, 0, 2**32 - 1),
+            integrator=None
+            if integrator is None
+            else _args.choice("integrator", integrator, _args.INTEGRATORS),
+            threads=_args.integer("threads", threads, 0, 1024),
+        )
+
+    @classmethod
+    def _wrap(cls, core: Any) -> Evolution:
+        evo = cls.__new__(cls)
+        evo._evo = core
+        return evo
+
+    @classmethod
+    def from_checkpoint(cls, checkpoint: str | bytes, *, threads: int = 0) -> Evolution:
+        """Continues a run from the JSON text of its checkpoint (:meth:`checkpoint` or a run
+        folder's ``checkpoint.json``); it goes on exactly as an uninterrupted run."""
+        if isinstance(checkpoint, bytes):
+            checkpoint = checkpoint.decode("utf-8", errors="replace")
+        if not isinstance(checkpoint, str):
+            raise _core.InvalidParameterError(
+                f"invalid checkpoint {type(checkpoint).__name__}: expected its JSON text"
+            )
+        return cls._wrap(
+            _core.Evolution.from_checkpoint(
+                checkpoint, threads=_args.integer("threads", threads, 0, 1024)
+            )
+        )
+
+    def ask(self) -> np.ndarray:
+        """The genomes of the current generation whose fitness is not known yet, each once,
+        learners first: ``(n, 7)`` uint8 (n = 0 when every genome is already known)."""
+        return self._evo.ask()
+
+    def evaluate(self, genomes: Any, *, threads: int = 0) -> dict[str, np.ndarray]:
+        """:func:`evaluate_genomes` under this run's settings."""
+        return evaluate_genomes(genomes, self.settings_toml, threads=threads)
+
+    def tell(self, evaluations: Mapping[str, Any], *, seconds: float = 0.0) -> dict[str, Any]:
+        """Takes the evaluations (the dict of :data:`EVALUATION_KEYS` that
+        :func:`evaluate_genomes` returns, or several merged) of exactly the genomes of
+        :meth:`ask`, in any order; breeds the next generation and returns this one's row of
+        ``generations.csv`` as a dict. ``seconds`` is the generation's wall time."""
+        if not isinstance(evaluations, Mapping):
+            raise _core.InvalidParameterError(
+                f"invalid evaluations {type(evaluations).__name__}: expected a dict with keys "
+                f"{', '.join(EVALUATION_KEYS)}"
+            )
+        missing = [k for k in EVALUATION_KEYS if k not in evaluations]
+        if missing:
+            raise _core.InvalidParameterError(f"invalid evaluations: missing keys {missing}")
+        genomes = genome_array(evaluations["genomes"])
+        n = genomes.shape[0]
+        cols = {k: _int_column(k, evaluations[k], n) for k in EVALUATION_KEYS[1:]}
+        seconds = _args.real("seconds", seconds)
+        if self.finished:
+            raise _core.InvalidParameterError(
+                f"the run is finished: all {self.generations} generations are done"
+            )
+        return self._evo.tell(genomes, seconds=seconds, **cols)
+
+    def step(self) -> dict[str, Any]:
+        """Evaluates the current generation here (GIL released, :attr:`threads` threads) and
+        breeds the next; returns the generation's row, as the ``evolve`` binary's step."""
+        if self.finished:
+            raise _core.InvalidParameterError(
+                f"the run is finished: all {self.generations} generations are done"
+            )
+        return self._evo.step()
+
+    def checkpoint(self) -> str:
+        """The state to continue from: the JSON text of ``checkpoint.json``."""
+        return self._evo.checkpoint()
+
+    def population(self) -> np.ndarray:
+        """The current generation's genomes, ``(population, 7)`` uint8."""
+        return self._evo.population()
+
+    def history(self) -> list[dict[str, Any]]:
+        """The rows of the generations done (the keys of ``generations.csv``)."""
+        return self._evo.history()
+
+    def best(self) -> dict[str, Any] | None:
+        """The best individual of the last generation done (``genome``, ``fitness``,
+        ``successes``, ``failures``, ``timeouts``, ``steps``), or None before the first."""
+        return self._evo.best()
+
+    @property
+    def settings_toml(self) -> str:
+        """The run's settings as the text of its ``config.toml``."""
+        return self._evo.settings_toml
+
+    @property
+    def generation(self) -> int:
+        """The generation to evaluate next, from 1."""
+        return self._evo.generation
+
+    @property
+    def generations(self) -> int:
+        """Generations of the run in all."""
+        return self._evo.generations
+
+    @property
+    def population_size(self) -> int:
+        """Individuals per generation."""
+        return self._evo.population_size
+
+    @property
+    def trials(self) -> int:
+        """Trials per learning run."""
+        return self._evo.trials
+
+    @property
+    def seed(self) -> int:
+        """The run's seed."""
+        return self._evo.seed
+
+    @property
+    def finished(self) -> bool:
+        """Whether every generation is done."""
+        return self._evo.finished
+
+    @property
+    def threads(self) -> int:
+        """Worker threads of :meth:`step`."""
+        return self._evo.threads
+
+    @property
+    def known(self) -> int:
+        """Genomes evaluated so far in the run."""
+        return self._evo.known
+
+
+class RunDir:
+    """The run folder of ``evolve`` (see the README): ``config.toml`` when created,
+    ``checkpoint.json`` and ``generations.csv`` after every generation, and ``best.json``,
+    ``response.csv``, ``response.png`` and ``fitness.png`` at the end — written by the same
+    native code as the binary's, so the files are the same byte for byte (but for the
+    wall-time column)."""
+
+    def __init__(self, core: Any) -> None:
+        self._run = core
+
+    @classmethod
+    def create(cls, path: str | os.PathLike[str], evolution: Evolution) -> RunDir:
+        """Creates the folder (it must not exist, or be empty) and its ``config.toml``."""
+        return cls(_core.RunDir.create(_path("path", path), _evolution(evolution)))
+
+    @classmethod
+    def open(cls, path: str | os.PathLike[str], *, threads: int = 0) -> tuple[RunDir, Evolution]:
+        """Opens a run folder and continues its run from ``checkpoint.json``."""
+        run, evo = _core.RunDir.open(
+            _path("path", path), threads=_args.integer("threads", threads, 0, 1024)
+        )
+        return cls(run), Evolution._wrap(evo)
+
+    @property
+    def path(self) -> pathlib.Path:
+        """The folder."""
+        return self._run.path
+
+    def save_generation(self, evolution: Evolution) -> None:
+        """Writes the checkpoint and ``generations.csv``, each atomically."""
+        self._run.save_generation(_evolution(evolution))
+
+    def finish(self, evolution: Evolution) -> dict[str, Any]:
+        """Writes the final files (the best genome is learned once more, keeping its last
+        trial) and returns the figures of ``best.json``."""
+        return self._run.finish(_evolution(evolution))
+
+
+def _path(name: str, value: Any) -> str:
+    if not isinstance(value, (str, os.PathLike)):
+        raise _core.InvalidParameterError(f"invalid {name} {value!r}: expected a folder path")
+    return os.fspath(value)
+
+
+def _evolution(value: Any) -> Any:
+    if not isinstance(value, Evolution):
+        raise _core.InvalidParameterError(
+            f"invalid evolution {type(value).__name__}: expected a twolink_ve.trainers.Evolution"
+        )
+    return value._evo

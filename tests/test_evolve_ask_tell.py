@@ -1,0 +1,239 @@
+"""The GA ask/tell from Python: the same GA and the same run as the native ``evolve``, whoever
+computes the fitness, in whatever order the answers come; bad input is refused by name."""
+
+from __future__ import annotations
+
+import json
+import random
+
+import numpy as np
+import pytest
+
+import twolink_ve
+from twolink_ve import InvalidGenomeError, InvalidParameterError
+from twolink_ve.trainers import (
+    EVALUATION_KEYS,
+    Evolution,
+    GeneticAlgorithm,
+    RunDir,
+    evaluate_genomes,
+    merge_evaluations,
+)
+
+SMALL = {"seed": 5, "population": 10, "generations": 3}
+TRIALS = 20
+
+
+def without_seconds(rows: list[dict]) -> list[dict]:
+    return [{k: v for k, v in r.items() if k != "seconds"} for r in rows]
+
+
+def as_text(genomes: np.ndarray) -> list[str]:
+    return ["".join(str(g) for g in row) for row in genomes]
+
+
+def test_the_bare_ga_breeds_the_generations_of_evolve() -> None:
+    native = twolink_ve.evolve(**SMALL, trials=TRIALS)
+    ga = GeneticAlgorithm(**SMALL)
+    rows = []
+    while not ga.finished:
+        genomes = ga.ask()
+        assert genomes.shape == (10, 7) and genomes.dtype == np.uint8
+        fitness = [
+            twolink_ve.evaluate_genome(g, run_seed=5, trials=TRIALS)["fitness"]
+            for g in as_text(genomes)
+        ]
+        rows.append(ga.tell(fitness))
+    assert ga.generation == 4
+    keys = rows[0].keys()
+    assert [{k: r[k] for k in keys} for r in native["history"]] == rows
+    with pytest.raises(InvalidParameterError, match="finished"):
+        ga.tell([0] * 10)
+
+
+def test_tell_in_any_order_gives_the_run_of_step() -> None:
+    stepped = Evolution(**SMALL, trials=TRIALS, threads=2)
+    while not stepped.finished:
+        stepped.step()
+    driven = Evolution(**SMALL, trials=TRIALS, threads=1)
+    rng = random.Random(0)
+    while not driven.finished:
+        asked = driven.ask()
+        assert len(set(as_text(asked))) == len(asked), "each genome asked once"
+        # Three batches, answered in a shuffled order, as from a cluster.
+        parts = [driven.evaluate(asked[i::3], threads=1) for i in range(3)]
+        rng.shuffle(parts)
+        row = driven.tell(merge_evaluations(parts), seconds=0.25)
+        assert row["seconds"] == 0.25
+    assert without_seconds(driven.history()) == without_seconds(stepped.history())
+    assert driven.best() == stepped.best()
+    native = twolink_ve.evolve(**SMALL, trials=TRIALS)
+    assert without_seconds(driven.history()) == [
+        {k: v for k, v in r.items() if k not in ("seconds", "population", "fitness")}
+        for r in native["history"]
+    ]
+    assert driven.best() == native["best"]
+    assert driven.known == sum(r["evaluations"] for r in driven.history())
+
+
+def test_a_known_genome_is_not_asked_again() -> None:
+    evo = Evolution(seed=1, population=30, generations=4, trials=5, threads=1)
+    seen: set[str] = set()
+    while not evo.finished:
+        asked = set(as_text(evo.ask()))
+        assert not asked & seen
+        seen |= asked
+        evo.tell(evo.evaluate(evo.ask()))
+    assert evo.known == len(seen)
+
+
+def test_checkpoint_round_trip_continues_the_run() -> None:
+    whole = Evolution(**SMALL, trials=TRIALS, threads=1)
+    while not whole.finished:
+        whole.step()
+    first = Evolution(**SMALL, trials=TRIALS, threads=1)
+    first.step()
+    text = first.checkpoint()
+    assert json.loads(text)["generation"] == 2
+    resumed = Evolution.from_checkpoint(text.encode(), threads=1)
+    assert resumed.generation == 2 and len(resumed.history()) == 1
+    while not resumed.finished:
+        resumed.tell(resumed.evaluate(resumed.ask()))
+    assert without_seconds(resumed.history()) == without_seconds(whole.history())
+    with pytest.raises(InvalidParameterError, match="checkpoint"):
+        Evolution.from_checkpoint("{not json")
+
+
+def test_evaluate_genomes_is_evaluate_genome() -> None:
+    evo = Evolution(seed=2, trials=TRIALS)
+    out = evaluate_genomes(["0007845", [1, 1, 1, 7, 8, 4, 5]], evo.settings_toml, threads=2)
+    assert set(out) == set(EVALUATION_KEYS)
+    assert out["genomes"].tolist() == [[0, 0, 0, 7, 8, 4, 5], [1, 1, 1, 7, 8, 4, 5]]
+    for i, g in enumerate(["0007845", "1117845"]):
+        one = twolink_ve.evaluate_genome(g, run_seed=2, trials=TRIALS)
+        for k in EVALUATION_KEYS[1:]:
+            assert out[k][i] == one[k], k
+    # SPEC §7: the evolved body of Fig. 5 succeeds in every trial, at step 2 800.
+    assert out["fitness"][0] == 100 * TRIALS and out["steps"][0] == 2800
+    empty = evaluate_genomes(np.empty((0, 7), dtype=np.int64), evo.settings_toml)
+    assert empty["fitness"].shape == (0,)
+
+
+def test_run_dir_writes_the_folder_of_the_binary(tmp_path) -> None:
+    evo = Evolution(**SMALL, trials=TRIALS, threads=1)
+    run = RunDir.create(tmp_path / "run", evo)
+    assert run.path == tmp_path / "run"
+    assert (tmp_path / "run" / "config.toml").read_text() == evo.settings_toml
+    evo.step()
+    run.save_generation(evo)
+    reopened, again = RunDir.open(tmp_path / "run", threads=1)
+    assert again.generation == 2
+    while not again.finished:
+        again.step()
+        reopened.save_generation(again)
+    best = reopened.finish(again)
+    on_disk = json.loads((tmp_path / "run" / "best.json").read_text())
+    assert "".join(map(str, on_disk.pop("genome"))) == best.pop("genome")
+    assert {k: on_disk[k] for k in best} == best
+    for name in ("generations.csv", "response.csv", "response.png", "fitness.png"):
+        assert (tmp_path / "run" / name).stat().st_size > 0
+    with pytest.raises(InvalidParameterError, match="not empty"):
+        RunDir.create(tmp_path / "run", evo)
+    with pytest.raises(InvalidParameterError, match="checkpoint"):
+        RunDir.open(tmp_path / "nothing")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"population": 0}, r"`population` = 0.*>= 1"),
+        ({"population": -1}, r"`population` = -1"),
+        ({"crossover": 1.5}, r"`crossover` = 1.5"),
+        ({"mutation": "often"}, r"`mutation` = 'often'.*number"),
+        ({"elitism": 11, "population": 10}, r"`elitism` = 11"),
+        ({"trials": 0}, r"`trials` = 0"),
+        ({"seed": 2**64}, r"`seed`"),
+        ({"integrator": "leapfrog"}, r"integrator 'leapfrog'"),
+        ({"config": "/nonexistent/paper.toml"}, r"/nonexistent/paper.toml"),
+        ({"config": 3}, r"config 3"),
+    ],
+)
+def test_bad_settings_are_named(kwargs: dict, match: str) -> None:
+    with pytest.raises(InvalidParameterError, match=match):
+        Evolution(**kwargs)
+
+
+def test_a_bad_config_file_is_named(tmp_path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[ga]\npopulaton = 3\n")
+    with pytest.raises(InvalidParameterError, match=r"(?s)bad.toml.*populaton"):
+        Evolution(bad)
+    good = tmp_path / "good.toml"
+    good.write_text("seed = 9\n[ga]\npopulation = 4\n")
+    evo = Evolution(good, population=6)
+    assert (evo.seed, evo.population_size) == (9, 6)
+
+
+def test_tell_refuses_evaluations_that_do_not_answer_ask() -> None:
+    evo = Evolution(**SMALL, trials=TRIALS, threads=1)
+    answer = evo.evaluate(evo.ask())
+    first = as_text(answer["genomes"])[0]
+    short = {k: v[1:] for k, v in answer.items()}
+    with pytest.raises(InvalidParameterError, match=f"without genome {first}"):
+        evo.tell(short)
+    twice = merge_evaluations([answer, {k: v[:1] for k, v in answer.items()}])
+    with pytest.raises(InvalidParameterError, match="each asked genome once"):
+        evo.tell(twice)
+    wrong = dict(answer, timeouts=answer["timeouts"] + 1)
+    with pytest.raises(InvalidParameterError, match="trials"):
+        evo.tell(wrong)
+    with pytest.raises(InvalidParameterError, match="missing keys"):
+        evo.tell({"genomes": answer["genomes"]})
+    with pytest.raises(InvalidParameterError, match="`fitness` of shape"):
+        evo.tell(dict(answer, fitness=answer["fitness"][:2]))
+    with pytest.raises(InvalidParameterError, match="`successes`"):
+        evo.tell(dict(answer, successes=answer["successes"] * 0.5))
+    with pytest.raises(InvalidParameterError, match=r"`failures\[0\]` = -1"):
+        evo.tell(dict(answer, failures=np.r_[-1, answer["failures"][1:]]))
+    with pytest.raises(InvalidGenomeError, match=r"shape \(10, 6\)"):
+        evo.tell(dict(answer, genomes=answer["genomes"][:, :6]))
+    bad = answer["genomes"].astype(np.int64)
+    bad[0, 4] = 10
+    with pytest.raises(InvalidGenomeError, match="gene 5 = 10"):
+        evo.tell(dict(answer, genomes=bad))
+    with pytest.raises(InvalidParameterError, match="expected a dict"):
+        evo.tell([1, 2, 3])
+    # Nothing was consumed by the refusals.
+    assert evo.generation == 1
+    evo.tell(answer)
+    assert evo.generation == 2
+
+
+def test_bad_genomes_are_named() -> None:
+    settings = Evolution(trials=2).settings_toml
+    with pytest.raises(InvalidGenomeError, match="6 genes"):
+        evaluate_genomes(["000784"], settings)
+    with pytest.raises(InvalidGenomeError, match="dtype float64"):
+        evaluate_genomes(np.zeros((2, 7)), settings)
+    with pytest.raises(InvalidGenomeError, match=r"gene 1 = 2\b"):
+        evaluate_genomes([[2, 0, 0, 0, 0, 0, 0]], settings)
+    with pytest.raises(InvalidGenomeError, match="does not fit"):
+        evaluate_genomes([[2**70, 0, 0, 0, 0, 0, 0]], settings)
+    with pytest.raises(InvalidParameterError, match="TOML"):
+        evaluate_genomes(["0007845"], None)  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="invalid evolve settings"):
+        evaluate_genomes(["0007845"], "[ga]\npopulation = 0\n")
+
+
+def test_bad_ga_arguments_are_named() -> None:
+    with pytest.raises(InvalidParameterError, match="`population` = 0"):
+        GeneticAlgorithm(population=0)
+    with pytest.raises(InvalidParameterError, match="`crossover` = 2"):
+        GeneticAlgorithm(crossover=2)
+    ga = GeneticAlgorithm(population=4)
+    with pytest.raises(InvalidParameterError, match="4 fitness values|got 3 fitness"):
+        ga.tell([1, 2, 3])
+    with pytest.raises(InvalidParameterError, match="fitness of shape"):
+        ga.tell([[1, 2], [3, 4]])
+    with pytest.raises(InvalidParameterError, match="dtype float64"):
+        ga.tell([0.5, 1, 2, 3])
