@@ -1,0 +1,262 @@
+"""Where a generation's genomes are learned: in this process (``local``) or in Ray tasks
+(``ray``). Either returns evaluations keyed by genome, so the run never depends on how the
+genomes were split or in which order the answers came back."""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import signal
+import sys
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from twolink_ve import trainers
+from twolink_ve._core import InvalidParameterError, TwoLinkError
+
+INSTALL_HINT = (
+    "--executor ray needs Ray, an optional extra of the package: "
+    "pip install 'twolink-ve[ray]' (or pip install 'ray>=2.40'); "
+    "--executor local (the default) needs nothing more"
+)
+
+KILL_HOOK = "TWOLINK_VE_TEST_KILL_BATCH"
+"""Test hook, read by the driver: ``G:B`` or ``G:B:N`` makes the first N attempts (default 1)
+of batch B (from 1) of generation G kill their own worker process while they compute."""
+
+LOOPBACK = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+"""Ray reads it once, at import: "0" makes a Ray instance it starts bind and advertise only
+the loopback address (Ray's single-machine mode)."""
+
+
+class RayMissingError(ImportError):
+    """``--executor ray`` without Ray installed."""
+
+
+class BatchLostError(TwoLinkError):
+    """A batch lost its worker more often than the retries allow; the run stops, and its
+    checkpoint still holds the last generation done."""
+
+
+@dataclass(frozen=True)
+class Retry:
+    """A batch sent again because its worker died."""
+
+    generation: int
+    batch: int
+    batches: int
+    genomes: int
+    attempt: int
+    reason: str
+
+    def __str__(self) -> str:
+        return (
+            f"generation {self.generation}: batch {self.batch} of {self.batches} "
+            f"({self.genomes} genomes) lost its worker ({self.reason}); "
+            f"sent again (retry {self.attempt})"
+        )
+
+
+def split(genomes: np.ndarray, batches: int) -> list[np.ndarray]:
+    """Deals the genomes into at most ``batches`` non-empty batches, round robin. ask()
+    lists the learners (the long runs) first, so each batch gets a like share of them."""
+    n = max(1, min(batches, len(genomes)))
+    return [genomes[i::n] for i in range(n)]
+
+
+class LocalExecutor:
+    """Every genome of a generation in this process, on ``threads`` threads (0: every core),
+    with the GIL released — the same work as the native binary's step."""
+
+    name = "local"
+
+    def __init__(self, threads: int = 0) -> None:
+        self.threads = threads
+        self.retries: list[Retry] = []
+
+    def describe(self) -> str:
+        n = self.threads or os.cpu_count() or 1
+        return f"{n} threads"
+
+    def evaluate(self, genomes: np.ndarray, settings: str, generation: int) -> list[dict]:
+        return [trainers.evaluate_genomes(genomes, settings, threads=self.threads)]
+
+    def close(self) -> None:
+        pass
+
+
+def _kill_self() -> None:
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _evaluate_task(genomes: np.ndarray, settings: str, threads: int, die: bool) -> dict:
+    """The body of a Ray task: one batch on the node's cores, the GIL released. With ``die``
+    (the test hook) the worker kills itself while the batch is being computed."""
+    if die:
+        timer = threading.Timer(0.05, _kill_self)
+        timer.daemon = True
+        timer.start()
+        trainers.evaluate_genomes(genomes, settings, threads=threads)
+        _kill_self()
+    return trainers.evaluate_genomes(genomes, settings, threads=threads)
+
+
+def _kill_plan() -> tuple[int, int, int] | None:
+    text = os.environ.get(KILL_HOOK)
+    if not text:
+        return None
+    try:
+        parts = [int(x) for x in text.split(":")]
+    except ValueError:
+        parts = []
+    if len(parts) not in (2, 3):
+        raise InvalidParameterError(f"invalid {KILL_HOOK}={text!r}: expected G:B or G:B:N")
+    g, b, n = [*parts, 1][:3]
+    return g, b, n
+
+
+def import_ray(start_local: bool) -> Any:
+    """Ray, or :class:`RayMissingError` saying how to install it. When the run is to start
+    its own instance, the instance is kept on the loopback address and sends no usage
+    statistics (both must be set before Ray's first import)."""
+    if start_local and "ray" not in sys.modules:
+        os.environ.setdefault(LOOPBACK, "0")
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    try:
+        import ray
+    except ImportError as e:
+        raise RayMissingError(f"{INSTALL_HINT} ({e})") from None
+    return ray
+
+
+class RayExecutor:
+    """The genomes of a generation in Ray tasks: dealt into ``batches`` batches (default:
+    as many as tasks of ``task_cpus`` CPUs fit on the cluster at once), each task learning
+    its batch with the native evaluator on ``task_cpus`` threads (default: the CPUs of the
+    smallest node). A task whose worker or node dies is sent again, up to ``max_retries``
+    times; each retry is logged and kept in :attr:`retries`.
+
+    With no ``address`` (and no ``RAY_ADDRESS``), a Ray instance private to this run is
+    started on this machine, on the loopback address, and stopped at the end. An
+    ``address`` (``auto``, ``HOST:PORT``, ``ray://...``) joins a running cluster. When Ray
+    is already initialised in this process, that session is used as it is.
+    """
+
+    name = "ray"
+
+    def __init__(
+        self,
+        *,
+        address: str | None = None,
+        task_cpus: int | None = None,
+        batches: int | None = None,
+        max_retries: int = 3,
+        log: Callable[[str], None] | None = None,
+    ) -> None:
+        start_local = address is None and not os.environ.get("RAY_ADDRESS")
+        ray = import_ray(start_local)
+        self._ray = ray
+        self._log = log or (lambda _msg: None)
+        self._owned = False
+        self._kill = _kill_plan()
+        if not ray.is_initialized():
+            ray.init(
+                address="local" if start_local else address,
+                include_dashboard=False if start_local else None,
+                logging_level=logging.WARNING,
+            )
+            self._owned = True
+        cpus = sorted(
+            int(n["Resources"].get("CPU", 0))
+            for n in ray.nodes()
+            if n.get("Alive") and n["Resources"].get("CPU", 0) >= 1
+        )
+        if not cpus:
+            raise InvalidParameterError("the Ray cluster has no node with a CPU to run tasks on")
+        self.nodes = len(cpus)
+        self.task_cpus = task_cpus or cpus[0]
+        if self.task_cpus > cpus[-1]:
+            raise InvalidParameterError(
+                f"invalid --task-cpus {self.task_cpus}: the largest node of the Ray cluster "
+                f"has {cpus[-1]} CPUs"
+            )
+        self.batches = batches or max(1, sum(c // self.task_cpus for c in cpus))
+        self.max_retries = max_retries
+        self.retries: list[Retry] = []
+        self._remote = ray.remote(_evaluate_task).options(
+            num_cpus=self.task_cpus, max_retries=0, retry_exceptions=False
+        )
+        exc = ray.exceptions
+        self._lost = tuple(
+            getattr(exc, name)
+            for name in (
+                "WorkerCrashedError",
+                "NodeDiedError",
+                "LocalRayletDiedError",
+                "ObjectLostError",
+            )
+            if hasattr(exc, name)
+        )
+
+    def describe(self) -> str:
+        def n(count: int, what: str) -> str:
+            return f"{count} {what}" + ("" if count == 1 else "s")
+
+        return (
+            f"Ray: up to {n(self.batches, 'task')} of {n(self.task_cpus, 'CPU')} per "
+            f"generation on {n(self.nodes, 'node')}"
+        )
+
+    def _submit(self, batch: np.ndarray, settings: str, generation: int, index: int, attempt: int):
+        die = False
+        if self._kill is not None:
+            g, b, n = self._kill
+            die = generation == g and index + 1 == b and attempt < n
+        return self._remote.remote(batch, settings, self.task_cpus, die)
+
+    def evaluate(self, genomes: np.ndarray, settings: str, generation: int) -> list[dict]:
+        ray = self._ray
+        parts = split(genomes, self.batches)
+        pending = {}
+        for i, batch in enumerate(parts):
+            pending[self._submit(batch, settings, generation, i, 0)] = (i, 0)
+        results: list[dict | None] = [None] * len(parts)
+        try:
+            while pending:
+                (ref,), _ = ray.wait(list(pending), num_returns=1)
+                i, attempt = pending.pop(ref)
+                try:
+                    results[i] = ray.get(ref)
+                except self._lost as e:
+                    reason = type(e).__name__
+                    if attempt >= self.max_retries:
+                        raise BatchLostError(
+                            f"generation {generation}: batch {i + 1} of {len(parts)} "
+                            f"({len(parts[i])} genomes) lost its worker {attempt + 1} times "
+                            f"({reason}), more than --max-retries {self.max_retries} allows"
+                        ) from None
+                    attempt += 1
+                    retry = Retry(generation, i + 1, len(parts), len(parts[i]), attempt, reason)
+                    self.retries.append(retry)
+                    self._log(str(retry))
+                    again = self._submit(parts[i], settings, generation, i, attempt)
+                    pending[again] = (i, attempt)
+                except ray.exceptions.RayTaskError as e:
+                    # An error of the batch itself (not of its worker): the same on any retry.
+                    cause = getattr(e, "cause", None)
+                    raise (cause if isinstance(cause, Exception) else e) from None
+        finally:
+            for ref in pending:  # only after a failure: the generation is given up
+                # Already finished or gone: nothing left to stop.
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref, force=True)
+        return [r for r in results if r is not None]
+
+    def close(self) -> None:
+        if self._owned and self._ray.is_initialized():
+            self._ray.shutdown()

@@ -1,0 +1,113 @@
+"""``python -m twolink_ve.evolve --executor ray`` on a local Ray instance (2 CPUs, no
+dashboard, loopback only): the same run as ``--executor local`` on any number of tasks, and a
+worker killed mid-generation costs its batch a retry, not the run."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+# Ray reads these once, at its first import: keep the instance on the loopback address and
+# send no usage statistics.
+os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+
+ray = pytest.importorskip(
+    "ray", reason="Ray is not installed (it comes with the [test] and [ray] extras)"
+)
+
+from _evolve_runs import SMALL, assert_same_run  # noqa: E402
+
+from twolink_ve.evolve import main  # noqa: E402
+from twolink_ve.evolve._executors import KILL_HOOK  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    assert not ray.is_initialized()
+    ray.init(num_cpus=2, include_dashboard=False, logging_level="warning")
+    node = ray.nodes()[0]
+    assert node["NodeManagerAddress"] == "127.0.0.1", "the test instance stays on loopback"
+    yield
+    ray.shutdown()
+
+
+@pytest.fixture(scope="module")
+def local_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("local") / "run"
+    assert main([*SMALL, "-q", "--out", str(out)]) == 0
+    return out
+
+
+@pytest.mark.parametrize(
+    ("batches", "task_cpus"),
+    [(None, None), ("5", "1")],
+    ids=["one task of 2 CPUs", "five tasks of 1 CPU"],
+)
+def test_ray_gives_the_local_run(
+    cluster: None, local_run: Path, tmp_path: Path, batches: str | None, task_cpus: str | None
+) -> None:
+    extra = []
+    if batches:
+        extra = ["--batches", batches, "--task-cpus", task_cpus]
+    out = tmp_path / "ray"
+    assert main([*SMALL, "-q", "--executor", "ray", *extra, "--out", str(out)]) == 0
+    assert_same_run(local_run, out)
+    assert ray.is_initialized(), "a Ray session the driver did not start is left running"
+
+
+def test_a_killed_worker_costs_a_retry_not_the_run(
+    cluster: None,
+    local_run: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # The first attempt of batch 2 of generation 2 kills its own worker process while it
+    # learns its genomes.
+    monkeypatch.setenv(KILL_HOOK, "2:2")
+    out = tmp_path / "ray"
+    args = [*SMALL, "--executor", "ray", "--batches", "3", "--task-cpus", "1", "--out", str(out)]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    retry = "generation 2: batch 2 of 3 (3 genomes) lost its worker (WorkerCrashedError)"
+    assert retry in err
+    assert "retried tasks (1):" in err
+    assert_same_run(local_run, out)
+
+
+def test_a_batch_that_keeps_dying_stops_the_run_and_resume_finishes_it(
+    cluster: None,
+    local_run: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    monkeypatch.setenv(KILL_HOOK, "3:1:9")
+    out = tmp_path / "ray"
+    args = [*SMALL, "--executor", "ray", "--batches", "2", "--task-cpus", "1"]
+    assert main([*args, "--max-retries", "1", "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "generation 3: batch 1 of 2" in err and "more than --max-retries 1" in err
+    assert f"--resume {out}" in err
+    # The checkpoint still holds the two generations done, and nothing else was written.
+    assert json.loads((out / "checkpoint.json").read_text())["generation"] == 3
+    assert len((out / "generations.csv").read_text().splitlines()) == 3
+    assert not (out / "best.json").exists()
+    monkeypatch.delenv(KILL_HOOK)
+    assert main(["--resume", str(out), "-q", "--executor", "ray"]) == 0
+    assert_same_run(local_run, out)
+
+
+def test_ray_flags_are_checked(cluster: None, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "ray"
+    assert main([*SMALL, "--executor", "ray", "--task-cpus", "64", "--out", str(out)]) == 2
+    assert "invalid --task-cpus 64: the largest node of the Ray cluster has 2 CPUs" in (
+        capsys.readouterr().err
+    )
+    assert not out.exists()
+    assert main([*SMALL, "--executor", "ray", "--batches", "0", "--out", str(out)]) == 2
+    assert "invalid value '0'" in capsys.readouterr().err
