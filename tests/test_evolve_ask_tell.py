@@ -231,7 +231,7 @@ def test_bad_ga_arguments_are_named() -> None:
     with pytest.raises(InvalidParameterError, match="`crossover` = 2"):
         GeneticAlgorithm(crossover=2)
     ga = GeneticAlgorithm(population=4)
-    with pytest.raises(InvalidParameterError, match="4 fitness values|got 3 fitness"):
+    with pytest.raises(InvalidParameterError, match="got 3 fitness values for a population of 4"):
         ga.tell([1, 2, 3])
     with pytest.raises(InvalidParameterError, match="fitness of shape"):
         ga.tell([[1, 2], [3, 4]])
