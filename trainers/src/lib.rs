@@ -10,6 +10,7 @@ mod evolution;
 mod fitness;
 mod ga;
 mod genome;
+mod lanes;
 pub mod output;
 pub mod plots;
 mod qlearning;

@@ -1,30 +1,46 @@
-//! The Q-table, with a tournament tree over each row so that the greedy action, the number
-//! of actions tied at the maximum and a uniformly chosen one of them are read in O(1) or
-//! O(log n), and an update costs log₂ n branch-free steps. No row is ever scanned.
+//! The Q-table, kept so that the greedy action, the number of actions tied at the maximum
+//! and a uniformly chosen one of them are read without scanning the row.
 //!
-//! A plain table would scan the row at every step (100 values with the Table 5 actions).
+//! A plain table scans the row at every step (100 values with the Table 5 actions).
 //! Bookkeeping only the maximum is not enough: in this task the arm stays in one state for
 //! hundreds of steps, and each self-loop update lowers the greedy action's value a little,
 //! so the maximum passes from action to action among near-equal values almost every step.
+//!
+//! Each row is cut into blocks of [`LANES`] values, and the table keeps, per row, the
+//! maximum of every block and a summary of the whole row (maximum, how many actions hold
+//! it, the first of them). An update that can change the summary recomputes the changed
+//! block's maximum and then the summary from the block maxima: a few wide compares, with
+//! straight-line code the compiler turns into vector instructions.
 
-/// One internal node: the maximum of its subtree, how many leaves hold it, and the first
-/// (lowest-index) of them.
+use crate::lanes;
+
+/// Values per block: four 256-bit vectors of `f64`.
+pub const LANES: usize = 16;
+
+/// One block of a row; padding beyond the last action holds −∞.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Node {
+#[repr(C, align(64))]
+struct Block([f64; LANES]);
+
+/// The summary of a row: its maximum, how many actions hold it, and the first of them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Summary {
     max: f64,
     count: u32,
-    arg: u32,
+    first: u32,
 }
 
 /// A dense table of action values over `n_states × n_actions`.
 #[derive(Debug, Clone)]
 pub struct QTable {
     n_actions: usize,
-    /// Leaves per row: `n_actions` rounded up to a power of two; padding holds −∞.
-    leaves: usize,
-    values: Vec<f64>,
-    /// Per row, nodes `1..leaves` in heap order (children of i: 2i, 2i + 1); index 0 unused.
-    nodes: Vec<Node>,
+    /// Blocks per row.
+    blocks: usize,
+    /// Block maxima per row, padded with −∞ to a multiple of 4.
+    stride: usize,
+    values: Vec<Block>,
+    block_max: Vec<f64>,
+    summary: Vec<Summary>,
 }
 
 /// The largest number of actions a [`QTable`] supports.
@@ -37,33 +53,28 @@ impl QTable {
     /// If `n_actions` is 0 or above [`MAX_ACTIONS`]; callers pass an action set's size.
     pub fn new(n_states: usize, n_actions: usize) -> Self {
         assert!((1..=MAX_ACTIONS).contains(&n_actions));
-        let leaves = n_actions.next_power_of_two().max(2);
-        let mut row = vec![f64::NEG_INFINITY; leaves];
-        row[..n_actions].fill(0.0);
-        // Build one row's tree bottom-up, then repeat it for every state.
-        let mut tree = vec![
-            Node {
-                max: f64::NEG_INFINITY,
-                count: 0,
-                arg: 0
-            };
-            leaves
-        ];
-        for i in (1..leaves).rev() {
-            let child = |c: usize| {
-                if c >= leaves {
-                    leaf(&row, c - leaves)
-                } else {
-                    tree[c]
-                }
-            };
-            tree[i] = combine(child(2 * i), child(2 * i + 1));
+        let blocks = n_actions.div_ceil(LANES);
+        let stride = blocks.next_multiple_of(4);
+        let mut row = vec![Block([f64::NEG_INFINITY; LANES]); blocks];
+        for a in 0..n_actions {
+            row[a / LANES].0[a % LANES] = 0.0;
         }
+        let mut maxima = vec![f64::NEG_INFINITY; stride];
+        maxima[..blocks].fill(0.0);
         Self {
             n_actions,
-            leaves,
+            blocks,
+            stride,
             values: row.repeat(n_states),
-            nodes: tree.repeat(n_states),
+            block_max: maxima.repeat(n_states),
+            summary: vec![
+                Summary {
+                    max: 0.0,
+                    count: n_actions as u32,
+                    first: 0,
+                };
+                n_states
+            ],
         }
     }
 
@@ -75,146 +86,137 @@ impl QTable {
     /// Q(s, a).
     #[inline(always)]
     pub fn get(&self, s: usize, a: usize) -> f64 {
-        self.values[s * self.leaves + a]
+        self.values[s * self.blocks + a / LANES].0[a % LANES]
     }
 
-    /// The values of row `s`.
-    pub fn row(&self, s: usize) -> &[f64] {
-        &self.values[s * self.leaves..s * self.leaves + self.n_actions]
-    }
-
-    #[inline(always)]
-    fn root(&self, s: usize) -> Node {
-        self.nodes[s * self.leaves + 1]
+    /// The values of row `s`, in action order.
+    pub fn row(&self, s: usize) -> Vec<f64> {
+        (0..self.n_actions).map(|a| self.get(s, a)).collect()
     }
 
     /// max_a Q(s, a).
     #[inline(always)]
     pub fn max(&self, s: usize) -> f64 {
-        self.root(s).max
+        self.summary[s].max
     }
 
     /// How many actions of state `s` hold its maximum.
     #[inline(always)]
     pub fn ties(&self, s: usize) -> u32 {
-        self.root(s).count
+        self.summary[s].count
     }
 
     /// The lowest-index action holding the maximum of state `s`.
     #[inline(always)]
     pub fn first_greedy(&self, s: usize) -> usize {
-        self.root(s).arg as usize
+        self.summary[s].first as usize
     }
 
     /// The `r`-th (0-based, in action order) of the actions tied at the maximum of state
     /// `s`; `r` must be below [`QTable::ties`].
     pub fn tied(&self, s: usize, mut r: u32) -> usize {
-        let (values, nodes) = self.row_parts(s);
-        let leaves = self.leaves;
-        let max = nodes[1].max;
-        let mut i = 1;
-        while i < leaves {
-            let left = 2 * i;
-            let l = if left >= leaves {
-                leaf(values, left - leaves)
-            } else {
-                nodes[left]
-            };
-            let lc = if l.max == max { l.count } else { 0 };
-            if r < lc {
-                i = left;
-            } else {
-                r -= lc;
-                i = left + 1;
+        let max = self.summary[s].max;
+        let row = &self.values[s * self.blocks..(s + 1) * self.blocks];
+        for (b, block) in row.iter().enumerate() {
+            let mut mask = lanes::equal_bits(&block.0, max);
+            let n = mask.count_ones();
+            if r < n {
+                for _ in 0..r {
+                    mask &= mask - 1;
+                }
+                return b * LANES + mask.trailing_zeros() as usize;
             }
+            r -= n;
         }
-        i - leaves
+        unreachable!("r is below the number of ties")
     }
 
-    fn row_parts(&self, s: usize) -> (&[f64], &[Node]) {
-        let at = s * self.leaves;
-        (
-            &self.values[at..at + self.leaves],
-            &self.nodes[at..at + self.leaves],
-        )
-    }
-
-    /// Sets Q(s, a) = v and updates the path from that leaf to the root.
+    /// Sets Q(s, a) = v and keeps the block maximum and the row summary exact.
+    ///
+    /// Every reduction is taken over the values other than Q(s, a) and read before the
+    /// new value is stored, so that the only work that waits for `v` is a couple of
+    /// maxima and compares (`v` is the end of a long chain of dependent arithmetic; the
+    /// next step's choice waits for the summary).
     #[inline(always)]
     pub fn set(&mut self, s: usize, a: usize, v: f64) {
-        let leaves = self.leaves;
-        let at = s * leaves;
-        let values = &mut self.values[at..at + leaves];
-        let nodes = &mut self.nodes[at..at + leaves];
-        let old = values[a];
+        let (b, lane) = (a / LANES, a % LANES);
+        let at = s * self.blocks + b;
+        let old = self.values[at].0[lane];
         if old == v {
-            // Common while a state is new: 0 stays 0. The tree is unchanged.
+            // Common while a state is new: 0 stays 0. Nothing changes.
             return;
         }
-        values[a] = v;
-        let root = nodes[1];
-        if v > old && root.count == 1 && root.arg as usize == a {
-            // The only maximal action grows (the common update of a greedy action whose
-            // value rises): it is the maximum of every subtree on its path, alone.
-            let only = Node {
+        let sum = self.summary[s];
+        let bm_at = s * self.stride + b;
+        if v > sum.max {
+            // A new, sole maximum: of its block and of the row.
+            self.block_max[bm_at] = v;
+            self.summary[s] = Summary {
                 max: v,
                 count: 1,
-                arg: a as u32,
+                first: a as u32,
             };
-            let mut i = (leaves + a) >> 1;
-            while i >= 1 {
-                nodes[i] = only;
-                i >>= 1;
+        } else if old < sum.max {
+            // The old value was not a maximum of the row, so the row's maximum stays.
+            let bm = self.block_max[bm_at];
+            if v > bm {
+                self.block_max[bm_at] = v;
+            } else if old == bm {
+                let others = lanes::max_except(&self.values[at].0, lane);
+                self.block_max[bm_at] = max2(others, v);
             }
-            return;
-        }
-        let mut up = Node {
-            max: v,
-            count: 1,
-            arg: a as u32,
-        };
-        // The leaf level: the sibling is a value.
-        let sib = leaf(values, a ^ 1);
-        up = if a & 1 == 0 {
-            combine(up, sib)
+            if v == sum.max {
+                self.summary[s].count += 1;
+                self.summary[s].first = sum.first.min(a as u32);
+            }
         } else {
-            combine(sib, up)
-        };
-        let mut i = (leaves + a) >> 1;
-        nodes[i] = up;
-        while i > 1 {
-            let sib = nodes[i ^ 1];
-            up = if i & 1 == 0 {
-                combine(up, sib)
+            // The old value held the row's maximum and v is below it.
+            let others = lanes::max_except(&self.values[at].0, lane);
+            let bm = max2(others, v);
+            if sum.count > 1 && sum.first != a as u32 {
+                // Another action before it still holds the maximum.
+                self.summary[s].count -= 1;
             } else {
-                combine(sib, up)
-            };
-            i >>= 1;
-            nodes[i] = up;
+                self.summarise(s, b, lane, v, bm);
+            }
+            self.block_max[bm_at] = bm;
         }
+        self.values[at].0[lane] = v;
+    }
+
+    /// Recomputes the summary of row `s` when Q(s, a) (block `b`, lane `lane`) is about
+    /// to become `v`, and block `b`'s new maximum is `bm`. Reads the old row and block
+    /// maxima; the caller stores the new ones.
+    #[inline(always)]
+    fn summarise(&mut self, s: usize, b: usize, lane: usize, v: f64, bm: f64) {
+        let maxima = &self.block_max[s * self.stride..(s + 1) * self.stride];
+        let max = max2(lanes::max_except(maxima, b), bm);
+        let row = &self.values[s * self.blocks..(s + 1) * self.blocks];
+        // Only the blocks whose maximum is the row's hold it; block `b` counts `v`, not
+        // the value it replaces.
+        let mut holders = lanes::equal_bits(maxima, max) & !(1 << b) | u64::from(bm == max) << b;
+        let mut count = 0;
+        let mut first = u32::MAX;
+        while holders != 0 {
+            let j = holders.trailing_zeros() as usize;
+            let mut mask = lanes::equal_bits(&row[j].0, max);
+            if j == b {
+                mask = mask & !(1 << lane) | u64::from(v == max) << lane;
+            }
+            if first == u32::MAX {
+                first = (j * LANES) as u32 + mask.trailing_zeros();
+            }
+            count += mask.count_ones();
+            holders &= holders - 1;
+        }
+        self.summary[s] = Summary { max, count, first };
     }
 }
 
+/// The larger of two values (never NaN).
 #[inline(always)]
-fn leaf(values: &[f64], a: usize) -> Node {
-    Node {
-        max: values[a],
-        count: 1,
-        arg: a as u32,
-    }
-}
-
-/// Merges a left and a right subtree; ties keep the left's first index. Branch-free.
-#[inline(always)]
-fn combine(l: Node, r: Node) -> Node {
-    let max = if r.max > l.max { r.max } else { l.max };
-    let lc = if l.max == max { l.count } else { 0 };
-    let rc = if r.max == max { r.count } else { 0 };
-    Node {
-        max,
-        count: lc + rc,
-        arg: if l.max >= r.max { l.arg } else { r.arg },
-    }
+fn max2(a: f64, b: f64) -> f64 {
+    if b > a { b } else { a }
 }
 
 #[cfg(test)]
@@ -241,7 +243,7 @@ mod tests {
 
     #[test]
     fn a_new_table_ties_every_action_at_zero() {
-        for n in [1usize, 2, 9, 100, 128] {
+        for n in [1usize, 2, 9, 16, 17, 100, 128, 1000] {
             let t = QTable::new(2, n);
             for s in 0..2 {
                 check(&t, s);
@@ -260,7 +262,7 @@ mod tests {
             x ^= x << 17;
             x
         };
-        for n in [1usize, 2, 3, 9, 100, 128] {
+        for n in [1usize, 2, 3, 9, 16, 17, 33, 100, 128, 1000] {
             let mut t = QTable::new(3, n);
             for _ in 0..20_000 {
                 let s = (next() % 3) as usize;
