@@ -1,22 +1,24 @@
 //! A [`Batch`] of [`Env`]s stepped in one call, writing into caller-owned buffers with
 //! Gymnasium 1.x next-step autoreset; the native vector env is a thin wrapper over it.
 
-use std::fmt;
+mod kernel;
+mod parallel;
 
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::fmt;
 
 use thiserror::Error;
 
-use crate::actions::{TORQUE_LIMIT, clip_torque};
+use crate::actions::clip_torque;
 use crate::error::{EnvError, Result};
 use crate::params::ArmParams;
+use crate::rng::SplitMix64;
 use crate::state::ArmState;
-use crate::task::Outcome;
 
-use crate::env::Env;
+use crate::env::{Env, write_float_obs, write_int_obs};
 use crate::modes::{ActionMode, EnvConfig, ObsMode};
+
+use kernel::{Chunk, Hot, ObsChunk, Rules, step_chunk};
+use parallel::Workers;
 
 /// Actions for every sub-env of a [`Batch`], in sub-env order.
 #[derive(Debug, Clone, Copy)]
@@ -73,38 +75,35 @@ pub struct BatchError {
     pub source: EnvError,
 }
 
-/// Batches smaller than this run on the calling thread: below it, waking a second thread
-/// costs more than it saves.
+/// Batches smaller than this run on the calling thread: below it, sharing a step with a
+/// second thread costs more than it saves.
 pub const PARALLEL_MIN: usize = 2048;
-
-/// Smallest piece of a parallel batch handed to one thread at a time.
-const CHUNK_MIN: usize = 512;
-/// Most pieces a parallel batch is cut into.
-const MAX_CHUNKS: usize = 64;
 
 /// Many [`Env`]s stepped together with Gymnasium 1.x next-step autoreset: a sub-env whose
 /// trial ended is reset by the following `step` call, which ignores its action and reports
 /// the new start with reward 0, not terminated, not truncated.
 ///
 /// Every sub-env has its own body, seed and noise generator, so results are the same on any
-/// number of threads.
+/// number of threads. A step moves each sub-env exactly as [`Env::step`] would.
 pub struct Batch {
+    /// Each sub-env's configuration; its state, step count and noise generator are not kept
+    /// up to date (see [`Batch::env`]).
     envs: Vec<Env>,
-    pending_reset: Vec<bool>,
+    /// What a step touches of each sub-env: the truth for state, step count and noise.
+    hot: Vec<Hot>,
+    rules: Rules,
     width: usize,
     obs_mode: ObsMode,
     action_mode: ActionMode,
     threads: usize,
     /// `threads − 1` workers: the calling thread does its share too.
-    pool: Option<rayon::ThreadPool>,
-    /// Counts parallel steps; a worker spinning after a step leaves when it changes.
-    epoch: Arc<AtomicU64>,
+    workers: Option<Workers>,
 }
 
 impl fmt::Debug for Batch {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("Batch")
-            .field("num_envs", &self.envs.len())
+            .field("num_envs", &self.hot.len())
             .field("obs_mode", &self.obs_mode)
             .field("action_mode", &self.action_mode)
             .field("threads", &self.threads())
@@ -120,10 +119,23 @@ fn invalid(name: &'static str, value: f64, expected: &'static str) -> EnvError {
     }
 }
 
+fn hot_of(env: &Env) -> Hot {
+    let (state, steps, rng) = env.snapshot();
+    Hot {
+        dynamics: *env.arm().dynamics(),
+        state,
+        rng,
+        steps,
+        pending: false,
+    }
+}
+
 impl Batch {
-    /// `configs.len()` sub-envs (at least one), all with the same observation and action
-    /// modes and observed variables; bodies, tasks and noise may differ. `threads` is the
-    /// number of worker threads for batches of at least [`PARALLEL_MIN`] (1: always serial).
+    /// `configs.len()` sub-envs (at least one) that differ in their bodies only: the same
+    /// observation and action modes, observed variables, task (time step, time limit, start),
+    /// integrator, frame skip and start noise; each has its own noise generator (see
+    /// [`Batch::reset`]). `threads` is the number of threads for batches of at least
+    /// [`PARALLEL_MIN`] (1: always serial).
     pub fn new(configs: &[EnvConfig], threads: usize) -> Result<Self, BatchError> {
         let first = configs.first().ok_or(BatchError {
             index: 0,
@@ -139,56 +151,81 @@ impl Batch {
         for (index, c) in configs.iter().enumerate() {
             let same = c.obs_mode == first.obs_mode
                 && c.observed == first.observed
-                && c.action_mode == first.action_mode;
+                && c.action_mode == first.action_mode
+                && c.integrator == first.integrator
+                && c.task == first.task
+                && c.frame_skip == first.frame_skip
+                && c.start_noise == first.start_noise;
             if !same {
                 return Err(BatchError {
                     index,
                     source: EnvError::UnknownName {
                         what: "sub-env configuration",
-                        given: format!("{}/{}", c.obs_mode, c.action_mode),
-                        expected: "the observation and action modes of sub-env 0",
+                        given: format!(
+                            "obs_mode {}, actions {}, integrator {}, dt {}, max_steps {}, \
+                             start {:?}, frame_skip {}, start_noise {}",
+                            c.obs_mode,
+                            c.action_mode,
+                            c.integrator,
+                            c.task.dt,
+                            c.task.max_steps,
+                            c.task.start.to_array(),
+                            c.frame_skip,
+                            c.start_noise
+                        ),
+                        expected: "the observation and action modes, observed variables, \
+                                   task, integrator, frame_skip and start_noise of sub-env 0",
                     },
                 });
             }
             envs.push(Env::new(*c).map_err(|source| BatchError { index, source })?);
         }
-        let pool = if threads > 1 {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads - 1)
-                    .thread_name(|i| format!("twolink-batch-{i}"))
-                    .build()
-                    .map_err(|_| BatchError {
-                        index: 0,
-                        source: invalid("threads", threads as f64, "a thread count the OS grants"),
-                    })?,
-            )
+        let workers = if threads > 1 {
+            Some(Workers::new(threads).map_err(|_| BatchError {
+                index: 0,
+                source: invalid("threads", threads as f64, "a thread count the OS grants"),
+            })?)
         } else {
             None
         };
+        let e0 = &envs[0];
+        let rules = Rules {
+            integrator: first.integrator,
+            dt: first.task.dt,
+            max_steps: first.task.max_steps,
+            frame_skip: e0.frame_skip(),
+            start: first.task.start,
+            start_noise: e0.start_noise(),
+            layout: e0.cfg.layout,
+            observed: e0.observed(),
+            pairs: match first.action_mode {
+                ActionMode::Discrete(set) => set.pairs(),
+                ActionMode::Continuous => &[],
+            },
+        };
         Ok(Self {
-            pending_reset: vec![false; envs.len()],
+            hot: envs.iter().map(hot_of).collect(),
+            rules,
             width: first.obs_width(),
             obs_mode: first.obs_mode,
             action_mode: first.action_mode,
             envs,
             threads,
-            pool,
-            epoch: Arc::new(AtomicU64::new(0)),
+            workers,
         })
     }
 
     /// Number of sub-envs.
     pub fn len(&self) -> usize {
-        self.envs.len()
+        self.hot.len()
     }
 
     /// Always false: a batch has at least one sub-env.
     pub fn is_empty(&self) -> bool {
-        self.envs.is_empty()
+        self.hot.is_empty()
     }
 
-    /// Worker threads used for large batches.
+    /// Threads used for large batches, the calling thread included.
     pub fn threads(&self) -> usize {
         self.threads
     }
@@ -198,19 +235,48 @@ impl Batch {
         self.width
     }
 
-    /// The sub-envs.
-    pub fn envs(&self) -> &[Env] {
-        &self.envs
+    /// The state of every sub-env, in order.
+    pub fn states(&self) -> impl ExactSizeIterator<Item = &ArmState> + '_ {
+        self.hot.iter().map(|h| &h.state)
+    }
+
+    /// Simulated time of every sub-env since its trial began (s).
+    pub fn times(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
+        let dt = self.rules.dt;
+        self.hot.iter().map(move |h| f64::from(h.steps) * dt)
+    }
+
+    /// The configuration of every sub-env (its body as it is now).
+    pub fn configs(&self) -> impl ExactSizeIterator<Item = EnvConfig> + '_ {
+        self.envs.iter().map(Env::config)
+    }
+
+    /// Sub-env `index` as an [`Env`] in its current state (a copy), or `None` past the end.
+    pub fn env(&self, index: usize) -> Option<Env> {
+        let (env, h) = (self.envs.get(index)?, self.hot.get(index)?);
+        let mut e = env.clone();
+        // The state came from a checked start and the physics: finite, so this cannot fail.
+        e.restore(h.state, h.steps, h.rng).ok()?;
+        Some(e)
+    }
+
+    fn index_err(index: usize) -> BatchError {
+        BatchError {
+            index,
+            source: invalid("index", index as f64, "a sub-env index below num_envs"),
+        }
     }
 
     /// Replaces the body of sub-env `index`, keeping its state.
     pub fn set_params(&mut self, index: usize, params: ArmParams) -> Result<(), BatchError> {
-        let env = self.envs.get_mut(index).ok_or(BatchError {
-            index,
-            source: invalid("index", index as f64, "a sub-env index below num_envs"),
-        })?;
+        let (env, h) = match (self.envs.get_mut(index), self.hot.get_mut(index)) {
+            (Some(e), Some(h)) => (e, h),
+            _ => return Err(Self::index_err(index)),
+        };
         env.set_params(params)
-            .map_err(|source| BatchError { index, source })
+            .map_err(|source| BatchError { index, source })?;
+        h.dynamics = *env.arm().dynamics();
+        Ok(())
     }
 
     fn check_obs(&self, obs: &ObsBuf<'_>) -> Result<(), BatchError> {
@@ -233,9 +299,9 @@ impl Batch {
         }
     }
 
-    /// Reseeds every sub-env (`seeds.len()` = `len()`) and resets them all, writing the
-    /// start observations.
-    pub fn reset(&mut self, seeds: Option<&[u64]>, mut obs: ObsBuf<'_>) -> Result<(), BatchError> {
+    /// Reseeds every sub-env (`seeds.len()` = `len()`, as [`Env::seed`]) and resets them
+    /// all (as [`Env::reset`]), writing the start observations.
+    pub fn reset(&mut self, seeds: Option<&[u64]>, obs: ObsBuf<'_>) -> Result<(), BatchError> {
         self.check_obs(&obs)?;
         if let Some(seeds) = seeds {
             if seeds.len() != self.len() {
@@ -244,31 +310,31 @@ impl Batch {
                     source: invalid("seeds", seeds.len() as f64, "one seed per sub-env"),
                 });
             }
-            for (e, &s) in self.envs.iter_mut().zip(seeds) {
-                e.seed(s);
+            for (h, &s) in self.hot.iter_mut().zip(seeds) {
+                h.rng = SplitMix64::new(s);
             }
         }
-        let w = self.width;
-        for (i, e) in self.envs.iter_mut().enumerate() {
-            e.reset();
-            match &mut obs {
-                ObsBuf::Int(o) => e.write_int_obs(&mut o[i * w..(i + 1) * w]),
-                ObsBuf::Float(o) => e.write_float_obs(&mut o[i * w..(i + 1) * w]),
-            }
+        for h in &mut self.hot {
+            h.reset(&self.rules);
         }
-        self.pending_reset.fill(false);
-        Ok(())
+        self.observe(obs)
     }
 
     /// Writes every sub-env's current observation without stepping (e.g. after
     /// [`Batch::reset_to`]).
-    pub fn observe(&self, mut obs: ObsBuf<'_>) -> Result<(), BatchError> {
+    pub fn observe(&self, obs: ObsBuf<'_>) -> Result<(), BatchError> {
         self.check_obs(&obs)?;
-        let w = self.width;
-        for (i, e) in self.envs.iter().enumerate() {
-            match &mut obs {
-                ObsBuf::Int(o) => e.write_int_obs(&mut o[i * w..(i + 1) * w]),
-                ObsBuf::Float(o) => e.write_float_obs(&mut o[i * w..(i + 1) * w]),
+        let (w, layout, observed) = (self.width, self.rules.layout, self.rules.observed);
+        match obs {
+            ObsBuf::Int(o) => {
+                for (h, o) in self.hot.iter().zip(o.chunks_exact_mut(w)) {
+                    write_int_obs(layout, observed, &h.state, o);
+                }
+            }
+            ObsBuf::Float(o) => {
+                for (h, o) in self.hot.iter().zip(o.chunks_exact_mut(w)) {
+                    write_float_obs(layout, &h.state, o);
+                }
             }
         }
         Ok(())
@@ -277,13 +343,15 @@ impl Batch {
     /// Starts sub-env `index` from `state` (see [`Env::reset_to`]); its pending autoreset,
     /// if any, is cancelled. The caller reads the new observation from the next step.
     pub fn reset_to(&mut self, index: usize, state: ArmState) -> Result<(), BatchError> {
-        let env = self.envs.get_mut(index).ok_or(BatchError {
-            index,
-            source: invalid("index", index as f64, "a sub-env index below num_envs"),
-        })?;
+        let (env, h) = match (self.envs.get_mut(index), self.hot.get_mut(index)) {
+            (Some(e), Some(h)) => (e, h),
+            _ => return Err(Self::index_err(index)),
+        };
         env.reset_to(state)
             .map_err(|source| BatchError { index, source })?;
-        self.pending_reset[index] = false;
+        h.state = *env.arm().state();
+        h.steps = 0;
+        h.pending = false;
         Ok(())
     }
 
@@ -302,8 +370,10 @@ impl Batch {
                 if a.len() != self.len() {
                     return Err(bad_len(a.len()));
                 }
-                let n = set.len() as i64;
-                if let Some(index) = a.iter().position(|&x| !(0..n).contains(&x)) {
+                let n = set.len() as u64;
+                // A branch-free scan first (it vectorises); the search only on failure.
+                if a.iter().fold(false, |bad, &x| bad | (x as u64 >= n)) {
+                    let index = a.iter().position(|&x| x as u64 >= n).unwrap_or(0);
                     let source = set.torque(a[index]).unwrap_err();
                     return Err(BatchError { index, source });
                 }
@@ -312,8 +382,8 @@ impl Batch {
                 if a.len() != 2 * self.len() {
                     return Err(bad_len(a.len()));
                 }
-                if let Some(j) = a.iter().position(|x| !x.is_finite()) {
-                    let index = j / 2;
+                if !a.iter().fold(true, |ok, x| ok & x.is_finite()) {
+                    let index = a.iter().position(|x| !x.is_finite()).unwrap_or(0) / 2;
                     let source = clip_torque([a[2 * index], a[2 * index + 1]]).unwrap_err();
                     return Err(BatchError { index, source });
                 }
@@ -322,8 +392,8 @@ impl Batch {
                 if a.len() != 2 * self.len() {
                     return Err(bad_len(a.len()));
                 }
-                if let Some(j) = a.iter().position(|x| !x.is_finite()) {
-                    let index = j / 2;
+                if !a.iter().fold(true, |ok, x| ok & x.is_finite()) {
+                    let index = a.iter().position(|x| !x.is_finite()).unwrap_or(0) / 2;
                     let pair = [f64::from(a[2 * index]), f64::from(a[2 * index + 1])];
                     let source = clip_torque(pair).unwrap_err();
                     return Err(BatchError { index, source });
@@ -360,233 +430,30 @@ impl Batch {
                 source: invalid("output buffers", n as f64, "num_envs entries each"),
             });
         }
-        let w = self.width;
-        let threads = self.threads();
         let Outputs {
             obs,
             reward,
             terminated,
             truncated,
         } = out;
-        let obs = match obs {
-            ObsBuf::Int(o) => ObsChunk::Int(o),
-            ObsBuf::Float(o) => ObsChunk::Float(o),
+        let all = Chunk {
+            hot: &mut self.hot,
+            reward,
+            terminated,
+            truncated,
+            obs: match obs {
+                ObsBuf::Int(o) => ObsChunk::Int(o),
+                ObsBuf::Float(o) => ObsChunk::Float(o),
+            },
+            offset: 0,
         };
-        let actions = &actions;
-        match &self.pool {
-            Some(pool) if n >= PARALLEL_MIN => {
-                // Work sharing: the batch is cut into up to MAX_CHUNKS pieces that the calling
-                // thread and the pool's workers take in turn, so a worker that wakes late
-                // costs little.
-                let pieces = (n / CHUNK_MIN).clamp(threads, MAX_CHUNKS);
-                let size = n.div_ceil(pieces);
-                let slots: [Mutex<Option<Work<'_>>>; MAX_CHUNKS] =
-                    std::array::from_fn(|_| Mutex::new(None));
-                let mut count = 0;
-                let (mut envs, mut pend) = (&mut self.envs[..], &mut self.pending_reset[..]);
-                let (mut rew, mut term, mut trunc, mut obs) = (reward, terminated, truncated, obs);
-                while !envs.is_empty() {
-                    let k = size.min(envs.len());
-                    let (e, e_rest) = envs.split_at_mut(k);
-                    let (p, p_rest) = pend.split_at_mut(k);
-                    let (r, r_rest) = rew.split_at_mut(k);
-                    let (te, te_rest) = term.split_at_mut(k);
-                    let (tr, tr_rest) = trunc.split_at_mut(k);
-                    let (o, o_rest) = obs.split_at(k * w);
-                    if let Ok(mut slot) = slots[count].lock() {
-                        *slot = Some(Work {
-                            envs: e,
-                            pending: p,
-                            out: ChunkOut {
-                                reward: r,
-                                terminated: te,
-                                truncated: tr,
-                                obs: o,
-                            },
-                            offset: count * size,
-                        });
-                    }
-                    count += 1;
-                    (envs, pend, rew, term, trunc, obs) =
-                        (e_rest, p_rest, r_rest, te_rest, tr_rest, o_rest);
-                }
-                let next = AtomicUsize::new(0);
-                let run = || {
-                    loop {
-                        let i = next.fetch_add(1, Ordering::Relaxed);
-                        if i >= count {
-                            break;
-                        }
-                        let work = slots[i].lock().ok().and_then(|mut s| s.take());
-                        if let Some(wk) = work {
-                            step_chunk(wk.envs, wk.pending, wk.out, w, actions, wk.offset);
-                        }
-                    }
-                };
-                // Wake any worker still spinning from the last step, then share the work.
-                self.epoch.fetch_add(1, Ordering::Release);
-                pool.in_place_scope(|s| {
-                    for _ in 1..threads {
-                        s.spawn(|_| run());
-                    }
-                    run();
-                });
-                // Keep the workers awake for a moment: an RL loop steps again within
-                // microseconds, and waking a sleeping thread (in a VM especially) can cost
-                // as much as a whole step of a few thousand sub-envs.
-                let seen = self.epoch.load(Ordering::Acquire);
-                for _ in 1..threads {
-                    let epoch = Arc::clone(&self.epoch);
-                    pool.spawn(move || spin_until_next_step(&epoch, seen));
-                }
+        match &mut self.workers {
+            Some(workers) if n >= PARALLEL_MIN => {
+                workers.step(all, self.width, &self.rules, &actions);
             }
-            _ => {
-                let out = ChunkOut {
-                    reward,
-                    terminated,
-                    truncated,
-                    obs,
-                };
-                step_chunk(&mut self.envs, &mut self.pending_reset, out, w, actions, 0);
-            }
+            _ => step_chunk(all, &self.rules, &actions),
         }
         Ok(())
-    }
-}
-
-/// How long a worker waits, spinning, for the next parallel step before it may sleep.
-const SPIN: Duration = Duration::from_micros(500);
-
-fn spin_until_next_step(epoch: &AtomicU64, seen: u64) {
-    let start = Instant::now();
-    loop {
-        for _ in 0..64 {
-            if epoch.load(Ordering::Acquire) != seen {
-                return;
-            }
-            std::hint::spin_loop();
-        }
-        if start.elapsed() >= SPIN {
-            return;
-        }
-    }
-}
-
-enum ObsChunk<'a> {
-    Int(&'a mut [i64]),
-    Float(&'a mut [f32]),
-}
-
-impl<'a> ObsChunk<'a> {
-    fn split_at(self, mid: usize) -> (ObsChunk<'a>, ObsChunk<'a>) {
-        match self {
-            ObsChunk::Int(o) => {
-                let (a, b) = o.split_at_mut(mid);
-                (ObsChunk::Int(a), ObsChunk::Int(b))
-            }
-            ObsChunk::Float(o) => {
-                let (a, b) = o.split_at_mut(mid);
-                (ObsChunk::Float(a), ObsChunk::Float(b))
-            }
-        }
-    }
-}
-
-struct Work<'a> {
-    envs: &'a mut [Env],
-    pending: &'a mut [bool],
-    out: ChunkOut<'a>,
-    offset: usize,
-}
-
-struct ChunkOut<'a> {
-    reward: &'a mut [f64],
-    terminated: &'a mut [bool],
-    truncated: &'a mut [bool],
-    obs: ObsChunk<'a>,
-}
-
-/// Steps one chunk; the action and observation kinds are resolved once per chunk, not once
-/// per sub-env (the generic loop is compiled for each combination).
-fn step_chunk(
-    envs: &mut [Env],
-    pending: &mut [bool],
-    out: ChunkOut<'_>,
-    w: usize,
-    actions: &Actions<'_>,
-    offset: usize,
-) {
-    let ChunkOut {
-        reward,
-        terminated,
-        truncated,
-        obs,
-    } = out;
-    let n = envs.len();
-    let flags = (pending, reward, terminated, truncated);
-    let clip = |x: f64| x.clamp(-TORQUE_LIMIT, TORQUE_LIMIT);
-    macro_rules! run {
-        ($tau:expr) => {
-            match obs {
-                ObsChunk::Int(o) => step_loop(envs, flags, $tau, |e: &Env, i: usize| {
-                    e.write_int_obs(&mut o[i * w..(i + 1) * w])
-                }),
-                ObsChunk::Float(o) => step_loop(envs, flags, $tau, |e: &Env, i: usize| {
-                    e.write_float_obs(&mut o[i * w..(i + 1) * w])
-                }),
-            }
-        };
-    }
-    match *actions {
-        Actions::Discrete(a) => {
-            let a = &a[offset..offset + n];
-            let pairs = match envs.first().map(|e| e.cfg.action_mode) {
-                Some(ActionMode::Discrete(set)) => set.pairs(),
-                _ => return,
-            };
-            // In range: checked by `check_actions`.
-            run!(|i: usize| pairs[a[i] as usize])
-        }
-        Actions::Continuous(a) => {
-            let a = &a[2 * offset..2 * (offset + n)];
-            run!(|i: usize| [clip(a[2 * i]), clip(a[2 * i + 1])])
-        }
-        Actions::Continuous32(a) => {
-            let a = &a[2 * offset..2 * (offset + n)];
-            run!(|i: usize| [clip(f64::from(a[2 * i])), clip(f64::from(a[2 * i + 1]))])
-        }
-    }
-}
-
-type Flags<'a> = (
-    &'a mut [bool],
-    &'a mut [f64],
-    &'a mut [bool],
-    &'a mut [bool],
-);
-
-#[inline(always)]
-fn step_loop(
-    envs: &mut [Env],
-    (pending, reward, terminated, truncated): Flags<'_>,
-    tau: impl Fn(usize) -> [f64; 2],
-    mut write_obs: impl FnMut(&Env, usize),
-) {
-    for (i, e) in envs.iter_mut().enumerate() {
-        let (r, term, trunc) = if pending[i] {
-            e.reset();
-            pending[i] = false;
-            (0.0, false, false)
-        } else {
-            let st = e.step(tau(i));
-            let term = st.outcome != Outcome::Running;
-            pending[i] = term | st.truncated;
-            (st.reward, term, st.truncated)
-        };
-        reward[i] = r;
-        terminated[i] = term;
-        truncated[i] = trunc;
-        write_obs(e, i);
     }
 }
 
@@ -595,6 +462,7 @@ mod tests {
     use super::*;
     use crate::actions::ActionSet;
     use crate::observation::Observed;
+    use crate::task::Outcome;
 
     fn passive() -> EnvConfig {
         EnvConfig {
@@ -814,6 +682,160 @@ mod tests {
         assert!(a.2.iter().any(|&e| e), "some sub-env should end");
     }
 
+    /// Steps a batch and the same sub-envs as single [`Env`]s side by side for `steps`
+    /// steps of varied actions, checking that every output and state agree exactly.
+    fn agree_with_single_envs(cfgs: &[EnvConfig], threads: usize, steps: usize) -> usize {
+        let n = cfgs.len();
+        let mut b = Batch::new(cfgs, threads).unwrap();
+        let mut singles: Vec<Env> = cfgs.iter().map(|c| Env::new(*c).unwrap()).collect();
+        let seeds: Vec<u64> = (0..n as u64).map(|i| 100 + i).collect();
+        let w = b.obs_width();
+        let int = cfgs[0].obs_mode.is_integer();
+        let (mut oi, mut of) = (vec![0i64; n * w], vec![0f32; n * w]);
+        if int {
+            b.reset(Some(&seeds), ObsBuf::Int(&mut oi)).unwrap();
+        } else {
+            b.reset(Some(&seeds), ObsBuf::Float(&mut of)).unwrap();
+        }
+        for (e, &s) in singles.iter_mut().zip(&seeds) {
+            e.seed(s);
+            e.reset();
+        }
+        let (mut r, mut te, mut tr) = (vec![0.0; n], vec![false; n], vec![false; n]);
+        let mut need_reset = vec![false; n];
+        let mut ends = 0;
+        let (mut want_i, mut want_f) = (vec![0i64; w], vec![0f32; w]);
+        for t in 0..steps {
+            let disc: Vec<i64> = (0..n)
+                .map(|i| {
+                    let k = b.rules.pairs.len().max(1);
+                    ((i * 7 + t / 13) % k) as i64
+                })
+                .collect();
+            let cont: Vec<f64> = (0..2 * n)
+                .map(|j| 0.7 * (((j * 5 + t / 17) % 9) as f64 / 4.0 - 1.0))
+                .collect();
+            let actions = match cfgs[0].action_mode {
+                ActionMode::Discrete(_) => Actions::Discrete(&disc),
+                ActionMode::Continuous => Actions::Continuous(&cont),
+            };
+            let obs = if int {
+                ObsBuf::Int(&mut oi)
+            } else {
+                ObsBuf::Float(&mut of)
+            };
+            b.step(
+                actions,
+                Outputs {
+                    obs,
+                    reward: &mut r,
+                    terminated: &mut te,
+                    truncated: &mut tr,
+                },
+            )
+            .unwrap();
+            for i in 0..n {
+                let (rr, tt, uu) = if need_reset[i] {
+                    singles[i].reset();
+                    need_reset[i] = false;
+                    (0.0, false, false)
+                } else {
+                    let tau = match cfgs[0].action_mode {
+                        ActionMode::Discrete(_) => singles[i].discrete_torque(disc[i]).unwrap(),
+                        ActionMode::Continuous => singles[i]
+                            .continuous_torque([cont[2 * i], cont[2 * i + 1]])
+                            .unwrap(),
+                    };
+                    let s = singles[i].step(tau);
+                    need_reset[i] = s.done();
+                    ends += usize::from(s.done());
+                    (s.reward, s.outcome.is_terminal(), s.truncated)
+                };
+                assert_eq!((r[i], te[i], tr[i]), (rr, tt, uu), "sub-env {i}, step {t}");
+                let e = b.env(i).unwrap();
+                assert_eq!(e.arm().state(), singles[i].arm().state());
+                assert_eq!(e.arm().steps(), singles[i].arm().steps());
+                if int {
+                    singles[i].write_int_obs(&mut want_i);
+                    assert_eq!(&oi[i * w..(i + 1) * w], &want_i[..]);
+                } else {
+                    singles[i].write_float_obs(&mut want_f);
+                    assert_eq!(&of[i * w..(i + 1) * w], &want_f[..]);
+                }
+            }
+        }
+        ends
+    }
+
+    #[test]
+    fn batch_matches_single_envs_in_every_mode() {
+        use crate::integrator::Integrator;
+        let observed = [
+            Observed::ALL,
+            Observed::NONE,
+            Observed {
+                angles: true,
+                rates: false,
+            },
+            Observed {
+                angles: false,
+                rates: true,
+            },
+        ];
+        let mut cases = Vec::new();
+        for obs_mode in [ObsMode::Discrete, ObsMode::Index, ObsMode::Continuous] {
+            for o in observed {
+                cases.push((obs_mode, o, ActionMode::default(), Integrator::default(), 1));
+            }
+        }
+        cases.push((
+            ObsMode::Continuous,
+            Observed::ALL,
+            ActionMode::Continuous,
+            Integrator::Rk4,
+            1,
+        ));
+        cases.push((
+            ObsMode::Index,
+            Observed::ALL,
+            ActionMode::Discrete(ActionSet::Table5),
+            Integrator::default(),
+            7,
+        ));
+        cases.push((
+            ObsMode::Discrete,
+            Observed::ALL,
+            ActionMode::Discrete(ActionSet::None),
+            Integrator::Rk4,
+            3,
+        ));
+        for (obs_mode, observed, action_mode, integrator, frame_skip) in cases {
+            let cfgs: Vec<EnvConfig> = (0..5)
+                .map(|i| EnvConfig {
+                    params: ArmParams::default()
+                        .with_springs(0.2 * i as f64, 0.5)
+                        .with_dampers(0.7, 0.15 * i as f64),
+                    task: crate::task::TaskParams {
+                        // Short trials: truncations happen too.
+                        max_steps: 400,
+                        ..Default::default()
+                    },
+                    integrator,
+                    observed,
+                    obs_mode,
+                    action_mode,
+                    frame_skip,
+                    start_noise: 0.05,
+                })
+                .collect();
+            let ends = agree_with_single_envs(&cfgs, 1, 1500);
+            assert!(
+                ends >= 5,
+                "{obs_mode}/{action_mode}: only {ends} trials ended"
+            );
+        }
+    }
+
     #[test]
     fn batch_matches_single_envs_with_next_step_autoreset() {
         let cfg = EnvConfig {
@@ -856,10 +878,41 @@ mod tests {
                     (s.reward, s.outcome.is_terminal(), s.truncated)
                 };
                 assert_eq!((r[i], te[i], tr[i]), (rr, tt, uu));
-                assert_eq!(b.envs()[i].arm().state(), singles[i].arm().state());
+                assert_eq!(b.states().nth(i).unwrap(), singles[i].arm().state());
             }
         }
         assert!(resets >= 3);
+    }
+
+    #[test]
+    fn sub_envs_must_share_their_step_settings() {
+        let a = EnvConfig::default();
+        for b in [
+            EnvConfig { frame_skip: 2, ..a },
+            EnvConfig {
+                integrator: crate::integrator::Integrator::Rk4,
+                ..a
+            },
+            EnvConfig {
+                obs_mode: ObsMode::Index,
+                ..a
+            },
+        ] {
+            let err = Batch::new(&[a, a, b], 1).unwrap_err();
+            assert_eq!(err.index, 2);
+            assert!(err.to_string().contains("of sub-env 0"), "{err}");
+        }
+        let noisy = EnvConfig {
+            start_noise: 0.1,
+            ..a
+        };
+        assert_eq!(Batch::new(&[a, noisy], 1).unwrap_err().index, 1);
+        // Bodies may differ.
+        let b = EnvConfig {
+            params: ArmParams::default().with_springs(0.3, 0.1),
+            ..a
+        };
+        assert!(Batch::new(&[a, b], 1).is_ok());
     }
 
     #[test]
@@ -880,7 +933,7 @@ mod tests {
             )
             .unwrap_err();
         assert_eq!(err.index, 1);
-        assert_eq!(b.envs()[0].arm().steps(), 0);
+        assert_eq!(b.env(0).unwrap().arm().steps(), 0);
         let err = b
             .step(
                 Actions::Continuous(&[0.0, 0.0, 0.0, 0.0]),

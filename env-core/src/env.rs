@@ -5,7 +5,7 @@
 use crate::actions::clip_torque;
 use crate::arm::{Arm, Step};
 use crate::error::{EnvError, Result};
-use crate::observation::{Observed, bin};
+use crate::observation::{BIN_EDGES, Observed};
 use crate::params::ArmParams;
 use crate::state::ArmState;
 use crate::task::FAILURE_BOX;
@@ -29,9 +29,48 @@ pub struct Env {
 pub(crate) struct Modes {
     observed: Observed,
     obs_mode: ObsMode,
+    /// `obs_mode` and `observed` resolved into what an observation holds.
+    pub(crate) layout: ObsLayout,
     pub(crate) action_mode: ActionMode,
     frame_skip: u32,
     start_noise: f64,
+}
+
+/// What an observation holds, resolved once from the observation mode and the observed
+/// variables, so that a writer given a constant layout compiles to straight-line code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ObsLayout {
+    /// The state index (`Index` mode), one integer.
+    Index,
+    /// Bins of q1, q2, q̇1, q̇2.
+    Bins,
+    /// Bins of q1, q2.
+    AngleBins,
+    /// Bins of q̇1, q̇2.
+    RateBins,
+    /// The raw q1, q2, q̇1, q̇2 as `f32`.
+    Raw,
+    /// The raw q1, q2.
+    RawAngles,
+    /// The raw q̇1, q̇2.
+    RawRates,
+    /// Nothing observed: one constant 0 (integer or float by the mode).
+    Zero,
+}
+
+impl ObsLayout {
+    const fn of(obs_mode: ObsMode, o: Observed) -> Self {
+        match (obs_mode, o.angles, o.rates) {
+            (ObsMode::Index, _, _) => ObsLayout::Index,
+            (_, false, false) => ObsLayout::Zero,
+            (ObsMode::Discrete, true, true) => ObsLayout::Bins,
+            (ObsMode::Discrete, true, false) => ObsLayout::AngleBins,
+            (ObsMode::Discrete, false, true) => ObsLayout::RateBins,
+            (ObsMode::Continuous, true, true) => ObsLayout::Raw,
+            (ObsMode::Continuous, true, false) => ObsLayout::RawAngles,
+            (ObsMode::Continuous, false, true) => ObsLayout::RawRates,
+        }
+    }
 }
 
 impl Env {
@@ -43,6 +82,7 @@ impl Env {
             cfg: Modes {
                 observed: cfg.observed,
                 obs_mode: cfg.obs_mode,
+                layout: ObsLayout::of(cfg.obs_mode, cfg.observed),
                 action_mode: cfg.action_mode,
                 frame_skip: cfg.frame_skip,
                 start_noise: cfg.start_noise,
@@ -63,12 +103,9 @@ impl Env {
         self.arm.reset();
         let noise = self.cfg.start_noise;
         if noise > 0.0 {
-            let mut s = self.arm.task().start.to_array();
-            for x in &mut s {
-                *x += noise * self.rng.symmetric();
-            }
+            let s = noisy_start(&self.arm.task().start, noise, &mut self.rng);
             // Finite start plus finite noise is finite: this cannot fail.
-            let _ = self.arm.reset_to(ArmState::from_array(s));
+            let _ = self.arm.reset_to(s);
         }
         self.arm.state()
     }
@@ -134,52 +171,19 @@ impl Env {
     /// (`obs_width()` values).
     #[inline(always)]
     pub fn write_int_obs(&self, out: &mut [i64]) {
-        let s = self.arm.state();
-        match self.cfg.obs_mode {
-            ObsMode::Index => out[0] = self.cfg.observed.index(s) as i64,
-            _ => {
-                // Bin by bin, straight into `out` (going through `Observed::bins`'s byte
-                // array here costs a store-forwarding stall per step); same order.
-                let o = self.cfg.observed;
-                let mut k = 0;
-                if o.angles {
-                    out[0] = i64::from(bin(s.q1));
-                    out[1] = i64::from(bin(s.q2));
-                    k = 2;
-                }
-                if o.rates {
-                    out[k] = i64::from(bin(s.dq1));
-                    out[k + 1] = i64::from(bin(s.dq2));
-                    k += 2;
-                }
-                if k == 0 {
-                    out[0] = 0;
-                }
-            }
-        }
+        let mode = match self.cfg.obs_mode {
+            ObsMode::Index => ObsMode::Index,
+            _ => ObsMode::Discrete,
+        };
+        let layout = ObsLayout::of(mode, self.cfg.observed);
+        write_int_obs(layout, self.cfg.observed, self.arm.state(), out);
     }
 
     /// Writes the observed raw variables as `f32` into `out` (`obs_width()` values).
     #[inline(always)]
     pub fn write_float_obs(&self, out: &mut [f32]) {
-        let s = self.arm.state().to_array();
-        let o = self.cfg.observed;
-        match (o.angles, o.rates) {
-            (true, true) => {
-                for (o, v) in out.iter_mut().zip(s) {
-                    *o = v as f32;
-                }
-            }
-            (true, false) => {
-                out[0] = s[0] as f32;
-                out[1] = s[1] as f32;
-            }
-            (false, true) => {
-                out[0] = s[2] as f32;
-                out[1] = s[3] as f32;
-            }
-            (false, false) => out[0] = 0.0,
-        }
+        let layout = ObsLayout::of(ObsMode::Continuous, self.cfg.observed);
+        write_float_obs(layout, self.arm.state(), out);
     }
 
     /// State, step count and noise generator: everything [`Env::restore`] needs to continue
@@ -200,6 +204,21 @@ impl Env {
         &self.arm
     }
 
+    /// The observed variables.
+    pub(crate) const fn observed(&self) -> Observed {
+        self.cfg.observed
+    }
+
+    /// Simulation steps per env step.
+    pub(crate) const fn frame_skip(&self) -> u32 {
+        self.cfg.frame_skip
+    }
+
+    /// Half-width of the start noise (rad, rad/s).
+    pub(crate) const fn start_noise(&self) -> f64 {
+        self.cfg.start_noise
+    }
+
     /// The configuration (body, task and integrator as the arm holds them now).
     pub fn config(&self) -> EnvConfig {
         EnvConfig {
@@ -217,5 +236,83 @@ impl Env {
     /// Replaces the body, keeping state and step count.
     pub fn set_params(&mut self, params: ArmParams) -> Result<()> {
         self.arm.set_params(params)
+    }
+}
+
+/// The start of a trial: `start` plus uniform noise in `[−noise, noise)` on each variable,
+/// in the order q1, q2, q̇1, q̇2, drawn from `rng` (not advanced when `noise` is 0).
+#[inline]
+pub(crate) fn noisy_start(start: &ArmState, noise: f64, rng: &mut SplitMix64) -> ArmState {
+    let mut s = start.to_array();
+    if noise > 0.0 {
+        for x in &mut s {
+            *x += noise * rng.symmetric();
+        }
+    }
+    ArmState::from_array(s)
+}
+
+/// Writes the integer observation of state `s` into `out` as `layout` says (`observed` is
+/// read for the state index only). A batch passes a constant layout, which removes every
+/// branch on the modes from its loop; a float layout writes one 0.
+#[inline(always)]
+pub(crate) fn write_int_obs(layout: ObsLayout, observed: Observed, s: &ArmState, out: &mut [i64]) {
+    match layout {
+        ObsLayout::Index => out[0] = observed.index(s) as i64,
+        ObsLayout::Bins => out[..4].copy_from_slice(&bins(s)),
+        ObsLayout::AngleBins => out[..2].copy_from_slice(&bins(s)[..2]),
+        ObsLayout::RateBins => out[..2].copy_from_slice(&bins(s)[2..]),
+        _ => out[0] = 0,
+    }
+}
+
+/// Writes the raw observed variables of `s` as `f32` into `out` as `layout` says (see
+/// [`write_int_obs`]); an integer layout writes one 0.
+#[inline(always)]
+pub(crate) fn write_float_obs(layout: ObsLayout, s: &ArmState, out: &mut [f32]) {
+    let raw = s.to_array().map(|x| x as f32);
+    match layout {
+        ObsLayout::Raw => out[..4].copy_from_slice(&raw),
+        ObsLayout::RawAngles => out[..2].copy_from_slice(&raw[..2]),
+        ObsLayout::RawRates => out[..2].copy_from_slice(&raw[2..]),
+        _ => out[0] = 0.0,
+    }
+}
+
+/// The Table 4 bins of q1, q2, q̇1, q̇2: for each, as [`crate::bin`], the number of edges
+/// `e` with `e ≤ x`. Counted for the four at once (a vector compare and add per edge) and
+/// written out as integers, with no byte array in between (which would cost a
+/// store-forwarding stall).
+#[inline(always)]
+fn bins(s: &ArmState) -> [i64; 4] {
+    let x = s.to_array();
+    let mut n = [0i64; 4];
+    for e in BIN_EDGES {
+        for (c, &v) in n.iter_mut().zip(&x) {
+            *c += i64::from(e <= v);
+        }
+    }
+    n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::observation::bin;
+
+    #[test]
+    fn four_bins_at_once_are_the_bins_of_table_4() {
+        // Every edge, its neighbours on both sides, and a sweep across the range.
+        let mut xs: Vec<f64> = BIN_EDGES
+            .iter()
+            .flat_map(|&e| [e - 1e-12, e, e + 1e-12])
+            .collect();
+        xs.extend((-1200..=1200).map(|i| f64::from(i) * 1e-3));
+        xs.extend([f64::NEG_INFINITY, f64::INFINITY, -0.0]);
+        for w in xs.windows(4) {
+            let s = ArmState::from_array([w[0], w[1], w[2], w[3]]);
+            let want = s.to_array().map(|x| i64::from(bin(x)));
+            assert_eq!(bins(&s), want, "{w:?}");
+        }
     }
 }

@@ -320,12 +320,7 @@ impl CoreBatch {
 
     /// The raw states, shape `(num_envs, 4)`, float64 (a new array).
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let flat: Vec<f64> = self
-            .batch
-            .envs()
-            .iter()
-            .flat_map(|e| e.arm().state().to_array())
-            .collect();
+        let flat: Vec<f64> = self.batch.states().flat_map(|s| s.to_array()).collect();
         PyArray1::from_vec(py, flat)
             .reshape([self.batch.len(), 4])
             .map_err(|e| err(Kind::Internal, e.to_string()))
@@ -333,7 +328,7 @@ impl CoreBatch {
 
     /// Simulated time of every sub-env since its last reset (s).
     fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let t: Vec<f64> = self.batch.envs().iter().map(|e| e.arm().time()).collect();
+        let t: Vec<f64> = self.batch.times().collect();
         PyArray1::from_vec(py, t)
     }
 
@@ -341,12 +336,8 @@ impl CoreBatch {
     fn bodies<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let flat: Vec<f64> = self
             .batch
-            .envs()
-            .iter()
-            .flat_map(|e| {
-                let p = e.arm().params();
-                [p.k1, p.k2, p.c1, p.c2]
-            })
+            .configs()
+            .flat_map(|c| [c.params.k1, c.params.k2, c.params.c1, c.params.c2])
             .collect();
         PyArray1::from_vec(py, flat)
             .reshape([self.batch.len(), 4])
@@ -363,7 +354,7 @@ impl CoreBatch {
         height: usize,
     ) -> PyResult<Bound<'py, PyArray3<u8>>> {
         guard(|| {
-            let e = self.batch.envs().get(index).ok_or_else(|| {
+            let e = self.batch.env(index).ok_or_else(|| {
                 param_err(format!(
                     "invalid sub-env index {index}: expected 0..{}",
                     self.batch.len()
@@ -412,8 +403,8 @@ impl CoreBatch {
     #[getter]
     fn obs_bounds(&self) -> PyResult<Vec<(f64, f64)>> {
         let mut out: Vec<(f64, f64)> = Vec::new();
-        for e in self.batch.envs() {
-            let b = e.config().obs_bounds().py_err()?;
+        for c in self.batch.configs() {
+            let b = c.obs_bounds().py_err()?;
             if out.is_empty() {
                 out = b;
             } else {

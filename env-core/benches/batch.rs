@@ -1,0 +1,60 @@
+//! Cost of one [`Batch::step`] per sub-env: the vector env's native work, without Python.
+//! Table 8 actions drawn once, all four bins observed, at batch sizes that fit in the cache
+//! and sizes that do not, on one thread and on two.
+
+use std::hint::black_box;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use twolink_env_core::{Actions, Batch, EnvConfig, ObsBuf, Outputs, splitmix64};
+
+fn batch(c: &mut Criterion) {
+    let mut g = c.benchmark_group("batch_step");
+    for (n, threads) in [(256, 1), (4096, 1), (4096, 2), (65_536, 1), (65_536, 2)] {
+        let cfgs = vec![
+            EnvConfig {
+                start_noise: 0.05,
+                ..EnvConfig::default()
+            };
+            n
+        ];
+        let mut b = Batch::new(&cfgs, threads).unwrap();
+        let seeds: Vec<u64> = (0..n as u64).collect();
+        let mut obs = vec![0i64; 4 * n];
+        let (mut r, mut te, mut tr) = (vec![0.0; n], vec![false; n], vec![false; n]);
+        b.reset(Some(&seeds), ObsBuf::Int(&mut obs)).unwrap();
+        let mut x = 1u64;
+        let acts: Vec<Vec<i64>> = (0..8)
+            .map(|_| {
+                (0..n)
+                    .map(|_| {
+                        x = splitmix64(x);
+                        (x % 9) as i64
+                    })
+                    .collect()
+            })
+            .collect();
+        g.throughput(Throughput::Elements(n as u64));
+        let id = BenchmarkId::new(format!("threads_{threads}"), n);
+        let mut t = 0;
+        g.bench_function(id, |bench| {
+            bench.iter(|| {
+                t += 1;
+                b.step(
+                    Actions::Discrete(&acts[t & 7]),
+                    Outputs {
+                        obs: ObsBuf::Int(&mut obs),
+                        reward: &mut r,
+                        terminated: &mut te,
+                        truncated: &mut tr,
+                    },
+                )
+                .unwrap();
+                black_box(&obs);
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, batch);
+criterion_main!(benches);

@@ -1,0 +1,316 @@
+//! The loop that steps one contiguous chunk of a [`Batch`](super::Batch), on compact
+//! per-sub-env records.
+//!
+//! A sub-env's [`Env`] is about 290 bytes, most of which a step never reads (the body's
+//! masses and lengths, the start state, the noise generator); streaming all of it makes a
+//! batch that outgrows the cache much slower per sub-env than one that fits. So a batch
+//! keeps what a step touches — the body's [`Dynamics`], the state, the step count and the
+//! autoreset flag — in one 128-byte [`Hot`] record per sub-env, and the settings every
+//! sub-env shares in one [`Rules`]. The physics and the classification are the shared
+//! functions ([`Integrator::step`], [`Outcome::of`]); [`advance`] applies them exactly as
+//! [`Env::step`] and [`crate::Arm::step`] do (tests hold the two bit for bit together).
+//!
+//! Everything that is the same for every sub-env (the kind of actions, the observation
+//! layout, whether a step is a single Euler step) is resolved once per chunk and the loop is
+//! compiled for each combination; the loop body is then short and free of data-dependent
+//! branches in the common case, so the CPU overlaps the long dependency chains of
+//! consecutive sub-envs' physics.
+
+use crate::actions::TORQUE_LIMIT;
+use crate::arm::Step;
+use crate::dynamics::Dynamics;
+use crate::env::{ObsLayout, noisy_start, write_float_obs, write_int_obs};
+use crate::integrator::Integrator;
+use crate::observation::Observed;
+use crate::rng::SplitMix64;
+use crate::state::ArmState;
+use crate::task::Outcome;
+
+use super::Actions;
+
+/// What a step, an autoreset included, reads and writes of one sub-env, in two cache
+/// lines.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+pub(super) struct Hot {
+    /// The body's equations of motion.
+    pub dynamics: Dynamics,
+    /// The arm's state.
+    pub state: ArmState,
+    /// The start-noise generator.
+    pub rng: SplitMix64,
+    /// Simulation steps since the trial began.
+    pub steps: u32,
+    /// The trial ended at the last step: the next one resets it.
+    pub pending: bool,
+}
+
+impl Hot {
+    /// Starts a new trial, as [`Env::reset`] does.
+    #[inline]
+    pub fn reset(&mut self, rules: &Rules) {
+        self.state = noisy_start(&rules.start, rules.start_noise, &mut self.rng);
+        self.steps = 0;
+        self.pending = false;
+    }
+}
+
+/// What every sub-env of a batch shares.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Rules {
+    pub integrator: Integrator,
+    /// Sampling time (s).
+    pub dt: f64,
+    /// Steps after which a trial is truncated.
+    pub max_steps: u32,
+    /// Simulation steps per env step.
+    pub frame_skip: u32,
+    /// The start of every trial, before noise.
+    pub start: ArmState,
+    /// Half-width of the start noise (rad, rad/s).
+    pub start_noise: f64,
+    pub layout: ObsLayout,
+    pub observed: Observed,
+    /// The discrete action set's torque pairs (N·m); empty for continuous actions.
+    pub pairs: &'static [[f64; 2]],
+}
+
+/// One env step of a sub-env: up to `frame_skip` simulation steps holding `tau`, stopping
+/// at the end of the trial, the reward summed — [`crate::Env::step`] over
+/// [`crate::Arm::step`], on a [`Hot`] record.
+#[inline(always)]
+fn advance<const PLAIN: bool>(h: &mut Hot, rules: &Rules, tau: [f64; 2]) -> Step {
+    let mut total = 0.0;
+    let mut last = simulate::<PLAIN>(h, rules, tau);
+    total += last.reward;
+    if !PLAIN {
+        for _ in 1..rules.frame_skip {
+            if last.done() {
+                break;
+            }
+            last = simulate::<PLAIN>(h, rules, tau);
+            total += last.reward;
+        }
+    }
+    Step {
+        reward: total,
+        ..last
+    }
+}
+
+/// One simulation step, then the classification of the new state: [`crate::Arm::step`].
+#[inline(always)]
+fn simulate<const PLAIN: bool>(h: &mut Hot, rules: &Rules, tau: [f64; 2]) -> Step {
+    let integrator = if PLAIN {
+        Integrator::SemiImplicitEuler
+    } else {
+        rules.integrator
+    };
+    integrator.step(&h.dynamics, &mut h.state, tau, rules.dt);
+    h.steps += 1;
+    let outcome = Outcome::of(&h.state);
+    Step {
+        outcome,
+        reward: outcome.reward(),
+        truncated: !outcome.is_terminal() && h.steps >= rules.max_steps,
+    }
+}
+
+/// The observation slice of a chunk, by element type.
+pub(super) enum ObsChunk<'a> {
+    Int(&'a mut [i64]),
+    Float(&'a mut [f32]),
+}
+
+/// One contiguous piece of a batch and its outputs: sub-envs `offset..offset + hot.len()`.
+pub(super) struct Chunk<'a> {
+    pub hot: &'a mut [Hot],
+    pub reward: &'a mut [f64],
+    pub terminated: &'a mut [bool],
+    pub truncated: &'a mut [bool],
+    pub obs: ObsChunk<'a>,
+    pub offset: usize,
+}
+
+impl<'a> Chunk<'a> {
+    /// The first `k` sub-envs and the rest; `w` is the observation width.
+    pub fn split_at(self, k: usize, w: usize) -> (Chunk<'a>, Chunk<'a>) {
+        let (h, h2) = self.hot.split_at_mut(k);
+        let (r, r2) = self.reward.split_at_mut(k);
+        let (te, te2) = self.terminated.split_at_mut(k);
+        let (tr, tr2) = self.truncated.split_at_mut(k);
+        let (o, o2) = match self.obs {
+            ObsChunk::Int(o) => {
+                let (a, b) = o.split_at_mut(k * w);
+                (ObsChunk::Int(a), ObsChunk::Int(b))
+            }
+            ObsChunk::Float(o) => {
+                let (a, b) = o.split_at_mut(k * w);
+                (ObsChunk::Float(a), ObsChunk::Float(b))
+            }
+        };
+        let head = Chunk {
+            hot: h,
+            reward: r,
+            terminated: te,
+            truncated: tr,
+            obs: o,
+            offset: self.offset,
+        };
+        let tail = Chunk {
+            hot: h2,
+            reward: r2,
+            terminated: te2,
+            truncated: tr2,
+            obs: o2,
+            offset: self.offset + k,
+        };
+        (head, tail)
+    }
+
+    /// Number of sub-envs.
+    pub fn len(&self) -> usize {
+        self.hot.len()
+    }
+}
+
+/// Steps every sub-env of `chunk` once with next-step autoreset. `actions` are the whole
+/// batch's, already checked.
+pub(super) fn step_chunk(chunk: Chunk<'_>, rules: &Rules, actions: &Actions<'_>) {
+    let plain = rules.integrator == Integrator::SemiImplicitEuler && rules.frame_skip == 1;
+    if plain {
+        by_actions::<true>(chunk, rules, actions);
+    } else {
+        by_actions::<false>(chunk, rules, actions);
+    }
+}
+
+#[inline(always)]
+fn by_actions<const PLAIN: bool>(chunk: Chunk<'_>, rules: &Rules, actions: &Actions<'_>) {
+    let (n, at) = (chunk.len(), chunk.offset);
+    let clip = |x: f64| x.clamp(-TORQUE_LIMIT, TORQUE_LIMIT);
+    match *actions {
+        Actions::Discrete(a) => {
+            let (a, pairs) = (&a[at..at + n], rules.pairs);
+            // In range: checked by `Batch::check_actions` (an index past the table would
+            // panic here, never read out of bounds).
+            by_layout::<PLAIN>(chunk, rules, |i| pairs[a[i] as usize]);
+        }
+        Actions::Continuous(a) => {
+            let a = &a[2 * at..2 * (at + n)];
+            by_layout::<PLAIN>(chunk, rules, |i| [clip(a[2 * i]), clip(a[2 * i + 1])]);
+        }
+        Actions::Continuous32(a) => {
+            let a = &a[2 * at..2 * (at + n)];
+            by_layout::<PLAIN>(chunk, rules, |i| {
+                [clip(f64::from(a[2 * i])), clip(f64::from(a[2 * i + 1]))]
+            });
+        }
+    }
+}
+
+/// Picks the loop compiled for the layout: the writer gets it as a constant. The common
+/// layouts have their own loops; the rest share one that reads the layout at run time.
+#[inline(always)]
+fn by_layout<const PLAIN: bool>(chunk: Chunk<'_>, rules: &Rules, tau: impl Fn(usize) -> [f64; 2]) {
+    let Chunk {
+        hot,
+        reward,
+        terminated,
+        truncated,
+        obs,
+        ..
+    } = chunk;
+    let out = Flags {
+        reward,
+        terminated,
+        truncated,
+    };
+    let (observed, layout) = (rules.observed, rules.layout);
+    macro_rules! run {
+        ($o:expr, $w:expr, $write:expr) => {
+            step_loop::<PLAIN, _, $w>(hot, out, $o, rules, tau, $write)
+        };
+    }
+    match (obs, layout) {
+        (ObsChunk::Int(o), ObsLayout::Bins) => run!(o, 4, |s, o| {
+            write_int_obs(ObsLayout::Bins, observed, s, o)
+        }),
+        (ObsChunk::Int(o), ObsLayout::Index) => run!(o, 1, |s, o| {
+            write_int_obs(ObsLayout::Index, observed, s, o)
+        }),
+        (ObsChunk::Float(o), ObsLayout::Raw) => {
+            run!(o, 4, |s, o| write_float_obs(ObsLayout::Raw, s, o))
+        }
+        (ObsChunk::Int(o), _) => {
+            let w = o.len() / hot.len().max(1);
+            step_loop_any_width::<PLAIN, _>(hot, out, o, w, rules, tau, |s, o| {
+                write_int_obs(layout, observed, s, o)
+            })
+        }
+        (ObsChunk::Float(o), _) => {
+            let w = o.len() / hot.len().max(1);
+            step_loop_any_width::<PLAIN, _>(hot, out, o, w, rules, tau, |s, o| {
+                write_float_obs(layout, s, o)
+            })
+        }
+    }
+}
+
+struct Flags<'a> {
+    reward: &'a mut [f64],
+    terminated: &'a mut [bool],
+    truncated: &'a mut [bool],
+}
+
+/// The per-sub-env loop, `W` observation values each.
+#[inline(always)]
+fn step_loop<const PLAIN: bool, T, const W: usize>(
+    hot: &mut [Hot],
+    f: Flags<'_>,
+    obs: &mut [T],
+    rules: &Rules,
+    tau: impl Fn(usize) -> [f64; 2],
+    write_obs: impl Fn(&ArmState, &mut [T]),
+) {
+    step_loop_any_width::<PLAIN, T>(hot, f, obs, W, rules, tau, write_obs);
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn step_loop_any_width<const PLAIN: bool, T>(
+    hot: &mut [Hot],
+    f: Flags<'_>,
+    obs: &mut [T],
+    w: usize,
+    rules: &Rules,
+    tau: impl Fn(usize) -> [f64; 2],
+    write_obs: impl Fn(&ArmState, &mut [T]),
+) {
+    let n = hot.len();
+    // Equal lengths up front, so that the loop indexes without bounds checks.
+    let (reward, terminated) = (&mut f.reward[..n], &mut f.terminated[..n]);
+    let truncated = &mut f.truncated[..n];
+    let obs = obs[..n * w].chunks_exact_mut(w);
+    for (i, (h, o)) in hot.iter_mut().zip(obs).enumerate() {
+        let (r, term, trunc) = if h.pending {
+            autoreset(h, rules);
+            (0.0, false, false)
+        } else {
+            let st = advance::<PLAIN>(h, rules, tau(i));
+            (st.reward, st.outcome.is_terminal(), st.truncated)
+        };
+        h.pending = term | trunc;
+        reward[i] = r;
+        terminated[i] = term;
+        truncated[i] = trunc;
+        write_obs(&h.state, o);
+    }
+}
+
+/// Starts a new trial: once per trial, kept out of the loop body.
+#[cold]
+#[inline(never)]
+fn autoreset(h: &mut Hot, rules: &Rules) {
+    h.reset(rules);
+}
