@@ -39,9 +39,9 @@ impl Integrator {
     pub fn step(self, dynamics: &Dynamics, s: &mut ArmState, tau: [f64; 2], dt: f64) {
         match self {
             Integrator::SemiImplicitEuler => {
-                let a = dynamics.acceleration(s, tau);
-                s.dq1 = a.x.mul_add(dt, s.dq1);
-                s.dq2 = a.y.mul_add(dt, s.dq2);
+                let [dq1, dq2] = dynamics.affine(s).rates_after([s.dq1, s.dq2], tau, dt);
+                s.dq1 = dq1;
+                s.dq2 = dq2;
                 s.q1 = s.dq1.mul_add(dt, s.q1);
                 s.q2 = s.dq2.mul_add(dt, s.q2);
             }

@@ -130,14 +130,14 @@ fn bins4(x: [f64; 4]) -> [u64; 4] {
 #[allow(unsafe_code)]
 mod avx2 {
     use std::arch::x86_64::{
-        _CMP_LE_OQ, _mm256_castpd_si256, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_set1_pd,
-        _mm256_setzero_si256, _mm256_storeu_si256, _mm256_sub_epi64,
+        _CMP_LE_OQ, _mm256_add_epi64, _mm256_castpd_si256, _mm256_cmp_pd, _mm256_loadu_pd,
+        _mm256_set1_pd, _mm256_setzero_si256, _mm256_storeu_si256, _mm256_sub_epi64,
     };
 
     use super::BIN_EDGES;
 
     /// One compare of the four values per edge; each true lane (all ones, −1 as an
-    /// integer) adds one to its count.
+    /// integer) counts one.
     #[inline(always)]
     pub fn bins4(x: [f64; 4]) -> [u64; 4] {
         let mut out = [0u64; 4];
@@ -145,11 +145,15 @@ mod avx2 {
         // the store touch exactly the four elements of `x` and `out`.
         unsafe {
             let v = _mm256_loadu_pd(x.as_ptr());
-            let mut n = _mm256_setzero_si256();
-            for e in BIN_EDGES {
-                let le = _mm256_cmp_pd::<_CMP_LE_OQ>(_mm256_set1_pd(e), v);
-                n = _mm256_sub_epi64(n, _mm256_castpd_si256(le));
-            }
+            let le = BIN_EDGES
+                .map(|e| _mm256_castpd_si256(_mm256_cmp_pd::<_CMP_LE_OQ>(_mm256_set1_pd(e), v)));
+            // The nine masks summed as a tree (depth 4, not 9): the sum is −count.
+            let add = |a, b| _mm256_add_epi64(a, b);
+            let sum = add(
+                add(add(le[0], le[1]), add(le[2], le[3])),
+                add(add(le[4], le[5]), add(add(le[6], le[7]), le[8])),
+            );
+            let n = _mm256_sub_epi64(_mm256_setzero_si256(), sum);
             _mm256_storeu_si256(out.as_mut_ptr().cast(), n);
         }
         out

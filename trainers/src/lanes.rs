@@ -2,12 +2,12 @@
 //! mask of the values equal to a given one. With AVX2 where the build targets it (this workspace builds for
 //! x86-64-v3), in plain code elsewhere; the tests hold the two to the same answers.
 //!
-//! Lengths are multiples of 4 and masks have one bit per value, so at most 64 values. The
+//! Lengths are fixed multiples of 4 and masks have one bit per value, so at most 64 values. The
 //! values are never NaN, and +0 and −0 compare equal in both versions.
 
 /// The largest value of `x` other than `x[skip]` (−∞ if there is none).
 #[inline(always)]
-pub fn max_except(x: &[f64], skip: usize) -> f64 {
+pub fn max_except<const N: usize>(x: &[f64; N], skip: usize) -> f64 {
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     {
         avx2::max_except(x, skip)
@@ -20,7 +20,7 @@ pub fn max_except(x: &[f64], skip: usize) -> f64 {
 
 /// Bit `i` set where `x[i] == v`.
 #[inline(always)]
-pub fn equal_bits(x: &[f64], v: f64) -> u64 {
+pub fn equal_bits<const N: usize>(x: &[f64; N], v: f64) -> u64 {
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     {
         avx2::equal_bits(x, v)
@@ -36,15 +36,15 @@ pub fn equal_bits(x: &[f64], v: f64) -> u64 {
     allow(dead_code)
 )]
 mod portable {
-    pub fn max_except(x: &[f64], skip: usize) -> f64 {
+    pub fn max_except<const N: usize>(x: &[f64; N], skip: usize) -> f64 {
         x.iter()
             .enumerate()
             .filter(|&(i, _)| i != skip)
             .fold(f64::NEG_INFINITY, |m, (_, &v)| if v > m { v } else { m })
     }
 
-    pub fn equal_bits(x: &[f64], v: f64) -> u64 {
-        debug_assert!(x.len() <= 64);
+    pub fn equal_bits<const N: usize>(x: &[f64; N], v: f64) -> u64 {
+        const { assert!(N <= 64) };
         x.iter()
             .enumerate()
             .fold(0, |mask, (i, &y)| mask | u64::from(y == v) << i)
@@ -84,8 +84,8 @@ mod avx2 {
     /// The maximum with lane `skip` replaced by −∞ in registers (a blend on the lane
     /// index), so nothing is stored.
     #[inline(always)]
-    pub fn max_except(x: &[f64], skip: usize) -> f64 {
-        debug_assert!(!x.is_empty() && x.len() % 4 == 0);
+    pub fn max_except<const N: usize>(x: &[f64; N], skip: usize) -> f64 {
+        const { assert!(N > 0 && N % 4 == 0) };
         // SAFETY: AVX2 is enabled for the whole build (see the module's cfg).
         unsafe {
             let skip = _mm256_set1_epi64x(skip as i64);
@@ -94,7 +94,7 @@ mod avx2 {
             let four = _mm256_set1_epi64x(4);
             let mut m = minus_inf;
             let mut i = 0;
-            while i < x.len() {
+            while i < N {
                 let hit = _mm256_castsi256_pd(_mm256_cmpeq_epi64(index, skip));
                 m = _mm256_max_pd(_mm256_blendv_pd(load(x, i), minus_inf, hit), m);
                 index = _mm256_add_epi64(index, four);
@@ -105,14 +105,14 @@ mod avx2 {
     }
 
     #[inline(always)]
-    pub fn equal_bits(x: &[f64], v: f64) -> u64 {
-        debug_assert!(x.len() % 4 == 0 && x.len() <= 64);
+    pub fn equal_bits<const N: usize>(x: &[f64; N], v: f64) -> u64 {
+        const { assert!(N % 4 == 0 && N <= 64) };
         let mut mask = 0u64;
         let mut i = 0;
         // SAFETY: AVX2 is enabled for the whole build (see the module's cfg).
         unsafe {
             let v = _mm256_set1_pd(v);
-            while i < x.len() {
+            while i < N {
                 let eq = _mm256_cmp_pd::<_CMP_EQ_OQ>(load(x, i), v);
                 mask |= u64::from(_mm256_movemask_pd(eq) as u32) << i;
                 i += 4;
@@ -126,6 +126,28 @@ mod avx2 {
 mod tests {
     use super::*;
 
+    fn check<const N: usize>(next: &mut impl FnMut() -> u64) {
+        for _ in 0..2_000 {
+            // Few distinct values (and both zeros), so ties are common.
+            let v: [f64; N] = std::array::from_fn(|_| match next() % 6 {
+                0 => f64::NEG_INFINITY,
+                1 => -0.0,
+                2 => 0.0,
+                k => k as f64 - 4.0,
+            });
+            // An index past the end skips nothing.
+            let m = max_except(&v, N);
+            assert_eq!(m, v.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+            for skip in [0, N / 2, N - 1, N] {
+                assert_eq!(max_except(&v, skip), portable::max_except(&v, skip));
+            }
+            assert_eq!(equal_bits(&v, m), portable::equal_bits(&v, m));
+            assert_eq!(equal_bits(&v, 0.0), portable::equal_bits(&v, 0.0));
+            let n = equal_bits(&v, m).count_ones() as usize;
+            assert_eq!(n, v.iter().filter(|&&y| y == m).count());
+        }
+    }
+
     #[test]
     fn both_versions_agree() {
         let mut x = 0x9e37_79b9_7f4a_7c15u64;
@@ -135,28 +157,9 @@ mod tests {
             x ^= x << 17;
             x
         };
-        for len in [4usize, 8, 16, 28, 64] {
-            for _ in 0..2_000 {
-                // Few distinct values (and both zeros), so ties are common.
-                let v: Vec<f64> = (0..len)
-                    .map(|_| match next() % 6 {
-                        0 => f64::NEG_INFINITY,
-                        1 => -0.0,
-                        2 => 0.0,
-                        k => k as f64 - 4.0,
-                    })
-                    .collect();
-                // An index past the end skips nothing.
-                let m = max_except(&v, len);
-                assert_eq!(m, v.iter().copied().fold(f64::NEG_INFINITY, f64::max));
-                for skip in [0, len / 2, len - 1, len] {
-                    assert_eq!(max_except(&v, skip), portable::max_except(&v, skip));
-                }
-                assert_eq!(equal_bits(&v, m), portable::equal_bits(&v, m));
-                assert_eq!(equal_bits(&v, 0.0), portable::equal_bits(&v, 0.0));
-                let n = equal_bits(&v, m).count_ones() as usize;
-                assert_eq!(n, v.iter().filter(|&&y| y == m).count());
-            }
-        }
+        check::<4>(&mut next);
+        check::<8>(&mut next);
+        check::<16>(&mut next);
+        check::<64>(&mut next);
     }
 }

@@ -8,19 +8,30 @@
 //!
 //! Each row is cut into blocks of [`LANES`] values, and the table keeps, per row, the
 //! maximum of every block and a summary of the whole row (maximum, how many actions hold
-//! it, the first of them). An update that can change the summary recomputes the changed
-//! block's maximum and then the summary from the block maxima: a few wide compares, with
-//! straight-line code the compiler turns into vector instructions.
+//! it, the first of them). An update that can change the summary reduces the other values
+//! of the row — a few wide compares on fixed-size arrays — and then compares the new value
+//! with them.
 
 use crate::lanes;
 
 /// Values per block: four 256-bit vectors of `f64`.
 pub const LANES: usize = 16;
 
+/// Blocks per row at most.
+const MAX_BLOCKS: usize = 8;
+
+/// The largest number of actions a [`QTable`] supports (the action sets have 1, 9 and 100).
+pub const MAX_ACTIONS: usize = LANES * MAX_BLOCKS;
+
 /// One block of a row; padding beyond the last action holds −∞.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]
 struct Block([f64; LANES]);
+
+/// The maxima of a row's blocks; blocks beyond the last hold −∞.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+struct Maxima([f64; MAX_BLOCKS]);
 
 /// The summary of a row: its maximum, how many actions hold it, and the first of them.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,21 +41,30 @@ struct Summary {
     first: u32,
 }
 
+/// The summary of a row without one of its actions, kept while only that action's value
+/// changes: in a self-loop the greedy action is updated step after step, and its rivals
+/// stay what they were.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Runner {
+    /// The action left out, or [`NONE`] when nothing is kept.
+    of: u32,
+    others: Summary,
+}
+
+/// No action.
+const NONE: u32 = u32::MAX;
+
 /// A dense table of action values over `n_states × n_actions`.
 #[derive(Debug, Clone)]
 pub struct QTable {
     n_actions: usize,
     /// Blocks per row.
     blocks: usize,
-    /// Block maxima per row, padded with −∞ to a multiple of 4.
-    stride: usize,
     values: Vec<Block>,
-    block_max: Vec<f64>,
+    maxima: Vec<Maxima>,
     summary: Vec<Summary>,
+    runner: Vec<Runner>,
 }
-
-/// The largest number of actions a [`QTable`] supports.
-pub const MAX_ACTIONS: usize = 1 << 16;
 
 impl QTable {
     /// A table of zeros (assumption A6): every action of every state tied at 0.
@@ -54,24 +74,33 @@ impl QTable {
     pub fn new(n_states: usize, n_actions: usize) -> Self {
         assert!((1..=MAX_ACTIONS).contains(&n_actions));
         let blocks = n_actions.div_ceil(LANES);
-        let stride = blocks.next_multiple_of(4);
         let mut row = vec![Block([f64::NEG_INFINITY; LANES]); blocks];
         for a in 0..n_actions {
             row[a / LANES].0[a % LANES] = 0.0;
         }
-        let mut maxima = vec![f64::NEG_INFINITY; stride];
-        maxima[..blocks].fill(0.0);
+        let mut maxima = Maxima([f64::NEG_INFINITY; MAX_BLOCKS]);
+        maxima.0[..blocks].fill(0.0);
         Self {
             n_actions,
             blocks,
-            stride,
             values: row.repeat(n_states),
-            block_max: maxima.repeat(n_states),
+            maxima: vec![maxima; n_states],
             summary: vec![
                 Summary {
                     max: 0.0,
                     count: n_actions as u32,
                     first: 0,
+                };
+                n_states
+            ],
+            runner: vec![
+                Runner {
+                    of: NONE,
+                    others: Summary {
+                        max: f64::NEG_INFINITY,
+                        count: 0,
+                        first: NONE,
+                    },
                 };
                 n_states
             ],
@@ -134,9 +163,9 @@ impl QTable {
     /// Sets Q(s, a) = v and keeps the block maximum and the row summary exact.
     ///
     /// Every reduction is taken over the values other than Q(s, a) and read before the
-    /// new value is stored, so that the only work that waits for `v` is a couple of
-    /// maxima and compares (`v` is the end of a long chain of dependent arithmetic; the
-    /// next step's choice waits for the summary).
+    /// new value is stored, so that the only work that waits for `v` is a comparison or
+    /// two (`v` is the end of a long chain of dependent arithmetic, and the next step's
+    /// choice waits for the summary).
     #[inline(always)]
     pub fn set(&mut self, s: usize, a: usize, v: f64) {
         let (b, lane) = (a / LANES, a % LANES);
@@ -147,69 +176,117 @@ impl QTable {
             return;
         }
         let sum = self.summary[s];
-        let bm_at = s * self.stride + b;
+        // Whether the kept summary of the others is the one without `a`: then it stays
+        // true whatever `a` becomes. Any other change makes it stale.
+        let kept = self.runner[s].of == a as u32;
         if v > sum.max {
             // A new, sole maximum: of its block and of the row.
-            self.block_max[bm_at] = v;
+            self.maxima[s].0[b] = v;
             self.summary[s] = Summary {
                 max: v,
                 count: 1,
                 first: a as u32,
             };
+            if old < sum.max {
+                // `a` held no maximum, so the others were the whole row.
+                self.runner[s] = Runner {
+                    of: a as u32,
+                    others: sum,
+                };
+            } else if !kept {
+                self.runner[s].of = NONE;
+            }
         } else if old < sum.max {
             // The old value was not a maximum of the row, so the row's maximum stays.
-            let bm = self.block_max[bm_at];
+            let bm = self.maxima[s].0[b];
             if v > bm {
-                self.block_max[bm_at] = v;
+                self.maxima[s].0[b] = v;
             } else if old == bm {
                 let others = lanes::max_except(&self.values[at].0, lane);
-                self.block_max[bm_at] = max2(others, v);
+                self.maxima[s].0[b] = max2(others, v);
             }
             if v == sum.max {
                 self.summary[s].count += 1;
                 self.summary[s].first = sum.first.min(a as u32);
             }
+            if !kept {
+                self.runner[s].of = NONE;
+            }
         } else {
             // The old value held the row's maximum and v is below it.
-            let others = lanes::max_except(&self.values[at].0, lane);
-            let bm = max2(others, v);
+            let others_in_block = lanes::max_except(&self.values[at].0, lane);
             if sum.count > 1 && sum.first != a as u32 {
                 // Another action before it still holds the maximum.
                 self.summary[s].count -= 1;
+                if !kept {
+                    self.runner[s].of = NONE;
+                }
             } else {
-                self.summarise(s, b, lane, v, bm);
+                // The summary of the other actions does not wait for v (and is usually
+                // kept from the previous step); only the last comparison does.
+                let o = if kept {
+                    self.runner[s].others
+                } else {
+                    let o = self.others(s, b, lane, others_in_block);
+                    self.runner[s] = Runner {
+                        of: a as u32,
+                        others: o,
+                    };
+                    o
+                };
+                self.summary[s] = if v > o.max {
+                    Summary {
+                        max: v,
+                        count: 1,
+                        first: a as u32,
+                    }
+                } else if v == o.max {
+                    Summary {
+                        max: v,
+                        count: o.count + 1,
+                        first: o.first.min(a as u32),
+                    }
+                } else {
+                    o
+                };
             }
-            self.block_max[bm_at] = bm;
+            self.maxima[s].0[b] = max2(others_in_block, v);
         }
         self.values[at].0[lane] = v;
     }
 
-    /// Recomputes the summary of row `s` when Q(s, a) (block `b`, lane `lane`) is about
-    /// to become `v`, and block `b`'s new maximum is `bm`. Reads the old row and block
-    /// maxima; the caller stores the new ones.
+    /// The summary of row `s` without action `a` (block `b`, lane `lane`), whose block's
+    /// other values have the maximum `others_in_block`. Its maximum is −∞ when `a` is the
+    /// only action (values are finite).
     #[inline(always)]
-    fn summarise(&mut self, s: usize, b: usize, lane: usize, v: f64, bm: f64) {
-        let maxima = &self.block_max[s * self.stride..(s + 1) * self.stride];
-        let max = max2(lanes::max_except(maxima, b), bm);
+    fn others(&self, s: usize, b: usize, lane: usize, others_in_block: f64) -> Summary {
+        let maxima = &self.maxima[s].0;
+        let max = max2(lanes::max_except(maxima, b), others_in_block);
+        let mut summary = Summary {
+            max,
+            count: 0,
+            first: u32::MAX,
+        };
+        if max == f64::NEG_INFINITY {
+            return summary;
+        }
         let row = &self.values[s * self.blocks..(s + 1) * self.blocks];
-        // Only the blocks whose maximum is the row's hold it; block `b` counts `v`, not
-        // the value it replaces.
-        let mut holders = lanes::equal_bits(maxima, max) & !(1 << b) | u64::from(bm == max) << b;
-        let mut count = 0;
-        let mut first = u32::MAX;
+        // Only the blocks whose maximum is the row's hold it.
+        let mut holders =
+            lanes::equal_bits(maxima, max) & !(1 << b) | u64::from(others_in_block == max) << b;
         while holders != 0 {
             let j = holders.trailing_zeros() as usize;
             let mut mask = lanes::equal_bits(&row[j].0, max);
             if j == b {
-                mask = mask & !(1 << lane) | u64::from(v == max) << lane;
+                mask &= !(1 << lane);
             }
-            if first == u32::MAX {
-                first = (j * LANES) as u32 + mask.trailing_zeros();
+            if summary.first == u32::MAX {
+                summary.first = (j * LANES) as u32 + mask.trailing_zeros();
             }
-            count += mask.count_ones();
+            summary.count += mask.count_ones();
             holders &= holders - 1;
         }
-        self.summary[s] = Summary { max, count, first };
+        summary
     }
 }
 
@@ -243,7 +320,7 @@ mod tests {
 
     #[test]
     fn a_new_table_ties_every_action_at_zero() {
-        for n in [1usize, 2, 9, 16, 17, 100, 128, 1000] {
+        for n in [1usize, 2, 9, 16, 17, 100, 128] {
             let t = QTable::new(2, n);
             for s in 0..2 {
                 check(&t, s);
@@ -262,7 +339,7 @@ mod tests {
             x ^= x << 17;
             x
         };
-        for n in [1usize, 2, 3, 9, 16, 17, 33, 100, 128, 1000] {
+        for n in [1usize, 2, 3, 9, 16, 17, 33, 100, 128] {
             let mut t = QTable::new(3, n);
             for _ in 0..20_000 {
                 let s = (next() % 3) as usize;
