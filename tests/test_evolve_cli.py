@@ -86,6 +86,7 @@ def test_resume_continues_an_interrupted_run(tmp_path: Path) -> None:
         (["--config", "/nonexistent.toml"], 2, "/nonexistent.toml"),
         (["--executor", "slurm"], 2, "invalid choice: 'slurm'"),
         (["--address", "auto"], 2, "--address only apply to --executor ray"),
+        (["--executor", "ray", "--threads", "2"], 2, "--threads is for --executor local"),
         (["--resume", "/nonexistent-run"], 2, "checkpoint.json"),
         (["--resume", "x", "--seed", "1"], 2, "drop --trials, --seed and --integrator"),
         (["--resume", "x", "--population", "4"], 2, "drop --population"),

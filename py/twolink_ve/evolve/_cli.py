@@ -137,10 +137,8 @@ def _error(msg: str) -> None:
     print(f"Error: {msg}", file=sys.stderr)
 
 
-def _setup(args: argparse.Namespace) -> tuple[Evolution, Any]:
-    """The run (from its settings, or from the checkpoint to resume): bad input raises."""
-    if args.resume is not None:
-        return None, args.resume  # opened once the executor is ready
+def _new_run(args: argparse.Namespace) -> tuple[Evolution, Path]:
+    """The run of the flags and its folder (not created yet): bad input raises."""
     evolution = Evolution(
         args.config,
         seed=args.seed,
@@ -186,11 +184,18 @@ def main(argv: list[str] | None = None) -> int:
         if clash:
             _error(f"{', '.join(clash)} only apply to --executor ray")
             return 2
+    elif args.threads:
+        _error("--threads is for --executor local; a Ray task has the threads of --task-cpus")
+        return 2
     say = (lambda _msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr))
     executor = None
     try:
         try:
-            evolution, out = _setup(args)
+            # Everything that can refuse the input comes before the folder is created.
+            if args.resume is not None:
+                run, evolution = RunDir.open(args.resume, threads=1)
+            else:
+                evolution, out = _new_run(args)
             if args.executor == "ray":
                 executor = RayExecutor(
                     address=args.address,
@@ -201,9 +206,7 @@ def main(argv: list[str] | None = None) -> int:
                 )
             else:
                 executor = LocalExecutor(args.threads)
-            if evolution is None:
-                run, evolution = RunDir.open(out, threads=1)
-            else:
+            if args.resume is None:
                 run = RunDir.create(out, evolution)
         except RayMissingError as e:
             _error(str(e))
@@ -211,6 +214,10 @@ def main(argv: list[str] | None = None) -> int:
         except (TwoLinkError, ValueError) as e:
             _error(str(e))
             return 2
+        except Exception as e:  # Ray could not start or be reached: not the input's fault
+            where = f"the Ray cluster at {args.address}" if args.address else "Ray"
+            _error(f"cannot start or join {where}: {type(e).__name__}: {e}")
+            return 1
         say(
             f"evolve: {evolution.generations} generations × {evolution.population_size} "
             f"individuals × {evolution.trials} trials, seed {evolution.seed}, "
