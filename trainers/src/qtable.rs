@@ -7,10 +7,11 @@
 //! so the maximum passes from action to action among near-equal values almost every step.
 //!
 //! Each row is cut into blocks of [`LANES`] values, and the table keeps, per row, the
-//! maximum of every block and a summary of the whole row (maximum, how many actions hold
-//! it, the first of them). An update that can change the summary reduces the other values
-//! of the row — a few wide compares on fixed-size arrays — and then compares the new value
-//! with them.
+//! maximum of every block, a summary of the whole row (maximum, how many actions hold it,
+//! the first of them) and the summary of the row without the action updated last. An
+//! update that can change the summary compares the new value with the others' summary;
+//! that summary is reduced afresh (a few wide compares on fixed-size arrays) only when
+//! another action has changed since.
 
 use crate::lanes;
 
@@ -23,17 +24,15 @@ const MAX_BLOCKS: usize = 8;
 /// The largest number of actions a [`QTable`] supports (the action sets have 1, 9 and 100).
 pub const MAX_ACTIONS: usize = LANES * MAX_BLOCKS;
 
+/// No action.
+const NONE: u32 = u32::MAX;
+
 /// One block of a row; padding beyond the last action holds −∞.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]
 struct Block([f64; LANES]);
 
-/// The maxima of a row's blocks; blocks beyond the last hold −∞.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[repr(C, align(64))]
-struct Maxima([f64; MAX_BLOCKS]);
-
-/// The summary of a row: its maximum, how many actions hold it, and the first of them.
+/// A maximum, how many actions hold it, and the first of them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Summary {
     max: f64,
@@ -41,18 +40,23 @@ struct Summary {
     first: u32,
 }
 
-/// The summary of a row without one of its actions, kept while only that action's value
-/// changes: in a self-loop the greedy action is updated step after step, and its rivals
-/// stay what they were.
+/// What the table keeps of one row besides its values.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Runner {
-    /// The action left out, or [`NONE`] when nothing is kept.
-    of: u32,
+#[repr(C, align(64))]
+struct RowInfo {
+    /// The whole row.
+    summary: Summary,
+    /// The row without action `runner_of`, kept while only that action's value changes:
+    /// in a self-loop the greedy action is updated step after step and its rivals stay
+    /// what they were.
     others: Summary,
+    /// The maximum of the other values in `runner_of`'s block.
+    others_in_block: f64,
+    /// The action left out of `others`, or [`NONE`] when nothing is kept.
+    runner_of: u32,
+    /// The maxima of the row's blocks; blocks beyond the last hold −∞.
+    maxima: [f64; MAX_BLOCKS],
 }
-
-/// No action.
-const NONE: u32 = u32::MAX;
 
 /// A dense table of action values over `n_states × n_actions`.
 #[derive(Debug, Clone)]
@@ -61,9 +65,7 @@ pub struct QTable {
     /// Blocks per row.
     blocks: usize,
     values: Vec<Block>,
-    maxima: Vec<Maxima>,
-    summary: Vec<Summary>,
-    runner: Vec<Runner>,
+    rows: Vec<RowInfo>,
 }
 
 impl QTable {
@@ -78,32 +80,27 @@ impl QTable {
         for a in 0..n_actions {
             row[a / LANES].0[a % LANES] = 0.0;
         }
-        let mut maxima = Maxima([f64::NEG_INFINITY; MAX_BLOCKS]);
-        maxima.0[..blocks].fill(0.0);
+        let mut info = RowInfo {
+            summary: Summary {
+                max: 0.0,
+                count: n_actions as u32,
+                first: 0,
+            },
+            others: Summary {
+                max: f64::NEG_INFINITY,
+                count: 0,
+                first: NONE,
+            },
+            others_in_block: f64::NEG_INFINITY,
+            runner_of: NONE,
+            maxima: [f64::NEG_INFINITY; MAX_BLOCKS],
+        };
+        info.maxima[..blocks].fill(0.0);
         Self {
             n_actions,
             blocks,
             values: row.repeat(n_states),
-            maxima: vec![maxima; n_states],
-            summary: vec![
-                Summary {
-                    max: 0.0,
-                    count: n_actions as u32,
-                    first: 0,
-                };
-                n_states
-            ],
-            runner: vec![
-                Runner {
-                    of: NONE,
-                    others: Summary {
-                        max: f64::NEG_INFINITY,
-                        count: 0,
-                        first: NONE,
-                    },
-                };
-                n_states
-            ],
+            rows: vec![info; n_states],
         }
     }
 
@@ -126,25 +123,25 @@ impl QTable {
     /// max_a Q(s, a).
     #[inline(always)]
     pub fn max(&self, s: usize) -> f64 {
-        self.summary[s].max
+        self.rows[s].summary.max
     }
 
     /// How many actions of state `s` hold its maximum.
     #[inline(always)]
     pub fn ties(&self, s: usize) -> u32 {
-        self.summary[s].count
+        self.rows[s].summary.count
     }
 
     /// The lowest-index action holding the maximum of state `s`.
     #[inline(always)]
     pub fn first_greedy(&self, s: usize) -> usize {
-        self.summary[s].first as usize
+        self.rows[s].summary.first as usize
     }
 
     /// The `r`-th (0-based, in action order) of the actions tied at the maximum of state
     /// `s`; `r` must be below [`QTable::ties`].
     pub fn tied(&self, s: usize, mut r: u32) -> usize {
-        let max = self.summary[s].max;
+        let max = self.rows[s].summary.max;
         let row = &self.values[s * self.blocks..(s + 1) * self.blocks];
         for (b, block) in row.iter().enumerate() {
             let mut mask = lanes::equal_bits(&block.0, max);
@@ -160,7 +157,7 @@ impl QTable {
         unreachable!("r is below the number of ties")
     }
 
-    /// Sets Q(s, a) = v and keeps the block maximum and the row summary exact.
+    /// Sets Q(s, a) = v and keeps the block maxima and the summaries exact.
     ///
     /// Every reduction is taken over the values other than Q(s, a) and read before the
     /// new value is stored, so that the only work that waits for `v` is a comparison or
@@ -175,119 +172,121 @@ impl QTable {
             // Common while a state is new: 0 stays 0. Nothing changes.
             return;
         }
-        let sum = self.summary[s];
+        let block = &self.values[at].0;
+        let info = &mut self.rows[s];
+        let sum = info.summary;
+        let a32 = a as u32;
         // Whether the kept summary of the others is the one without `a`: then it stays
         // true whatever `a` becomes. Any other change makes it stale.
-        let kept = self.runner[s].of == a as u32;
+        let kept = info.runner_of == a32;
         if v > sum.max {
             // A new, sole maximum: of its block and of the row.
-            self.maxima[s].0[b] = v;
-            self.summary[s] = Summary {
+            info.maxima[b] = v;
+            info.summary = Summary {
                 max: v,
                 count: 1,
-                first: a as u32,
+                first: a32,
             };
             if old < sum.max {
                 // `a` held no maximum, so the others were the whole row.
-                self.runner[s] = Runner {
-                    of: a as u32,
-                    others: sum,
-                };
+                info.others = sum;
+                info.others_in_block = lanes::max_except(block, lane);
+                info.runner_of = a32;
             } else if !kept {
-                self.runner[s].of = NONE;
+                info.runner_of = NONE;
             }
         } else if old < sum.max {
             // The old value was not a maximum of the row, so the row's maximum stays.
-            let bm = self.maxima[s].0[b];
+            let bm = info.maxima[b];
             if v > bm {
-                self.maxima[s].0[b] = v;
+                info.maxima[b] = v;
             } else if old == bm {
-                let others = lanes::max_except(&self.values[at].0, lane);
-                self.maxima[s].0[b] = max2(others, v);
+                let others = if kept {
+                    info.others_in_block
+                } else {
+                    lanes::max_except(block, lane)
+                };
+                info.maxima[b] = max2(others, v);
             }
             if v == sum.max {
-                self.summary[s].count += 1;
-                self.summary[s].first = sum.first.min(a as u32);
+                info.summary.count += 1;
+                info.summary.first = sum.first.min(a32);
             }
             if !kept {
-                self.runner[s].of = NONE;
+                info.runner_of = NONE;
             }
+        } else if sum.count > 1 && sum.first != a32 {
+            // The old value held the row's maximum, v is below it, and another action
+            // before it still holds it.
+            let others = if kept {
+                info.others_in_block
+            } else {
+                info.runner_of = NONE;
+                lanes::max_except(block, lane)
+            };
+            info.maxima[b] = max2(others, v);
+            info.summary.count -= 1;
         } else {
-            // The old value held the row's maximum and v is below it.
-            let others_in_block = lanes::max_except(&self.values[at].0, lane);
-            if sum.count > 1 && sum.first != a as u32 {
-                // Another action before it still holds the maximum.
-                self.summary[s].count -= 1;
-                if !kept {
-                    self.runner[s].of = NONE;
+            // The old value held the row's maximum and v is below it: compare v with the
+            // others (usually kept from the previous step, the self-loop).
+            if !kept {
+                let in_block = lanes::max_except(block, lane);
+                info.others = others(info, &self.values[s * self.blocks..], b, lane, in_block);
+                info.others_in_block = in_block;
+                info.runner_of = a32;
+            }
+            let o = info.others;
+            info.maxima[b] = max2(info.others_in_block, v);
+            info.summary = if v > o.max {
+                Summary {
+                    max: v,
+                    count: 1,
+                    first: a32,
+                }
+            } else if v == o.max {
+                Summary {
+                    max: v,
+                    count: o.count + 1,
+                    first: o.first.min(a32),
                 }
             } else {
-                // The summary of the other actions does not wait for v (and is usually
-                // kept from the previous step); only the last comparison does.
-                let o = if kept {
-                    self.runner[s].others
-                } else {
-                    let o = self.others(s, b, lane, others_in_block);
-                    self.runner[s] = Runner {
-                        of: a as u32,
-                        others: o,
-                    };
-                    o
-                };
-                self.summary[s] = if v > o.max {
-                    Summary {
-                        max: v,
-                        count: 1,
-                        first: a as u32,
-                    }
-                } else if v == o.max {
-                    Summary {
-                        max: v,
-                        count: o.count + 1,
-                        first: o.first.min(a as u32),
-                    }
-                } else {
-                    o
-                };
-            }
-            self.maxima[s].0[b] = max2(others_in_block, v);
+                o
+            };
         }
         self.values[at].0[lane] = v;
     }
+}
 
-    /// The summary of row `s` without action `a` (block `b`, lane `lane`), whose block's
-    /// other values have the maximum `others_in_block`. Its maximum is −∞ when `a` is the
-    /// only action (values are finite).
-    #[inline(always)]
-    fn others(&self, s: usize, b: usize, lane: usize, others_in_block: f64) -> Summary {
-        let maxima = &self.maxima[s].0;
-        let max = max2(lanes::max_except(maxima, b), others_in_block);
-        let mut summary = Summary {
-            max,
-            count: 0,
-            first: u32::MAX,
-        };
-        if max == f64::NEG_INFINITY {
-            return summary;
-        }
-        let row = &self.values[s * self.blocks..(s + 1) * self.blocks];
-        // Only the blocks whose maximum is the row's hold it.
-        let mut holders =
-            lanes::equal_bits(maxima, max) & !(1 << b) | u64::from(others_in_block == max) << b;
-        while holders != 0 {
-            let j = holders.trailing_zeros() as usize;
-            let mut mask = lanes::equal_bits(&row[j].0, max);
-            if j == b {
-                mask &= !(1 << lane);
-            }
-            if summary.first == u32::MAX {
-                summary.first = (j * LANES) as u32 + mask.trailing_zeros();
-            }
-            summary.count += mask.count_ones();
-            holders &= holders - 1;
-        }
-        summary
+/// The summary of a row (its info and its blocks, from the first) without action `a`
+/// (block `b`, lane `lane`), whose block's other values have the maximum `in_block`. Its
+/// maximum is −∞ when `a` is the only action (values are finite).
+#[inline(always)]
+fn others(info: &RowInfo, row: &[Block], b: usize, lane: usize, in_block: f64) -> Summary {
+    let max = max2(lanes::max_except(&info.maxima, b), in_block);
+    let mut summary = Summary {
+        max,
+        count: 0,
+        first: NONE,
+    };
+    if max == f64::NEG_INFINITY {
+        return summary;
     }
+    // Only the blocks whose maximum is the row's hold it.
+    let mut holders =
+        lanes::equal_bits(&info.maxima, max) & !(1 << b) | u64::from(in_block == max) << b;
+    while holders != 0 {
+        let j = holders.trailing_zeros() as usize;
+        let mut mask = lanes::equal_bits(&row[j].0, max);
+        if j == b {
+            mask &= !(1 << lane);
+        }
+        if summary.first == NONE {
+            summary.first = (j * LANES) as u32 + mask.trailing_zeros();
+        }
+        summary.count += mask.count_ones();
+        holders &= holders - 1;
+    }
+    summary
 }
 
 /// The larger of two values (never NaN).
