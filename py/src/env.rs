@@ -6,9 +6,11 @@ use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray1};
 use pyo3::IntoPyObjectExt;
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyTuple};
 use twolink_env_core::{
-    ActionMode, ArmState, Env, EnvConfig, ObsMode, Outcome, SplitMix64, Step, render,
+    ActionMode, ArmState, Env, EnvConfig, FAILURE_REWARD, ObsMode, Outcome, SUCCESS_REWARD,
+    SplitMix64, Step, clip_torque, render,
 };
 
 use crate::config::Args;
@@ -21,6 +23,10 @@ pub struct CoreEnv {
     env: Env,
     has_reset: bool,
     last: Outcome,
+    // The modes, read once: every step needs them.
+    action_mode: ActionMode,
+    obs_mode: ObsMode,
+    width: usize,
 }
 
 /// The two torques of a continuous action: a length-2 float32/float64 array or sequence.
@@ -72,27 +78,49 @@ pub fn action_index(action: &Bound<'_, PyAny>, n: usize) -> PyResult<i64> {
 }
 
 /// The observation of `env` as a Python object: an int (`index`), an int64 array
-/// (`discrete`) or a float32 array (`continuous`).
-pub fn observation<'py>(py: Python<'py>, env: &Env) -> PyResult<Bound<'py, PyAny>> {
-    let cfg = env.config();
-    let w = cfg.obs_width();
-    match cfg.obs_mode {
-        ObsMode::Index => {
-            let mut o = [0i64; 1];
-            env.write_int_obs(&mut o);
-            o[0].into_bound_py_any(py)
-        }
-        ObsMode::Discrete => {
-            let mut o = [0i64; 4];
-            env.write_int_obs(&mut o[..w]);
-            Ok(PyArray1::from_slice(py, &o[..w]).into_any())
-        }
-        ObsMode::Continuous => {
-            let mut o = [0f32; 4];
-            env.write_float_obs(&mut o[..w]);
-            Ok(PyArray1::from_slice(py, &o[..w]).into_any())
+/// (`discrete`) or a float32 array (`continuous`); `w` values.
+impl CoreEnv {
+    /// The observation as a Python object: an int (`index`), an int64 array (`discrete`)
+    /// or a float32 array (`continuous`).
+    fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let (env, w) = (&self.env, self.width);
+        match self.obs_mode {
+            ObsMode::Index => {
+                let mut o = [0i64; 1];
+                env.write_int_obs(&mut o);
+                o[0].into_bound_py_any(py)
+            }
+            ObsMode::Discrete => {
+                let mut o = [0i64; 4];
+                env.write_int_obs(&mut o[..w]);
+                Ok(PyArray1::from_slice(py, &o[..w]).into_any())
+            }
+            ObsMode::Continuous => {
+                let mut o = [0f32; 4];
+                env.write_float_obs(&mut o[..w]);
+                Ok(PyArray1::from_slice(py, &o[..w]).into_any())
+            }
         }
     }
+}
+
+/// The reward as a Python float; the three rewards of Table 3 are made once and shared
+/// (floats are immutable), any other sum is made anew.
+fn reward_float(py: Python<'_>, r: f64) -> Bound<'_, PyFloat> {
+    static REWARDS: PyOnceLock<[Py<PyFloat>; 3]> = PyOnceLock::new();
+    let [zero, success, failure] = REWARDS.get_or_init(py, || {
+        [0.0, SUCCESS_REWARD, FAILURE_REWARD].map(|v| PyFloat::new(py, v).unbind())
+    });
+    let cached = if r.to_bits() == 0.0f64.to_bits() {
+        zero
+    } else if r == SUCCESS_REWARD {
+        success
+    } else if r == FAILURE_REWARD {
+        failure
+    } else {
+        return PyFloat::new(py, r);
+    };
+    cached.bind(py).clone()
 }
 
 impl CoreEnv {
@@ -103,7 +131,7 @@ impl CoreEnv {
             intern!(py, "state"),
             PyArray1::from_slice(py, &arm.state().to_array()),
         )?;
-        d.set_item(intern!(py, "time"), arm.time())?;
+        d.set_item(intern!(py, "time"), PyFloat::new(py, arm.time()))?;
         d.set_item(intern!(py, "outcome"), outcome_name(py, self.last))?;
         Ok(d)
     }
@@ -116,7 +144,8 @@ impl CoreEnv {
     }
 
     fn reset_result<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        PyTuple::new(py, [observation(py, &self.env)?, self.info(py)?.into_any()])
+        let obs = self.observation(py)?;
+        PyTuple::new(py, [obs, self.info(py)?.into_any()])
     }
 
     /// The core env (shared with the vector env for tests).
@@ -173,6 +202,9 @@ impl CoreEnv {
                 env: Env::new(cfg).py_err()?,
                 has_reset: false,
                 last: Outcome::Running,
+                action_mode: cfg.action_mode,
+                obs_mode: cfg.obs_mode,
+                width: cfg.obs_width(),
             })
         })
     }
@@ -216,14 +248,12 @@ impl CoreEnv {
                     cls.call1(("Cannot call `step` before `reset`.",))?,
                 ));
             }
-            let tau = match self.env.config().action_mode {
+            let tau = match self.action_mode {
                 ActionMode::Discrete(set) => {
                     let a = action_index(action, set.len())?;
                     set.torque(a).py_err()?
                 }
-                ActionMode::Continuous => {
-                    self.env.continuous_torque(torque_pair(action)?).py_err()?
-                }
+                ActionMode::Continuous => clip_torque(torque_pair(action)?).py_err()?,
             };
             let Step {
                 outcome,
@@ -231,13 +261,14 @@ impl CoreEnv {
                 truncated,
             } = self.env.step(tau);
             self.last = outcome;
+            let bool_of = |b: bool| PyBool::new(py, b).to_owned().into_any();
             PyTuple::new(
                 py,
                 [
-                    observation(py, &self.env)?,
-                    reward.into_bound_py_any(py)?,
-                    outcome.is_terminal().into_bound_py_any(py)?,
-                    truncated.into_bound_py_any(py)?,
+                    self.observation(py)?,
+                    reward_float(py, reward).into_any(),
+                    bool_of(outcome.is_terminal()),
+                    bool_of(truncated),
                     self.info(py)?.into_any(),
                 ],
             )
