@@ -203,10 +203,14 @@ class TwoLinkVEVectorEnv(VectorEnv):
                     f"invalid actions of dtype {a.dtype}: expected integers, one per sub-env"
                 )
             a = a.astype(np.int64)
-        self._core.step(a, self._obs, self._rew, self._term, self._trunc)
         if self.copy:
-            return self._obs.copy(), self._rew.copy(), self._term.copy(), self._trunc.copy(), {}
-        return self._obs, self._rew, self._term, self._trunc, {}
+            # Fresh arrays written by the core directly: no copy of the shared ones.
+            obs, rew = np.empty_like(self._obs), np.empty_like(self._rew)
+            term, trunc = np.empty_like(self._term), np.empty_like(self._trunc)
+        else:
+            obs, rew, term, trunc = self._obs, self._rew, self._term, self._trunc
+        self._core.step(a, obs, rew, term, trunc)
+        return obs, rew, term, trunc, {}
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One RGB image per sub-env (``render_mode="rgb_array"``)."""
