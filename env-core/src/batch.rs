@@ -92,7 +92,6 @@ pub struct Batch {
     /// What a step touches of each sub-env: the truth for state, step count and noise.
     hot: Vec<Hot>,
     rules: Rules,
-    width: usize,
     obs_mode: ObsMode,
     action_mode: ActionMode,
     threads: usize,
@@ -197,6 +196,7 @@ impl Batch {
             start: first.task.start,
             start_noise: e0.start_noise(),
             layout: e0.cfg.layout,
+            width: first.obs_width(),
             observed: e0.observed(),
             pairs: match first.action_mode {
                 ActionMode::Discrete(set) => set.pairs(),
@@ -206,7 +206,6 @@ impl Batch {
         Ok(Self {
             hot: envs.iter().map(hot_of).collect(),
             rules,
-            width: first.obs_width(),
             obs_mode: first.obs_mode,
             action_mode: first.action_mode,
             envs,
@@ -232,7 +231,7 @@ impl Batch {
 
     /// Values per observation.
     pub const fn obs_width(&self) -> usize {
-        self.width
+        self.rules.width
     }
 
     /// The state of every sub-env, in order.
@@ -280,7 +279,7 @@ impl Batch {
     }
 
     fn check_obs(&self, obs: &ObsBuf<'_>) -> Result<(), BatchError> {
-        let want = self.len() * self.width;
+        let want = self.len() * self.rules.width;
         let ok = match obs {
             ObsBuf::Int(o) => self.obs_mode.is_integer() && o.len() == want,
             ObsBuf::Float(o) => !self.obs_mode.is_integer() && o.len() == want,
@@ -324,7 +323,7 @@ impl Batch {
     /// [`Batch::reset_to`]).
     pub fn observe(&self, obs: ObsBuf<'_>) -> Result<(), BatchError> {
         self.check_obs(&obs)?;
-        let (w, layout, observed) = (self.width, self.rules.layout, self.rules.observed);
+        let (w, layout, observed) = (self.rules.width, self.rules.layout, self.rules.observed);
         match obs {
             ObsBuf::Int(o) => {
                 for (h, o) in self.hot.iter().zip(o.chunks_exact_mut(w)) {
@@ -449,7 +448,7 @@ impl Batch {
         };
         match &mut self.workers {
             Some(workers) if n >= PARALLEL_MIN => {
-                workers.step(all, self.width, &self.rules, &actions);
+                workers.step(all, self.rules.width, &self.rules, &actions);
             }
             _ => step_chunk(all, &self.rules, &actions),
         }

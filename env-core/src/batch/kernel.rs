@@ -70,6 +70,8 @@ pub(super) struct Rules {
     /// Half-width of the start noise (rad, rad/s).
     pub start_noise: f64,
     pub layout: ObsLayout,
+    /// Values per observation.
+    pub width: usize,
     pub observed: Observed,
     /// The discrete action set's torque pairs (N·m); empty for continuous actions.
     pub pairs: &'static [[f64; 2]],
@@ -243,14 +245,12 @@ fn by_layout<const PLAIN: bool>(chunk: Chunk<'_>, rules: &Rules, tau: impl Fn(us
             run!(o, 4, |s, o| write_float_obs(ObsLayout::Raw, s, o))
         }
         (ObsChunk::Int(o), _) => {
-            let w = o.len() / hot.len().max(1);
-            step_loop_any_width::<PLAIN, _>(hot, out, o, w, rules, tau, |s, o| {
+            step_loop_any_width::<PLAIN, _>(hot, out, o, rules.width, rules, tau, |s, o| {
                 write_int_obs(layout, observed, s, o)
             })
         }
         (ObsChunk::Float(o), _) => {
-            let w = o.len() / hot.len().max(1);
-            step_loop_any_width::<PLAIN, _>(hot, out, o, w, rules, tau, |s, o| {
+            step_loop_any_width::<PLAIN, _>(hot, out, o, rules.width, rules, tau, |s, o| {
                 write_float_obs(layout, s, o)
             })
         }
