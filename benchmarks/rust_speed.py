@@ -88,7 +88,9 @@ def evolve_wall(extra: list[str]) -> tuple[float, int]:
     return wall, runs
 
 
-def paper_run_summary(run: Path) -> list[str]:
+def paper_run_summary(run: Path, step_ns: float) -> list[str]:
+    """The figures of a paper-scale run folder; `step_ns` is this build's wall time per
+    learning step on one thread (from `evolve eval`), for the projected whole-run time."""
     with open(run / "generations.csv") as f:
         rows = list(csv.DictReader(f))
     best = (run / "best.json").exists()
@@ -108,6 +110,8 @@ def paper_run_summary(run: Path) -> list[str]:
         f"| integration steps simulated | {steps / 1e9:.1f} × 10⁹ |",
         f"| steps per learning run (mean) | {steps / max(runs, 1) / 1e6:.1f} × 10⁶ |",
         f"| wall time per learning run, 2 threads | {total_s / max(runs, 1):.2f} s |",
+        f"| projected wall time of these steps with this build, 2 threads "
+        f"(steps × {step_ns:.1f} ns ÷ 2) | {steps * step_ns * 1e-9 / 2 / 60:.1f} min |",
         f"| best individual of the last generation done | `{last['best_genome']}`, "
         f"F = {last['best_fitness']} |",
         f"| run finished (best.json written) | {'yes' if best else 'no'} |",
@@ -222,7 +226,7 @@ def main() -> int:
         "",
     ]
     if a.paper_run:
-        lines += ["## The paper-scale run", "", *paper_run_summary(a.paper_run), ""]
+        lines += ["## The paper-scale run", "", *paper_run_summary(a.paper_run, eval_ns), ""]
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
     tmp.write_text("\n".join(lines))
