@@ -80,8 +80,8 @@ class LocalExecutor:
         self.retries: list[Retry] = []
 
     def describe(self) -> str:
-        n = self.threads or os.cpu_count() or 1
-        return f"{n} threads"
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
+        return f"{self.threads or cores or os.cpu_count() or 1} threads"
 
     def evaluate(self, genomes: np.ndarray, settings: str, generation: int) -> list[dict]:
         return [trainers.evaluate_genomes(genomes, settings, threads=self.threads)]
