@@ -190,31 +190,92 @@ pub(super) fn step_chunk(chunk: Chunk<'_>, rules: &Rules, actions: &Actions<'_>)
 #[inline(always)]
 fn by_actions<const PLAIN: bool>(chunk: Chunk<'_>, rules: &Rules, actions: &Actions<'_>) {
     let (n, at) = (chunk.len(), chunk.offset);
-    let clip = |x: f64| x.clamp(-TORQUE_LIMIT, TORQUE_LIMIT);
     match *actions {
         Actions::Discrete(a) => {
-            let (a, pairs) = (&a[at..at + n], rules.pairs);
-            // In range: checked by `Batch::check_actions` (an index past the table would
-            // panic here, never read out of bounds).
-            by_layout::<PLAIN>(chunk, rules, |i| pairs[a[i] as usize]);
+            let a = &a[at..at + n];
+            by_layout::<PLAIN, _>(chunk, rules, Table(a, rules.pairs));
         }
         Actions::Continuous(a) => {
-            let a = &a[2 * at..2 * (at + n)];
-            by_layout::<PLAIN>(chunk, rules, |i| [clip(a[2 * i]), clip(a[2 * i + 1])]);
+            by_layout::<PLAIN, _>(chunk, rules, Clipped(&a[2 * at..2 * (at + n)]));
         }
         Actions::Continuous32(a) => {
-            let a = &a[2 * at..2 * (at + n)];
-            by_layout::<PLAIN>(chunk, rules, |i| {
-                [clip(f64::from(a[2 * i])), clip(f64::from(a[2 * i + 1]))]
-            });
+            by_layout::<PLAIN, _>(chunk, rules, Clipped32(&a[2 * at..2 * (at + n)]));
         }
+    }
+}
+
+/// The torques (N·m) of the `i`-th sub-env of a chunk.
+trait Torques: Copy {
+    fn at(self, i: usize) -> [f64; 2];
+}
+
+/// Discrete actions and their set's torque pairs.
+#[derive(Clone, Copy)]
+struct Table<'a>(&'a [i64], &'static [[f64; 2]]);
+
+impl Torques for Table<'_> {
+    #[inline(always)]
+    fn at(self, i: usize) -> [f64; 2] {
+        // In range: checked by `Batch::check_actions` (an index past the table would panic
+        // here, never read out of bounds).
+        self.1[self.0[i] as usize]
+    }
+}
+
+/// Two `f64` torques per sub-env, clipped to the actuator range.
+#[derive(Clone, Copy)]
+struct Clipped<'a>(&'a [f64]);
+
+impl Torques for Clipped<'_> {
+    #[inline(always)]
+    fn at(self, i: usize) -> [f64; 2] {
+        let clip = |x: f64| x.clamp(-TORQUE_LIMIT, TORQUE_LIMIT);
+        [clip(self.0[2 * i]), clip(self.0[2 * i + 1])]
+    }
+}
+
+/// Two `f32` torques per sub-env, clipped to the actuator range.
+#[derive(Clone, Copy)]
+struct Clipped32<'a>(&'a [f32]);
+
+impl Torques for Clipped32<'_> {
+    #[inline(always)]
+    fn at(self, i: usize) -> [f64; 2] {
+        Clipped(&[f64::from(self.0[2 * i]), f64::from(self.0[2 * i + 1])]).at(0)
+    }
+}
+
+/// Writes one sub-env's observation.
+trait Writer<T>: Copy {
+    fn write(self, s: &ArmState, out: &mut [T]);
+}
+
+/// An integer observation; with `ObsLayout` a constant the match inside folds away.
+#[derive(Clone, Copy)]
+struct Ints(ObsLayout, Observed);
+
+impl Writer<i64> for Ints {
+    #[inline(always)]
+    fn write(self, s: &ArmState, out: &mut [i64]) {
+        write_int_obs(self.0, self.1, s, out);
+    }
+}
+
+/// A float observation.
+#[derive(Clone, Copy)]
+struct Floats(ObsLayout);
+
+impl Writer<f32> for Floats {
+    #[inline(always)]
+    fn write(self, s: &ArmState, out: &mut [f32]) {
+        write_float_obs(self.0, s, out);
     }
 }
 
 /// Picks the loop compiled for the layout: the writer gets it as a constant. The common
 /// layouts have their own loops; the rest share one that reads the layout at run time.
 #[inline(always)]
-fn by_layout<const PLAIN: bool>(chunk: Chunk<'_>, rules: &Rules, tau: impl Fn(usize) -> [f64; 2]) {
+fn by_layout<const PLAIN: bool, A: Torques>(chunk: Chunk<'_>, rules: &Rules, tau: A) {
     let Chunk {
         hot,
         reward,
@@ -228,31 +289,28 @@ fn by_layout<const PLAIN: bool>(chunk: Chunk<'_>, rules: &Rules, tau: impl Fn(us
         terminated,
         truncated,
     };
-    let (observed, layout) = (rules.observed, rules.layout);
-    macro_rules! run {
-        ($o:expr, $w:expr, $write:expr) => {
-            step_loop::<PLAIN, _, $w>(hot, out, $o, rules, tau, $write)
-        };
-    }
+    let (observed, layout, w) = (rules.observed, rules.layout, rules.width);
     match (obs, layout) {
-        (ObsChunk::Int(o), ObsLayout::Bins) => run!(o, 4, |s, o| {
-            write_int_obs(ObsLayout::Bins, observed, s, o)
-        }),
-        (ObsChunk::Int(o), ObsLayout::Index) => run!(o, 1, |s, o| {
-            write_int_obs(ObsLayout::Index, observed, s, o)
-        }),
+        (ObsChunk::Int(o), ObsLayout::Bins) => {
+            step_loop::<PLAIN, _, _, _>(hot, out, o, 4, rules, tau, Ints(ObsLayout::Bins, observed))
+        }
+        (ObsChunk::Int(o), ObsLayout::Index) => step_loop::<PLAIN, _, _, _>(
+            hot,
+            out,
+            o,
+            1,
+            rules,
+            tau,
+            Ints(ObsLayout::Index, observed),
+        ),
         (ObsChunk::Float(o), ObsLayout::Raw) => {
-            run!(o, 4, |s, o| write_float_obs(ObsLayout::Raw, s, o))
+            step_loop::<PLAIN, _, _, _>(hot, out, o, 4, rules, tau, Floats(ObsLayout::Raw))
         }
         (ObsChunk::Int(o), _) => {
-            step_loop_any_width::<PLAIN, _>(hot, out, o, rules.width, rules, tau, |s, o| {
-                write_int_obs(layout, observed, s, o)
-            })
+            step_loop::<PLAIN, _, _, _>(hot, out, o, w, rules, tau, Ints(layout, observed))
         }
         (ObsChunk::Float(o), _) => {
-            step_loop_any_width::<PLAIN, _>(hot, out, o, rules.width, rules, tau, |s, o| {
-                write_float_obs(layout, s, o)
-            })
+            step_loop::<PLAIN, _, _, _>(hot, out, o, w, rules, tau, Floats(layout))
         }
     }
 }
@@ -263,50 +321,80 @@ struct Flags<'a> {
     truncated: &'a mut [bool],
 }
 
-/// The per-sub-env loop, `W` observation values each.
+/// An autoreset or a step of one sub-env: reward, terminated, truncated.
 #[inline(always)]
-fn step_loop<const PLAIN: bool, T, const W: usize>(
-    hot: &mut [Hot],
-    f: Flags<'_>,
-    obs: &mut [T],
-    rules: &Rules,
-    tau: impl Fn(usize) -> [f64; 2],
-    write_obs: impl Fn(&ArmState, &mut [T]),
-) {
-    step_loop_any_width::<PLAIN, T>(hot, f, obs, W, rules, tau, write_obs);
+fn step_one<const PLAIN: bool>(h: &mut Hot, rules: &Rules, tau: [f64; 2]) -> (f64, bool, bool) {
+    if h.pending {
+        autoreset(h, rules);
+        (0.0, false, false)
+    } else {
+        let st = advance::<PLAIN>(h, rules, tau);
+        (st.reward, st.outcome.is_terminal(), st.truncated)
+    }
 }
 
+/// The per-sub-env loop, `w` observation values each (a constant for the common layouts).
+///
+/// The sub-envs go in groups of [`LANES`]: first the physics of the whole group, then its
+/// outputs, so that independent dependency chains sit next to each other in the
+/// instruction stream, where the CPU overlaps them best. Each sub-env's own work is done in
+/// the same order as alone.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn step_loop_any_width<const PLAIN: bool, T>(
+fn step_loop<const PLAIN: bool, T, A: Torques, W: Writer<T>>(
     hot: &mut [Hot],
     f: Flags<'_>,
     obs: &mut [T],
     w: usize,
     rules: &Rules,
-    tau: impl Fn(usize) -> [f64; 2],
-    write_obs: impl Fn(&ArmState, &mut [T]),
+    tau: A,
+    writer: W,
 ) {
     let n = hot.len();
     // Equal lengths up front, so that the loop indexes without bounds checks.
     let (reward, terminated) = (&mut f.reward[..n], &mut f.terminated[..n]);
     let truncated = &mut f.truncated[..n];
-    let obs = obs[..n * w].chunks_exact_mut(w);
-    for (i, (h, o)) in hot.iter_mut().zip(obs).enumerate() {
-        let (r, term, trunc) = if h.pending {
-            autoreset(h, rules);
-            (0.0, false, false)
-        } else {
-            let st = advance::<PLAIN>(h, rules, tau(i));
-            (st.reward, st.outcome.is_terminal(), st.truncated)
+    let obs = &mut obs[..n * w];
+    let full = n - n % LANES;
+    let groups = hot[..full]
+        .chunks_exact_mut(LANES)
+        .zip(reward[..full].chunks_exact_mut(LANES))
+        .zip(terminated[..full].chunks_exact_mut(LANES))
+        .zip(truncated[..full].chunks_exact_mut(LANES))
+        .zip(obs[..full * w].chunks_exact_mut(LANES * w));
+    for (base, ((((g, rew), term), trunc), og)) in (0..).step_by(LANES).zip(groups) {
+        let [h0, h1, h2, h3] = g else {
+            unreachable!("groups of LANES sub-envs")
         };
+        let res = [
+            step_one::<PLAIN>(h0, rules, tau.at(base)),
+            step_one::<PLAIN>(h1, rules, tau.at(base + 1)),
+            step_one::<PLAIN>(h2, rules, tau.at(base + 2)),
+            step_one::<PLAIN>(h3, rules, tau.at(base + 3)),
+        ];
+        let outs = g.iter_mut().zip(og.chunks_exact_mut(w));
+        for (j, ((h, o), (r, te, tr))) in outs.zip(res).enumerate() {
+            h.pending = te | tr;
+            rew[j] = r;
+            term[j] = te;
+            trunc[j] = tr;
+            writer.write(&h.state, o);
+        }
+    }
+    for i in full..n {
+        let h = &mut hot[i];
+        let (r, term, trunc) = step_one::<PLAIN>(h, rules, tau.at(i));
         h.pending = term | trunc;
         reward[i] = r;
         terminated[i] = term;
         truncated[i] = trunc;
-        write_obs(&h.state, o);
+        writer.write(&h.state, &mut obs[i * w..(i + 1) * w]);
     }
 }
+
+/// Sub-envs whose physics run back to back (the loop names them one by one).
+const LANES: usize = 4;
+const _: () = assert!(LANES == 4);
 
 /// Starts a new trial: once per trial, kept out of the loop body.
 #[cold]
