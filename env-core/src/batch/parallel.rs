@@ -31,7 +31,7 @@ const SPIN: Duration = Duration::from_micros(200);
 const WAIT_SPIN: Duration = Duration::from_micros(30);
 
 /// Most steps in a row run on the calling thread alone after parallel steps stopped paying.
-const MAX_SERIAL_RUN: u32 = 64;
+const MAX_SERIAL_RUN: u32 = 1024;
 
 /// The worker threads of a batch: `threads − 1` of them, since the calling thread works too.
 pub(super) struct Workers {
