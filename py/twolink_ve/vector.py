@@ -52,8 +52,10 @@ class TwoLinkVEVectorEnv(VectorEnv):
 
     * ``stiffness``, ``damping``: a pair for every sub-env, or arrays of shape
       ``(num_envs, 2)`` giving each sub-env its own body (N·m/rad, N·m·s/rad);
-    * ``threads``: worker threads for batches of at least ``PARALLEL_MIN`` (2048) sub-envs
-      (default: the CPUs this process may use); results do not depend on it;
+    * ``threads``: threads that share the steps of batches of at least ``PARALLEL_MIN``
+      (2048) sub-envs, the calling thread included (default: the CPUs this process may
+      use). While sharing does not pay (a machine busy with other work), steps run on the
+      calling thread alone for a while. Results never depend on it;
     * ``copy``: return fresh arrays from ``step``/``reset`` (default ``True``, as Gymnasium's
       vector envs do). With ``copy=False`` the same preallocated arrays are returned and
       overwritten by the next call: fastest, but keep a copy of anything you store;
