@@ -30,8 +30,93 @@ const SPIN: Duration = Duration::from_micros(200);
 /// before it blocks.
 const WAIT_SPIN: Duration = Duration::from_micros(30);
 
-/// Most steps in a row run on the calling thread alone after parallel steps stopped paying.
-const MAX_SERIAL_RUN: u32 = 1024;
+/// Steps over which the cost of a way of stepping is measured.
+const WINDOW: u32 = 32;
+/// Steps between two measurements of the way not in use.
+const EXPLORE_EVERY: u32 = 2048;
+
+/// How a step runs: on the calling thread alone, or shared with the workers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Serial = 0,
+    Shared = 1,
+}
+
+impl Mode {
+    const fn other(self) -> Self {
+        match self {
+            Mode::Serial => Mode::Shared,
+            Mode::Shared => Mode::Serial,
+        }
+    }
+}
+
+/// Chooses between stepping on one thread and sharing the step, from what each has cost.
+///
+/// On a machine with more runnable threads than cores (other work running), a worker is
+/// often preempted while it holds a chunk, and the step then waits for it, sometimes for a
+/// whole time slice of several milliseconds: one thread is faster than two. Which one is
+/// faster changes as other work comes and goes, so the chooser measures: the wall time of
+/// every step, stalls included, summed over windows of [`WINDOW`] steps. It keeps the way
+/// in use while that is the cheaper of the two last measured, and every [`EXPLORE_EVERY`]
+/// steps measures the other way for one window and keeps the cheaper. A cost of a few
+/// percent at worst, and a machine whose load changed is noticed within a fraction of a
+/// second.
+#[derive(Debug)]
+struct Chooser {
+    mode: Mode,
+    /// Last measured wall time per step of each way (s); `None` before the first.
+    cost: [Option<f64>; 2],
+    /// Time and steps of the current window.
+    window: (Duration, u32),
+    /// Steps since the other way was last measured.
+    since_explore: u32,
+    /// The current window measures the way not normally in use.
+    exploring: bool,
+}
+
+impl Chooser {
+    const fn new() -> Self {
+        Self {
+            mode: Mode::Shared,
+            cost: [None, None],
+            window: (Duration::ZERO, 0),
+            since_explore: 0,
+            exploring: false,
+        }
+    }
+
+    /// Records that a step in the current way took `took`, and picks the way of the next.
+    fn record(&mut self, took: Duration) {
+        self.window.0 += took;
+        self.window.1 += 1;
+        if self.window.1 < WINDOW {
+            return;
+        }
+        let per_step = self.window.0.as_secs_f64() / f64::from(self.window.1);
+        self.window = (Duration::ZERO, 0);
+        self.cost[self.mode as usize] = Some(per_step);
+        self.since_explore += WINDOW;
+        let other = self.mode.other();
+        let cheaper = |a: Mode, b: Mode| match (self.cost[a as usize], self.cost[b as usize]) {
+            (Some(x), Some(y)) => x <= y,
+            _ => true,
+        };
+        if self.exploring {
+            // Both ways freshly measured: keep the cheaper.
+            self.exploring = false;
+            if cheaper(other, self.mode) {
+                self.mode = other;
+            }
+        } else if self.cost[other as usize].is_none() || self.since_explore >= EXPLORE_EVERY {
+            self.exploring = true;
+            self.since_explore = 0;
+            self.mode = other;
+        } else if !cheaper(self.mode, other) {
+            self.mode = other;
+        }
+    }
+}
 
 /// The worker threads of a batch: `threads − 1` of them, since the calling thread works too.
 pub(super) struct Workers {
@@ -39,10 +124,7 @@ pub(super) struct Workers {
     threads: usize,
     /// Workers currently inside a spinner job.
     spinning: Arc<AtomicUsize>,
-    /// Steps still to run on the calling thread alone.
-    serial_left: u32,
-    /// Length of the next run of serial steps if a parallel step does not pay again.
-    backoff: u32,
+    chooser: Chooser,
 }
 
 impl Workers {
@@ -56,27 +138,29 @@ impl Workers {
             pool,
             threads,
             spinning: Arc::new(AtomicUsize::new(0)),
-            serial_left: 0,
-            backoff: 1,
+            chooser: Chooser::new(),
         })
     }
 
-    /// Steps every sub-env of `all` (the whole batch), sharing the chunks between threads.
-    ///
-    /// On a machine with more runnable threads than cores, a worker is often preempted while
-    /// it holds a chunk, and the step waits for it: then one thread is faster than two. So
-    /// each parallel step compares its time with what the calling thread alone would have
-    /// taken (from the rate at which it stepped its own chunks); when sharing did not pay,
-    /// the next steps run on the calling thread only, for a run that doubles each time this
-    /// happens again (up to [`MAX_SERIAL_RUN`]) and halves each time sharing pays. Which
-    /// thread steps a sub-env never changes its result.
+    /// Steps every sub-env of `all` (the whole batch): on the calling thread alone or
+    /// shared with the workers, as the [`Chooser`] finds cheaper. Which thread steps a
+    /// sub-env never changes its result.
     pub fn step(&mut self, all: Chunk<'_>, w: usize, rules: &Rules, actions: &Actions<'_>) {
-        if self.serial_left > 0 {
-            self.serial_left -= 1;
-            step_chunk(all, rules, actions);
-            return;
+        let start = Instant::now();
+        match self.chooser.mode {
+            Mode::Serial => step_chunk(all, rules, actions),
+            Mode::Shared => {
+                self.share(all, w, rules, actions);
+            }
         }
-        let warm = self.spinning.load(Ordering::Acquire) == self.threads - 1;
+        self.chooser.record(start.elapsed());
+        if self.chooser.mode == Mode::Shared {
+            self.keep_warm();
+        }
+    }
+
+    /// One step shared between the calling thread and the workers.
+    fn share(&self, all: Chunk<'_>, w: usize, rules: &Rules, actions: &Actions<'_>) {
         let n = all.len();
         let pieces = n.div_ceil(CHUNK).clamp(self.threads, MAX_CHUNKS);
         let size = n.div_ceil(pieces);
@@ -99,50 +183,28 @@ impl Workers {
         }
         let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
-        // Steps chunks until none is left; returns how many sub-envs this thread stepped.
         let work = || {
-            let mut stepped = 0;
             loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 if i >= count {
-                    break stepped;
+                    break;
                 }
                 // Counted even if the chunk panics, so that the caller's wait ends and the
                 // scope passes the panic on.
                 let _counted = Counted(&done);
                 let chunk = slots[i].lock().ok().and_then(|mut s| s.take());
                 if let Some(c) = chunk {
-                    stepped += c.len();
                     step_chunk(c, rules, actions);
                 }
             }
         };
-        let start = Instant::now();
-        let mut own = (0, Duration::ZERO);
         self.pool.in_place_scope(|s| {
             for _ in 1..self.threads {
-                s.spawn(|_| {
-                    work();
-                });
+                s.spawn(|_| work());
             }
-            own = (work(), start.elapsed());
+            work();
             wait_for(&done, count);
         });
-        let took = start.elapsed();
-        let (mine, mine_took) = own;
-        // A step that woke a sleeping worker is not judged: the next one will be warm.
-        if warm && mine > 0 {
-            let alone = mine_took.mul_f64(n as f64 / mine as f64);
-            if took.mul_f64(1.1) >= alone {
-                self.serial_left = self.backoff;
-                self.backoff = (2 * self.backoff).min(MAX_SERIAL_RUN);
-            } else {
-                self.backoff = (self.backoff / 2).max(1);
-            }
-        }
-        if self.serial_left == 0 {
-            self.keep_warm();
-        }
     }
 
     /// Makes sure every worker is in a spinner job, ready for the next step.
@@ -198,4 +260,43 @@ fn spin(spinning: &AtomicUsize) {
         }
     }
     spinning.fetch_sub(1, Ordering::AcqRel);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs `steps` steps whose wall time is `cost(mode, step)` (µs) and returns the share
+    /// of them that ran shared.
+    fn shared_share(steps: u32, cost: impl Fn(Mode, u32) -> u64) -> f64 {
+        let mut c = Chooser::new();
+        let mut shared = 0;
+        for t in 0..steps {
+            let mode = c.mode;
+            shared += u32::from(mode == Mode::Shared);
+            c.record(Duration::from_micros(cost(mode, t)));
+        }
+        f64::from(shared) / f64::from(steps)
+    }
+
+    #[test]
+    fn sharing_is_kept_while_it_pays_and_dropped_when_workers_stall() {
+        // An idle machine: sharing halves the step.
+        let idle = shared_share(100_000, |m, _| if m == Mode::Shared { 35 } else { 70 });
+        assert!(idle > 0.97, "{idle}");
+        // A busy machine: shared steps are faster, except that one in 50 stalls for 8 ms.
+        let busy = shared_share(100_000, |m, t| match m {
+            Mode::Shared if t % 50 == 7 => 8000,
+            Mode::Shared => 35,
+            Mode::Serial => 70,
+        });
+        assert!(busy < 0.05, "{busy}");
+        // The load goes away half way through: sharing is taken up again.
+        let late = shared_share(100_000, |m, t| match m {
+            Mode::Shared if t < 50_000 && t % 50 == 7 => 8000,
+            Mode::Shared => 35,
+            Mode::Serial => 70,
+        });
+        assert!((0.45..0.52).contains(&late), "{late}");
+    }
 }
