@@ -130,7 +130,13 @@ def vector(
     return rate
 
 
-def machine() -> dict[str, str]:
+def load() -> str:
+    if not hasattr(os, "getloadavg"):
+        return "?"
+    return " / ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def machine(load_at_start: str) -> dict[str, str]:
     cpu = platform.processor() or "?"
     try:
         out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
@@ -139,14 +145,19 @@ def machine() -> dict[str, str]:
                 cpu = line.split(":", 1)[1].strip()
     except (OSError, subprocess.CalledProcessError):
         pass
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    load = " / ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
     return {
         "cpu": cpu,
-        "cores": str(cores),
+        "cores": str(cores()),
         "os": platform.platform(),
-        "load average at the end (1, 5, 15 min)": load,
+        "load average at the start (1, 5, 15 min)": load_at_start,
+        "load average at the end (1, 5, 15 min)": load(),
     }
+
+
+def cores() -> int:
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
 
 
 def versions() -> dict[str, str]:
@@ -167,16 +178,18 @@ def versions() -> dict[str, str]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--seconds", type=float, default=0.5, help="length of one timed window (s)")
-    p.add_argument("--repeats", type=int, default=3, help="timed windows per figure (best kept)")
+    # Many short windows rather than a few long ones: on a shared machine the best of them
+    # is more likely to be a stretch that other work did not disturb.
+    p.add_argument("--seconds", type=float, default=0.2, help="length of one timed window (s)")
+    p.add_argument("--repeats", type=int, default=10, help="timed windows per figure (best kept)")
     p.add_argument("--max-sync", type=int, default=256, help="largest SyncVectorEnv measured")
     p.add_argument("--sizes", type=int, nargs="*", default=SIZES)
     p.add_argument("--out", type=pathlib.Path, default=RESULTS)
     p.add_argument("--note", default="", help="a remark to print under the table's header")
     a = p.parse_args()
     gym.register("BenchNoOp-v0", entry_point=NoOpEnv, max_episode_steps=10_000)
-    if hasattr(os, "getloadavg"):
-        print("load average at the start: " + " / ".join(f"{x:.2f}" for x in os.getloadavg()))
+    a.load_at_start = load()
+    print(f"load average at the start: {a.load_at_start}")
     rows: list[Row] = []
 
     def add(kind: str, env: str, n: int, rate: float) -> None:
@@ -247,7 +260,7 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
         *([a.note, ""] if a.note else []),
         "| machine | |",
         "|---|---|",
-        *[f"| {k} | {v} |" for k, v in machine().items()],
+        *[f"| {k} | {v} |" for k, v in machine(a.load_at_start).items()],
         *[f"| {k} | {v} |" for k, v in versions().items()],
         "",
         "## Targets",
@@ -310,8 +323,11 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
     lines += [
         "",
         "Native vector env: one native call per batch with the GIL released, writing into",
-        "preallocated arrays; batches of at least 2 048 sub-envs are split over the CPUs.",
-        "`copy=True` (the default, like Gymnasium's vector envs) returns fresh arrays per step.",
+        f"preallocated arrays; batches of at least {twolink_ve._core.PARALLEL_MIN:,} sub-envs"
+        f" are shared between {cores()} threads (the calling thread and its workers), and"
+        " steps run on the calling thread alone while sharing does not pay (a busy"
+        " machine). `copy=True` (the default, like Gymnasium's vector envs) writes into"
+        " fresh arrays each step.",
         "",
     ]
     (a.out / "env_speed.md").write_text("\n".join(lines))
