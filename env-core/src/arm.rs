@@ -22,6 +22,19 @@ pub struct Step {
 }
 
 impl Step {
+    /// The step that left the arm in `state` as step `steps` of a trial of at most
+    /// `max_steps`: its Table 3 outcome and reward, and the time limit (A4). The one
+    /// statement of that rule; [`Arm::step`] and the vector env's loop both use it.
+    #[inline(always)]
+    pub fn after(state: &ArmState, steps: u32, max_steps: u32) -> Self {
+        let outcome = Outcome::of(state);
+        Step {
+            outcome,
+            reward: outcome.reward(),
+            truncated: !outcome.is_terminal() && steps >= max_steps,
+        }
+    }
+
     /// The trial ends here, by termination or truncation.
     #[inline(always)]
     pub const fn done(&self) -> bool {
@@ -102,12 +115,7 @@ impl Arm {
         self.integrator
             .step(&self.dynamics, &mut self.state, tau, self.task.dt);
         self.steps += 1;
-        let outcome = Outcome::of(&self.state);
-        Step {
-            outcome,
-            reward: outcome.reward(),
-            truncated: !outcome.is_terminal() && self.steps >= self.task.max_steps,
-        }
+        Step::after(&self.state, self.steps, self.task.max_steps)
     }
 
     /// One step with action `a` of `set`; an index outside the set is an error.

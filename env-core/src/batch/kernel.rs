@@ -24,7 +24,6 @@ use crate::integrator::Integrator;
 use crate::observation::Observed;
 use crate::rng::SplitMix64;
 use crate::state::ArmState;
-use crate::task::Outcome;
 
 use super::Actions;
 
@@ -110,12 +109,7 @@ fn simulate<const PLAIN: bool>(h: &mut Hot, rules: &Rules, tau: [f64; 2]) -> Ste
     };
     integrator.step(&h.dynamics, &mut h.state, tau, rules.dt);
     h.steps += 1;
-    let outcome = Outcome::of(&h.state);
-    Step {
-        outcome,
-        reward: outcome.reward(),
-        truncated: !outcome.is_terminal() && h.steps >= rules.max_steps,
-    }
+    Step::after(&h.state, h.steps, rules.max_steps)
 }
 
 /// The observation slice of a chunk, by element type.
