@@ -38,18 +38,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from twolink_ve.baselines.provenance import cpu_model
+
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "benchmarks" / "configs" / "paper.toml"
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def version(*cmd: str) -> str:

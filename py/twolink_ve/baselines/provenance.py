@@ -31,7 +31,8 @@ def _git_commit() -> str | None:
         return None
 
 
-def _cpu() -> str:
+def cpu_model() -> str:
+    """The CPU's model name (from /proc/cpuinfo where there is one)."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
@@ -59,7 +60,7 @@ def provenance() -> dict[str, Any]:
         "versions": versions,
         "git_commit": _git_commit(),
         "machine": {
-            "cpu": _cpu(),
+            "cpu": cpu_model(),
             "cores": os.cpu_count(),
             "platform": platform.platform(),
             "torch_threads": threads,
