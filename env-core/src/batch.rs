@@ -769,18 +769,7 @@ mod tests {
     #[test]
     fn batch_matches_single_envs_in_every_mode() {
         use crate::integrator::Integrator;
-        let observed = [
-            Observed::ALL,
-            Observed::NONE,
-            Observed {
-                angles: true,
-                rates: false,
-            },
-            Observed {
-                angles: false,
-                rates: true,
-            },
-        ];
+        let observed = Observed::EVERY;
         let mut cases = Vec::new();
         for obs_mode in [ObsMode::Discrete, ObsMode::Index, ObsMode::Continuous] {
             for o in observed {

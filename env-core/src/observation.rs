@@ -56,6 +56,19 @@ impl Observed {
         angles: false,
         rates: false,
     };
+    /// The four choices genes 1 and 2 can make: all, none, angles only, rates only.
+    pub const EVERY: [Observed; 4] = [
+        Observed::ALL,
+        Observed::NONE,
+        Observed {
+            angles: true,
+            rates: false,
+        },
+        Observed {
+            angles: false,
+            rates: true,
+        },
+    ];
 
     /// Number of observed variables (0, 2 or 4).
     pub const fn n_vars(self) -> usize {

@@ -33,18 +33,7 @@ fn every_bin_edge_of_table4_is_a_closed_lower_bound() {
 
 #[test]
 fn the_state_index_equals_the_bins_of_each_variable_everywhere() {
-    let observe = [
-        Observed::ALL,
-        Observed::NONE,
-        Observed {
-            angles: true,
-            rates: false,
-        },
-        Observed {
-            angles: false,
-            rates: true,
-        },
-    ];
+    let observe = Observed::EVERY;
     let mut edge_values = vec![-5.0, 5.0, 0.0];
     for &e in &BIN_EDGES {
         edge_values.extend([e, next_down(e), f64::from_bits(e.to_bits() ^ 1)]);
