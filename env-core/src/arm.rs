@@ -6,6 +6,7 @@ use crate::dynamics::Dynamics;
 use crate::error::Result;
 use crate::integrator::Integrator;
 use crate::params::ArmParams;
+use crate::reading::Reading;
 use crate::state::ArmState;
 use crate::task::{Outcome, TaskParams};
 
@@ -27,7 +28,12 @@ impl Step {
     /// statement of that rule; [`Arm::step`] and the vector env's loop both use it.
     #[inline(always)]
     pub fn after(state: &ArmState, steps: u32, max_steps: u32) -> Self {
-        let outcome = Outcome::of(state);
+        Self::with(Outcome::of(state), steps, max_steps)
+    }
+
+    /// [`Step::after`] for a state already classified as `outcome`.
+    #[inline(always)]
+    pub fn with(outcome: Outcome, steps: u32, max_steps: u32) -> Self {
         Step {
             outcome,
             reward: outcome.reward(),
@@ -112,10 +118,28 @@ impl Arm {
     /// Stepping on after a trial ended continues the physics; callers reset instead.
     #[inline(always)]
     pub fn step(&mut self, tau: [f64; 2]) -> Step {
-        self.integrator
-            .step(&self.dynamics, &mut self.state, tau, self.task.dt);
+        self.step_read(tau).0
+    }
+
+    /// [`Arm::step`], also returning the new state's [`Reading`]: its bins come from the
+    /// compares that classified it, so a caller that needs the state index next gets it
+    /// without comparing again.
+    #[inline(always)]
+    pub fn step_read(&mut self, tau: [f64; 2]) -> (Step, Reading) {
+        let (dynamics, s, dt) = (&self.dynamics, &self.state, self.task.dt);
+        let read = |next: ArmState| (next, Reading::of(&next));
+        // Read in each integrator's branch, where the new state is still in registers
+        // (after the branches it would be loaded back from memory).
+        let (state, reading) = match self.integrator {
+            i @ Integrator::SemiImplicitEuler => read(i.next(dynamics, s, tau, dt)),
+            i @ Integrator::Rk4 => read(i.next(dynamics, s, tau, dt)),
+        };
+        self.state = state;
         self.steps += 1;
-        Step::after(&self.state, self.steps, self.task.max_steps)
+        (
+            Step::with(reading.outcome, self.steps, self.task.max_steps),
+            reading,
+        )
     }
 
     /// One step with action `a` of `set`; an index outside the set is an error.

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::reading::Reading;
 use crate::state::ArmState;
 
 /// Bin edges of Table 4, the same for angles (rad) and rates (rad/s).
@@ -112,87 +113,25 @@ impl Observed {
     /// ```
     #[inline(always)]
     pub fn index(self, s: &ArmState) -> usize {
-        let [q1, q2, dq1, dq2] = bins4(s.to_array());
-        let angles = (q1 * 10 + q2) as usize;
-        let rates = (dq1 * 10 + dq2) as usize;
-        match (self.angles, self.rates) {
-            (true, true) => angles * 100 + rates,
-            (true, false) => angles,
-            (false, true) => rates,
-            (false, false) => 0,
-        }
+        Reading::of(s).index(self.weights())
     }
-}
 
-/// The bins of four values at once.
-#[inline(always)]
-fn bins4(x: [f64; 4]) -> [u64; 4] {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-    {
-        avx2::bins4(x)
-    }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
-    {
-        x.map(|v| u64::from(bin(v)))
-    }
-}
-
-// The intrinsics are `unsafe` to call from functions without `#[target_feature]`; this
-// module is compiled only when the whole build enables AVX2, so every instruction exists.
-#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-#[allow(unsafe_code)]
-mod avx2 {
-    use std::arch::x86_64::{
-        _CMP_LE_OQ, _mm256_add_epi64, _mm256_castpd_si256, _mm256_cmp_pd, _mm256_loadu_pd,
-        _mm256_set1_pd, _mm256_setzero_si256, _mm256_storeu_si256, _mm256_sub_epi64,
-    };
-
-    use super::BIN_EDGES;
-
-    /// One compare of the four values per edge; each true lane (all ones, −1 as an
-    /// integer) counts one.
+    /// The place value of each variable's bin in the state index, in the order q1, q2,
+    /// q̇1, q̇2; 0 for a variable not observed. The index is `Σ bin · weight`
+    /// ([`Reading::index`]).
+    ///
+    /// ```
+    /// use twolink_env_core::Observed;
+    /// assert_eq!(Observed::ALL.weights(), [1000, 100, 10, 1]);
+    /// assert_eq!(Observed { angles: false, rates: true }.weights(), [0, 0, 10, 1]);
+    /// ```
     #[inline(always)]
-    pub fn bins4(x: [f64; 4]) -> [u64; 4] {
-        let mut out = [0u64; 4];
-        // SAFETY: AVX2 is enabled for the whole build (see the module's cfg); the load and
-        // the store touch exactly the four elements of `x` and `out`.
-        unsafe {
-            let v = _mm256_loadu_pd(x.as_ptr());
-            let le = BIN_EDGES
-                .map(|e| _mm256_castpd_si256(_mm256_cmp_pd::<_CMP_LE_OQ>(_mm256_set1_pd(e), v)));
-            // The nine masks summed as a tree (depth 4, not 9): the sum is −count.
-            let add = |a, b| _mm256_add_epi64(a, b);
-            let sum = add(
-                add(add(le[0], le[1]), add(le[2], le[3])),
-                add(add(le[4], le[5]), add(add(le[6], le[7]), le[8])),
-            );
-            let n = _mm256_sub_epi64(_mm256_setzero_si256(), sum);
-            _mm256_storeu_si256(out.as_mut_ptr().cast(), n);
-        }
-        out
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_wide_bins_equal_the_scalar_ones() {
-        let mut values: Vec<f64> = vec![f64::NEG_INFINITY, f64::INFINITY, -0.0, 0.0];
-        for e in BIN_EDGES {
-            values.extend([e, e.next_down(), e.next_up(), -e]);
-        }
-        for k in -200..=200 {
-            values.push(f64::from(k) * 0.01);
-        }
-        for w in values.chunks(4).filter(|w| w.len() == 4) {
-            let x = [w[0], w[1], w[2], w[3]];
-            assert_eq!(bins4(x), x.map(|v| u64::from(bin(v))), "{x:?}");
-        }
-        for (i, &a) in values.iter().enumerate() {
-            let x = [a, values[(i * 7 + 1) % values.len()], -a, a * 0.5];
-            assert_eq!(bins4(x), x.map(|v| u64::from(bin(v))), "{x:?}");
+    pub const fn weights(self) -> [u64; 4] {
+        match (self.angles, self.rates) {
+            (true, true) => [1000, 100, 10, 1],
+            (true, false) => [10, 1, 0, 0],
+            (false, true) => [0, 0, 10, 1],
+            (false, false) => [0; 4],
         }
     }
 }

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{EnvError, Result, positive};
+use crate::reading::Reading;
 use crate::state::ArmState;
 
 /// Reward for reaching the target region (Table 3).
@@ -33,14 +34,7 @@ impl Outcome {
     /// (callers never pass one).
     #[inline(always)]
     pub fn of(s: &ArmState) -> Self {
-        let (failed, reached) = boxes(s.to_array());
-        if failed {
-            Outcome::Failure
-        } else if reached {
-            Outcome::Success
-        } else {
-            Outcome::Running
-        }
+        Reading::of(s).outcome
     }
 
     /// The reward of Table 3: +100, −100 or 0.
@@ -105,90 +99,5 @@ impl TaskParams {
             });
         }
         self.start.validate()
-    }
-}
-
-/// Whether some variable is outside the allowed box, and whether all are in the target
-/// box: both tests on the four variables at once where the build has AVX2.
-#[inline(always)]
-fn boxes(x: [f64; 4]) -> (bool, bool) {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-    {
-        avx2::boxes(x)
-    }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
-    {
-        scalar_boxes(x)
-    }
-}
-
-#[cfg_attr(
-    all(target_arch = "x86_64", target_feature = "avx2", not(test)),
-    allow(dead_code)
-)]
-fn scalar_boxes(x: [f64; 4]) -> (bool, bool) {
-    let (lo, hi) = FAILURE_BOX;
-    let failed = x.iter().any(|&v| v < lo || v >= hi);
-    let (lo, hi) = SUCCESS_BOX;
-    let reached = x.iter().all(|v| (lo..hi).contains(v));
-    (failed, reached)
-}
-
-// The intrinsics are `unsafe` to call from functions without `#[target_feature]`; this
-// module is compiled only when the whole build enables AVX2, so every instruction exists.
-#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-#[allow(unsafe_code)]
-mod avx2 {
-    use std::arch::x86_64::{
-        _CMP_GE_OQ, _CMP_LT_OQ, _mm256_and_pd, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_movemask_pd,
-        _mm256_or_pd, _mm256_set1_pd,
-    };
-
-    use super::{FAILURE_BOX, SUCCESS_BOX};
-
-    #[inline(always)]
-    pub fn boxes(x: [f64; 4]) -> (bool, bool) {
-        // SAFETY: AVX2 is enabled for the whole build (see the module's cfg); the load
-        // reads exactly the four elements of `x`.
-        unsafe {
-            let v = _mm256_loadu_pd(x.as_ptr());
-            let out = _mm256_or_pd(
-                _mm256_cmp_pd::<_CMP_LT_OQ>(v, _mm256_set1_pd(FAILURE_BOX.0)),
-                _mm256_cmp_pd::<_CMP_GE_OQ>(v, _mm256_set1_pd(FAILURE_BOX.1)),
-            );
-            let inside = _mm256_and_pd(
-                _mm256_cmp_pd::<_CMP_GE_OQ>(v, _mm256_set1_pd(SUCCESS_BOX.0)),
-                _mm256_cmp_pd::<_CMP_LT_OQ>(v, _mm256_set1_pd(SUCCESS_BOX.1)),
-            );
-            (
-                _mm256_movemask_pd(out) != 0,
-                _mm256_movemask_pd(inside) == 0b1111,
-            )
-        }
-    }
-}
-
-#[cfg(test)]
-mod box_tests {
-    use super::*;
-
-    #[test]
-    fn the_wide_tests_equal_the_scalar_ones() {
-        let mut values = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0];
-        for e in [SUCCESS_BOX.0, SUCCESS_BOX.1, FAILURE_BOX.0, FAILURE_BOX.1] {
-            values.extend([e, e.next_down(), e.next_up()]);
-        }
-        for &a in &values {
-            for &b in &values {
-                for x in [
-                    [a, b, 0.0, 0.0],
-                    [0.0, a, b, 0.0],
-                    [0.0, 0.0, a, b],
-                    [b, 0.0, 0.0, a],
-                ] {
-                    assert_eq!(boxes(x), scalar_boxes(x), "{x:?}");
-                }
-            }
-        }
     }
 }
