@@ -4,11 +4,11 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 use twolink_env_core::{
-    ActionSet, Arm, ArmParams, ArmState, Integrator, Observed, Outcome, TaskParams,
+    ActionSet, Arm, ArmParams, ArmState, Integrator, Observed, Outcome, Reading, TaskParams,
 };
 
 use crate::error::{TrainError, in_range};
-use crate::qtable::QTable;
+use crate::qtable::{MAX_ACTIONS, QTable};
 
 /// Settings of one learning run (Table 2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -182,9 +182,11 @@ pub fn learn(
     let mut run = Run {
         table: QTable::new(learner.observed.n_states(), learner.actions.len()),
         rng: Pcg64Mcg::seed_from_u64(seed),
-        observed: learner.observed,
-        pairs: learner.actions.pairs(),
+        weights: learner.observed.weights(),
+        n_actions: learner.actions.len(),
+        pairs: padded(learner.actions.pairs()),
         alpha: cfg.alpha,
+        keep: 1.0 - cfg.alpha,
         gamma: cfg.gamma,
         explore_below: epsilon_threshold(cfg.epsilon),
     };
@@ -211,12 +213,25 @@ pub fn learn(
     ))
 }
 
+/// `pairs` followed by zero torques up to [`MAX_ACTIONS`].
+fn padded(pairs: &[[f64; 2]]) -> [[f64; 2]; MAX_ACTIONS] {
+    let mut out = [[0.0; 2]; MAX_ACTIONS];
+    out[..pairs.len()].copy_from_slice(pairs);
+    out
+}
+
 struct Run {
     table: QTable,
     rng: Pcg64Mcg,
-    observed: Observed,
-    pairs: &'static [[f64; 2]],
+    /// Place values of the observed variables' bins in the state index.
+    weights: [u64; 4],
+    n_actions: usize,
+    /// The action set's torques (N·m), padded to [`MAX_ACTIONS`] so that a chosen action
+    /// indexes them without a bounds check.
+    pairs: [[f64; 2]; MAX_ACTIONS],
     alpha: f64,
+    /// 1 − α.
+    keep: f64,
     gamma: f64,
     explore_below: u64,
 }
@@ -224,7 +239,7 @@ struct Run {
 impl Run {
     #[inline(always)]
     fn choose(&mut self, s: usize) -> usize {
-        let n = self.pairs.len();
+        let n = self.n_actions;
         if self.rng.next_u64() < self.explore_below {
             return self.rng.random_range(0..n);
         }
@@ -245,20 +260,19 @@ impl Run {
         samples: &mut Vec<Sample>,
     ) -> (Outcome, u32) {
         arm.reset();
-        let mut s = self.observed.index(arm.state());
+        let mut s = Reading::of(arm.state()).index(self.weights);
         loop {
             let a = self.choose(s);
-            let tau = self.pairs[a];
-            let step = arm.step(tau);
-            let s2 = self.observed.index(arm.state());
+            let tau = self.pairs[a % MAX_ACTIONS];
+            let (step, reading) = arm.step_read(tau);
+            let s2 = reading.index(self.weights);
             let target = if step.outcome.is_terminal() {
                 step.reward
             } else {
                 step.reward + self.gamma * self.table.max(s2)
             };
             let q = self.table.get(s, a);
-            self.table
-                .set(s, a, (1.0 - self.alpha) * q + self.alpha * target);
+            self.table.set(s, a, self.keep * q + self.alpha * target);
             if RECORD {
                 samples.push(Sample {
                     t: arm.time(),

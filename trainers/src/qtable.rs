@@ -112,7 +112,9 @@ impl QTable {
     /// Q(s, a).
     #[inline(always)]
     pub fn get(&self, s: usize, a: usize) -> f64 {
-        self.values[s * self.blocks + a / LANES].0[a % LANES]
+        // The same block index as `set` computes, so that a `get` and a `set` of one pair
+        // share their address and its check.
+        self.values[s * self.blocks + (a / LANES) % MAX_BLOCKS].0[a % LANES]
     }
 
     /// The values of row `s`, in action order.
@@ -165,7 +167,10 @@ impl QTable {
     /// choice waits for the summary).
     #[inline(always)]
     pub fn set(&mut self, s: usize, a: usize, v: f64) {
-        let (b, lane) = (a / LANES, a % LANES);
+        debug_assert!(a < self.n_actions);
+        // `% MAX_BLOCKS` changes no valid action's block; it tells the compiler that the
+        // block maxima need no bounds check.
+        let (b, lane) = ((a / LANES) % MAX_BLOCKS, a % LANES);
         let at = s * self.blocks + b;
         let old = self.values[at].0[lane];
         if old == v {
