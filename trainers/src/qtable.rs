@@ -181,6 +181,17 @@ impl QTable {
         let info = &mut self.rows[s];
         let sum = info.summary;
         let a32 = a as u32;
+        if info.runner_of == a32 && sum.count == 1 && sum.first == a32 {
+            // The self-loop: `a` alone holds the maximum and its rivals' summary is kept.
+            // Whether `v` rises or falls, the row's summary is the larger of `v` and the
+            // rivals', so one comparison with them decides it (it rarely changes from
+            // step to step; whether `v` is above the old value does, often).
+            let o = info.others;
+            info.maxima[b] = max2(info.others_in_block, v);
+            info.summary = above(v, a32, o);
+            self.values[at].0[lane] = v;
+            return;
+        }
         // Whether the kept summary of the others is the one without `a`: then it stays
         // true whatever `a` becomes. Any other change makes it stale.
         let kept = info.runner_of == a32;
@@ -240,23 +251,8 @@ impl QTable {
                 info.others_in_block = in_block;
                 info.runner_of = a32;
             }
-            let o = info.others;
             info.maxima[b] = max2(info.others_in_block, v);
-            info.summary = if v > o.max {
-                Summary {
-                    max: v,
-                    count: 1,
-                    first: a32,
-                }
-            } else if v == o.max {
-                Summary {
-                    max: v,
-                    count: o.count + 1,
-                    first: o.first.min(a32),
-                }
-            } else {
-                o
-            };
+            info.summary = above(v, a32, info.others);
         }
         self.values[at].0[lane] = v;
     }
@@ -292,6 +288,27 @@ fn others(info: &RowInfo, row: &[Block], b: usize, lane: usize, in_block: f64) -
         holders &= holders - 1;
     }
     summary
+}
+
+/// The summary of a row whose action `a` holds `v` and whose other actions have the
+/// summary `others`.
+#[inline(always)]
+fn above(v: f64, a: u32, others: Summary) -> Summary {
+    if v > others.max {
+        Summary {
+            max: v,
+            count: 1,
+            first: a,
+        }
+    } else if v == others.max {
+        Summary {
+            max: v,
+            count: others.count + 1,
+            first: others.first.min(a),
+        }
+    } else {
+        others
+    }
 }
 
 /// The larger of two values (never NaN).
