@@ -7,7 +7,7 @@ use pyo3::IntoPyObjectExt;
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyTuple};
+use pyo3::types::{PyDict, PyFloat, PyTuple};
 use twolink_env_core::{
     ActionMode, ArmState, Env, EnvConfig, FAILURE_REWARD, ObsMode, Outcome, SUCCESS_REWARD,
     SplitMix64, Step, clip_torque, render,
@@ -15,12 +15,17 @@ use twolink_env_core::{
 
 use crate::config::Args;
 use crate::errors::{IntoPy, Kind, err, guard};
+use crate::fresh::{Arrays, Infos};
 
 /// One simulated arm with the task, as the Gymnasium env drives it.
 #[pyclass(module = "twolink_ve._core", name = "CoreEnv")]
 #[derive(Clone)]
 pub struct CoreEnv {
     env: Env,
+    // Where the observation arrays and info dicts come from (see `fresh`).
+    int_obs: Arrays<i64>,
+    float_obs: Arrays<f32>,
+    infos: Infos,
     has_reset: bool,
     last: Outcome,
     // The modes, read once: every step needs them.
@@ -82,7 +87,7 @@ pub fn action_index(action: &Bound<'_, PyAny>, n: usize) -> PyResult<i64> {
 impl CoreEnv {
     /// The observation as a Python object: an int (`index`), an int64 array (`discrete`)
     /// or a float32 array (`continuous`).
-    fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn observation<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let (env, w) = (&self.env, self.width);
         match self.obs_mode {
             ObsMode::Index => {
@@ -93,16 +98,26 @@ impl CoreEnv {
             ObsMode::Discrete => {
                 let mut o = [0i64; 4];
                 env.write_int_obs(&mut o[..w]);
-                Ok(PyArray1::from_slice(py, &o[..w]).into_any())
+                Ok(self.int_obs.array(py, &o[..w]).into_any())
             }
             ObsMode::Continuous => {
                 let mut o = [0f32; 4];
                 env.write_float_obs(&mut o[..w]);
-                Ok(PyArray1::from_slice(py, &o[..w]).into_any())
+                Ok(self.float_obs.array(py, &o[..w]).into_any())
             }
         }
     }
 }
+
+/// What `step` returns, `(obs, reward, terminated, truncated, info)`: pyo3 makes the tuple
+/// from its items directly.
+type StepResult<'py> = (
+    Bound<'py, PyAny>,
+    Bound<'py, PyFloat>,
+    bool,
+    bool,
+    Bound<'py, PyDict>,
+);
 
 /// The reward as a Python float; the three rewards of Table 3 are made once and shared
 /// (floats are immutable), any other sum is made anew.
@@ -124,16 +139,15 @@ fn reward_float(py: Python<'_>, r: f64) -> Bound<'_, PyFloat> {
 }
 
 impl CoreEnv {
-    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    /// `info`: a fresh dict `{"state": float64 [q1, q2, dq1, dq2], "time": s, "outcome": str}`.
+    fn info<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let arm = self.env.arm();
-        let d = PyDict::new(py);
-        d.set_item(
-            intern!(py, "state"),
-            PyArray1::from_slice(py, &arm.state().to_array()),
-        )?;
-        d.set_item(intern!(py, "time"), PyFloat::new(py, arm.time()))?;
-        d.set_item(intern!(py, "outcome"), outcome_name(py, self.last))?;
-        Ok(d)
+        self.infos.info(
+            py,
+            &arm.state().to_array(),
+            arm.time(),
+            outcome_name(py, self.last),
+        )
     }
 
     /// After a reset of either kind: the trial has begun; returns `(obs, info)`.
@@ -143,7 +157,7 @@ impl CoreEnv {
         self.reset_result(py)
     }
 
-    fn reset_result<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+    fn reset_result<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let obs = self.observation(py)?;
         PyTuple::new(py, [obs, self.info(py)?.into_any()])
     }
@@ -200,6 +214,9 @@ impl CoreEnv {
             .config()?;
             Ok(Self {
                 env: Env::new(cfg).py_err()?,
+                int_obs: Arrays::default(),
+                float_obs: Arrays::default(),
+                infos: Infos::default(),
                 has_reset: false,
                 last: Outcome::Running,
                 action_mode: cfg.action_mode,
@@ -240,7 +257,7 @@ impl CoreEnv {
         &mut self,
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyTuple>> {
+    ) -> PyResult<StepResult<'py>> {
         guard(|| {
             if !self.has_reset {
                 let cls = py.import("gymnasium.error")?.getattr("ResetNeeded")?;
@@ -261,17 +278,13 @@ impl CoreEnv {
                 truncated,
             } = self.env.step(tau);
             self.last = outcome;
-            let bool_of = |b: bool| PyBool::new(py, b).to_owned().into_any();
-            PyTuple::new(
-                py,
-                [
-                    self.observation(py)?,
-                    reward_float(py, reward).into_any(),
-                    bool_of(outcome.is_terminal()),
-                    bool_of(truncated),
-                    self.info(py)?.into_any(),
-                ],
-            )
+            Ok((
+                self.observation(py)?,
+                reward_float(py, reward),
+                outcome.is_terminal(),
+                truncated,
+                self.info(py)?,
+            ))
         })
     }
 

@@ -6,6 +6,7 @@ mod config;
 mod env;
 mod errors;
 mod evolution;
+mod fresh;
 mod trainers;
 mod vector;
 
