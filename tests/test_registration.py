@@ -148,3 +148,20 @@ def test_stub_is_honest() -> None:
             assert methods - {"__init__"} <= actual | {"__new__"}, cls
             assert {m for m in actual if not m.startswith("_")} <= methods, cls
     assert (pathlib.Path(twolink_ve.__file__).parent / "py.typed").exists()
+
+
+def test_top_level_exports() -> None:
+    """The ask/tell drivers' classes come from the top-level package too (the same objects
+    as in twolink_ve.trainers), and every name in __all__ exists."""
+    from twolink_ve import Evolution, GeneticAlgorithm, RunDir, trainers
+
+    assert (Evolution, GeneticAlgorithm, RunDir) == (
+        trainers.Evolution,
+        trainers.GeneticAlgorithm,
+        trainers.RunDir,
+    )
+    assert {"Evolution", "GeneticAlgorithm", "RunDir"} <= set(twolink_ve.__all__)
+    assert all(hasattr(twolink_ve, name) for name in twolink_ve.__all__)
+    assert len(set(twolink_ve.__all__)) == len(twolink_ve.__all__)
+    ga = GeneticAlgorithm(population=4, seed=0)
+    assert ga.ask().shape == (4, 7)

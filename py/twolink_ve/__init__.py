@@ -10,6 +10,12 @@ dampers of Yoshioka & Ito, on a Rust core.
     env = gym.make("TwoLinkVE-v0", genome="0007845")    # the evolved body of Table 7
     envs = gym.make_vec("TwoLinkVE-v0", num_envs=4096, vectorization_mode="vector_entry_point")
 
+The native trainers are here too: :func:`learn`, :func:`evaluate_genome` and :func:`evolve`
+run the paper's learning and GA; :class:`GeneticAlgorithm` (the bare GA: ``ask()`` genomes,
+``tell(fitness)``), :class:`Evolution` (the whole experiment as ask/tell, for drivers that
+compute fitness elsewhere, e.g. on Ray) and :class:`RunDir` (its run folder: ``create``,
+``open``, checkpoints) serve drivers of one's own; see :mod:`twolink_ve.trainers`.
+
 Every error raised by the package derives from :class:`TwoLinkError`; bad arguments,
 actions, states and genomes also derive from ``ValueError``.
 """
@@ -30,19 +36,31 @@ from twolink_ve._core import (
     __version__,
 )
 from twolink_ve.env import TwoLinkVEEnv
-from twolink_ve.trainers import Genome, evaluate_genome, evolve, learn, phenotype
+from twolink_ve.trainers import (
+    Evolution,
+    GeneticAlgorithm,
+    Genome,
+    RunDir,
+    evaluate_genome,
+    evolve,
+    learn,
+    phenotype,
+)
 from twolink_ve.vector import TwoLinkVEVectorEnv
 
 __all__ = [
     "BIN_EDGES",
     "ENV_ID",
     "TORQUE_LIMIT",
+    "Evolution",
+    "GeneticAlgorithm",
     "Genome",
     "InternalError",
     "InvalidActionError",
     "InvalidGenomeError",
     "InvalidParameterError",
     "InvalidStateError",
+    "RunDir",
     "TwoLinkError",
     "TwoLinkVEEnv",
     "TwoLinkVEVectorEnv",
