@@ -31,11 +31,44 @@ pub fn equal_bits<const N: usize>(x: &[f64; N], v: f64) -> u64 {
     }
 }
 
+/// The position of the `r`-th (0-based) set bit of `mask`; `r` is below its number of
+/// set bits. With BMI2 one deposit, without a loop whose length depends on `r` (a
+/// uniformly drawn tie, so a branch no predictor learns).
+#[inline(always)]
+pub fn nth_set_bit(mask: u64, r: u32) -> u32 {
+    debug_assert!(r < mask.count_ones());
+    #[cfg(all(target_arch = "x86_64", target_feature = "bmi2"))]
+    {
+        bmi2::nth_set_bit(mask, r)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "bmi2")))]
+    {
+        portable::nth_set_bit(mask, r)
+    }
+}
+
+#[cfg(all(target_arch = "x86_64", target_feature = "bmi2"))]
+#[allow(unsafe_code)]
+mod bmi2 {
+    #[inline(always)]
+    pub fn nth_set_bit(mask: u64, r: u32) -> u32 {
+        // SAFETY: BMI2 is enabled for the whole build (see the module's cfg).
+        unsafe { std::arch::x86_64::_pdep_u64(1u64 << r, mask).trailing_zeros() }
+    }
+}
+
 #[cfg_attr(
     all(target_arch = "x86_64", target_feature = "avx2", not(test)),
     allow(dead_code)
 )]
 mod portable {
+    pub fn nth_set_bit(mut mask: u64, r: u32) -> u32 {
+        for _ in 0..r {
+            mask &= mask - 1;
+        }
+        mask.trailing_zeros()
+    }
+
     pub fn max_except<const N: usize>(x: &[f64; N], skip: usize) -> f64 {
         x.iter()
             .enumerate()
@@ -161,5 +194,22 @@ mod tests {
         check::<8>(&mut next);
         check::<16>(&mut next);
         check::<64>(&mut next);
+    }
+
+    #[test]
+    fn the_nth_set_bit_is_found_by_both_versions() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..5_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            for mask in [x, x & 0xffff, x | 1 << 63, 1 << (x % 64)] {
+                let bits: Vec<u32> = (0..64).filter(|&i| mask >> i & 1 == 1).collect();
+                for (r, &want) in bits.iter().enumerate() {
+                    assert_eq!(nth_set_bit(mask, r as u32), want, "{mask:#x} {r}");
+                    assert_eq!(portable::nth_set_bit(mask, r as u32), want);
+                }
+            }
+        }
     }
 }

@@ -146,13 +146,10 @@ impl QTable {
         let max = self.rows[s].summary.max;
         let row = &self.values[s * self.blocks..(s + 1) * self.blocks];
         for (b, block) in row.iter().enumerate() {
-            let mut mask = lanes::equal_bits(&block.0, max);
+            let mask = lanes::equal_bits(&block.0, max);
             let n = mask.count_ones();
             if r < n {
-                for _ in 0..r {
-                    mask &= mask - 1;
-                }
-                return b * LANES + mask.trailing_zeros() as usize;
+                return b * LANES + lanes::nth_set_bit(mask, r) as usize;
             }
             r -= n;
         }
