@@ -298,6 +298,29 @@ fn compare_writes_the_curve_and_the_response() {
 }
 
 #[test]
+fn runs_started_in_the_same_second_get_their_own_default_folders() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = || {
+        let out = Command::new(env!("CARGO_BIN_EXE_evolve"))
+            .args(["compare", "--trials", "3", "--json"])
+            .current_dir(tmp.path())
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    for _ in 0..3 {
+        run();
+    }
+    let names: Vec<_> = fs::read_dir(tmp.path().join("runs")).unwrap().collect();
+    assert_eq!(names.len(), 3);
+}
+
+#[test]
 fn every_command_has_help() {
     for args in [&["--help"][..], &["eval", "--help"], &["compare", "--help"]] {
         let out = ok(args);

@@ -49,8 +49,14 @@ fn unix_time() -> u64 {
         .map_or(0, |d| d.as_secs())
 }
 
+/// `runs/<kind>__seed<S>__<unix time>`, with `-2`, `-3`, … appended when runs started in
+/// the same second took the name (a default must not collide with an earlier run).
 fn default_dir(kind: &str, seed: u64) -> PathBuf {
-    PathBuf::from(format!("runs/{kind}__seed{seed}__{}", unix_time()))
+    let base = format!("runs/{kind}__seed{seed}__{}", unix_time());
+    std::iter::once(PathBuf::from(&base))
+        .chain((2..).map(|n| PathBuf::from(format!("{base}-{n}"))))
+        .find(|p| !p.exists())
+        .expect("an unused name exists")
 }
 
 fn apply_learn_flags(cfg: &mut LearnConfig, seed: &mut u64, f: &LearnFlags) {
