@@ -37,29 +37,29 @@ impl Integrator {
     /// Advances `s` by `dt` seconds under torques `tau` (N·m).
     #[inline(always)]
     pub fn step(self, dynamics: &Dynamics, s: &mut ArmState, tau: [f64; 2], dt: f64) {
-        *s = self.next(dynamics, s, tau, dt);
-    }
-
-    /// The state `dt` seconds after `s` under torques `tau` (N·m). Returned by value, so
-    /// that a caller reading the new state next gets it from registers.
-    #[inline(always)]
-    pub fn next(self, dynamics: &Dynamics, s: &ArmState, tau: [f64; 2], dt: f64) -> ArmState {
         match self {
             Integrator::SemiImplicitEuler => {
                 let [dq1, dq2] = dynamics.affine(s).rates_after([s.dq1, s.dq2], tau, dt);
-                ArmState {
-                    q1: dq1.mul_add(dt, s.q1),
-                    q2: dq2.mul_add(dt, s.q2),
-                    dq1,
-                    dq2,
-                }
+                s.dq1 = dq1;
+                s.dq2 = dq2;
+                s.q1 = s.dq1.mul_add(dt, s.q1);
+                s.q2 = s.dq2.mul_add(dt, s.q2);
             }
             Integrator::Rk4 => rk4(dynamics, s, tau, dt),
         }
     }
+
+    /// The state `dt` seconds after `s` under torques `tau` (N·m), by value: a caller that
+    /// reads the new state at once gets it from registers.
+    #[inline(always)]
+    pub fn next(self, dynamics: &Dynamics, s: &ArmState, tau: [f64; 2], dt: f64) -> ArmState {
+        let mut next = *s;
+        self.step(dynamics, &mut next, tau, dt);
+        next
+    }
 }
 
-fn rk4(dynamics: &Dynamics, s: &ArmState, tau: [f64; 2], dt: f64) -> ArmState {
+fn rk4(dynamics: &Dynamics, s: &mut ArmState, tau: [f64; 2], dt: f64) {
     // Derivative of (q1, q2, q̇1, q̇2).
     let f = |x: &ArmState| {
         let a = dynamics.acceleration(x, tau);
@@ -81,7 +81,7 @@ fn rk4(dynamics: &Dynamics, s: &ArmState, tau: [f64; 2], dt: f64) -> ArmState {
     for i in 0..4 {
         x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
-    ArmState::from_array(x)
+    *s = ArmState::from_array(x);
 }
 
 impl fmt::Display for Integrator {
