@@ -1,6 +1,7 @@
 //! A [`Batch`] of [`Env`]s stepped in one call, writing into caller-owned buffers with
 //! Gymnasium 1.x next-step autoreset; the native vector env is a thin wrapper over it.
 
+mod bodies;
 mod kernel;
 mod parallel;
 
@@ -17,6 +18,7 @@ use crate::state::ArmState;
 use crate::env::{Env, write_float_obs, write_int_obs};
 use crate::modes::{ActionMode, EnvConfig, ObsMode};
 
+use bodies::Bodies;
 use kernel::{Chunk, Hot, ObsChunk, Rules, step_chunk};
 use parallel::Workers;
 
@@ -91,6 +93,8 @@ pub struct Batch {
     envs: Vec<Env>,
     /// What a step touches of each sub-env: the truth for state, step count and noise.
     hot: Vec<Hot>,
+    /// The distinct bodies of the sub-envs, which their [`Hot`] records name.
+    bodies: Bodies,
     rules: Rules,
     obs_mode: ObsMode,
     action_mode: ActionMode,
@@ -118,15 +122,22 @@ fn invalid(name: &'static str, value: f64, expected: &'static str) -> EnvError {
     }
 }
 
-fn hot_of(env: &Env) -> Hot {
+/// Sub-env `index`'s record, its body entered in `bodies`.
+fn hot_of(index: usize, env: &Env, bodies: &mut Bodies) -> Result<Hot, BatchError> {
     let (state, steps, rng) = env.snapshot();
-    Hot {
-        dynamics: *env.arm().dynamics(),
+    let body = bodies
+        .acquire(env.arm().params(), env.arm().dynamics())
+        .ok_or(BatchError {
+            index,
+            source: invalid("num_envs", index as f64, "at most 2^32 distinct bodies"),
+        })?;
+    Ok(Hot {
         state,
         rng,
         steps,
+        body,
         pending: false,
-    }
+    })
 }
 
 impl Batch {
@@ -203,8 +214,13 @@ impl Batch {
                 ActionMode::Continuous => &[],
             },
         };
+        let mut bodies = Bodies::default();
+        let hot = (envs.iter().enumerate())
+            .map(|(i, e)| hot_of(i, e, &mut bodies))
+            .collect::<Result<_, _>>()?;
         Ok(Self {
-            hot: envs.iter().map(hot_of).collect(),
+            hot,
+            bodies,
             rules,
             obs_mode: first.obs_mode,
             action_mode: first.action_mode,
@@ -272,9 +288,23 @@ impl Batch {
             (Some(e), Some(h)) => (e, h),
             _ => return Err(Self::index_err(index)),
         };
+        let old = *env.arm().params();
         env.set_params(params)
             .map_err(|source| BatchError { index, source })?;
-        h.dynamics = *env.arm().dynamics();
+        // Entered before the old one is released, so that re-setting a body keeps its entry.
+        let Some(body) = self
+            .bodies
+            .acquire(env.arm().params(), env.arm().dynamics())
+        else {
+            // Nothing changes: the old body was valid.
+            let _ = env.set_params(old);
+            return Err(BatchError {
+                index,
+                source: invalid("params", index as f64, "at most 2^32 distinct bodies"),
+            });
+        };
+        self.bodies.release(h.body);
+        h.body = body;
         Ok(())
     }
 
@@ -437,6 +467,7 @@ impl Batch {
         } = out;
         let all = Chunk {
             hot: &mut self.hot,
+            bodies: self.bodies.dynamics(),
             reward,
             terminated,
             truncated,
@@ -821,6 +852,114 @@ mod tests {
                 ends >= 5,
                 "{obs_mode}/{action_mode}: only {ends} trials ended"
             );
+        }
+    }
+
+    /// `n` sub-envs of short trials; body `body(i)` for sub-env `i`.
+    fn bodies_cfgs(n: usize, body: impl Fn(usize) -> ArmParams) -> Vec<EnvConfig> {
+        (0..n)
+            .map(|i| EnvConfig {
+                params: body(i),
+                task: crate::task::TaskParams {
+                    max_steps: 400,
+                    ..Default::default()
+                },
+                start_noise: 0.05,
+                ..EnvConfig::default()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn batch_matches_single_envs_with_many_distinct_bodies_or_one() {
+        use crate::integrator::Integrator;
+        // Up to 80 distinct bodies, repeated in a large batch; or one body for all.
+        let distinct = |i: usize| {
+            let x = (i % 80) as f64;
+            ArmParams::default()
+                .with_springs(0.013 * x, 0.9 - 0.011 * x)
+                .with_dampers(0.2 + 0.007 * x, 0.017 * x)
+        };
+        let same = |_| ArmParams::default().with_springs(0.4, 0.5);
+        for (n, threads) in [(61, 1), (PARALLEL_MIN + 7, 2)] {
+            for (many, integrator) in [
+                (true, Integrator::default()),
+                (true, Integrator::Rk4),
+                (false, Integrator::default()),
+                (false, Integrator::Rk4),
+            ] {
+                let cfgs: Vec<EnvConfig> =
+                    bodies_cfgs(n, |i| if many { distinct(i) } else { same(i) })
+                        .into_iter()
+                        .map(|c| EnvConfig { integrator, ..c })
+                        .collect();
+                let b = Batch::new(&cfgs, threads).unwrap();
+                assert_eq!(b.bodies.entries(), if many { n.min(80) } else { 1 });
+                let steps = if n > 100 { 450 } else { 1200 };
+                let ends = agree_with_single_envs(&cfgs, threads, steps);
+                assert!(ends >= n, "{n} sub-envs: only {ends} trials ended");
+            }
+        }
+    }
+
+    #[test]
+    fn bodies_changed_between_steps_match_single_envs() {
+        let n = 9;
+        let cfgs = bodies_cfgs(n, |i| {
+            ArmParams::default().with_springs(0.1 * (i % 3) as f64, 0.5)
+        });
+        let mut b = Batch::new(&cfgs, 1).unwrap();
+        let mut singles: Vec<Env> = cfgs.iter().map(|c| Env::new(*c).unwrap()).collect();
+        let seeds: Vec<u64> = (0..n as u64).collect();
+        let mut obs = vec![0i64; 4 * n];
+        b.reset(Some(&seeds), ObsBuf::Int(&mut obs)).unwrap();
+        for (e, &s) in singles.iter_mut().zip(&seeds) {
+            e.seed(s);
+            e.reset();
+        }
+        let (mut r, mut te, mut tr) = (vec![0.0; n], vec![false; n], vec![false; n]);
+        let mut need_reset = vec![false; n];
+        for t in 0..3000 {
+            if t % 250 == 100 {
+                // A new body for some, another sub-env's body for others, the same for one.
+                for i in 0..n {
+                    let p = match (i + t / 250) % 4 {
+                        0 => ArmParams::default().with_dampers(0.01 * t as f64 / 250.0, 0.3),
+                        1 => *singles[(i + 1) % n].arm().params(),
+                        2 => *singles[i].arm().params(),
+                        _ => continue,
+                    };
+                    b.set_params(i, p).unwrap();
+                    singles[i].set_params(p).unwrap();
+                }
+                assert!(b.bodies.entries() <= n + 1, "{}", b.bodies.entries());
+            }
+            let acts: Vec<i64> = (0..n).map(|i| ((i + t / 40) % 9) as i64).collect();
+            b.step(
+                Actions::Discrete(&acts),
+                Outputs {
+                    obs: ObsBuf::Int(&mut obs),
+                    reward: &mut r,
+                    terminated: &mut te,
+                    truncated: &mut tr,
+                },
+            )
+            .unwrap();
+            for i in 0..n {
+                let (rr, tt, uu) = if need_reset[i] {
+                    singles[i].reset();
+                    need_reset[i] = false;
+                    (0.0, false, false)
+                } else {
+                    let tau = singles[i].discrete_torque(acts[i]).unwrap();
+                    let s = singles[i].step(tau);
+                    need_reset[i] = s.done();
+                    (s.reward, s.outcome.is_terminal(), s.truncated)
+                };
+                assert_eq!((r[i], te[i], tr[i]), (rr, tt, uu), "sub-env {i}, step {t}");
+                assert_eq!(b.states().nth(i).unwrap(), singles[i].arm().state());
+                assert_eq!(b.configs().nth(i).unwrap(), singles[i].config());
+            }
         }
     }
 

@@ -4,8 +4,10 @@
 //! A sub-env's [`Env`] is about 290 bytes, most of which a step never reads (the body's
 //! masses and lengths, the start state, the noise generator); streaming all of it makes a
 //! batch that outgrows the cache much slower per sub-env than one that fits. So a batch
-//! keeps what a step touches — the body's [`Dynamics`], the state, the step count and the
-//! autoreset flag — in one 128-byte [`Hot`] record per sub-env, and the settings every
+//! keeps what a step touches — the state, the noise generator, the step count, the
+//! autoreset flag and the index of the body — in one 64-byte [`Hot`] record per sub-env
+//! (one cache line), the bodies' [`Dynamics`] in a table of the distinct ones (see
+//! [`super::bodies`]; usually a single entry, always in the cache), and the settings every
 //! sub-env shares in one [`Rules`]. The physics and the classification are the shared
 //! functions ([`Integrator::step`], [`Outcome::of`]); [`advance`] applies them exactly as
 //! [`Env::step`] and [`crate::Arm::step`] do (tests hold the two bit for bit together).
@@ -27,19 +29,19 @@ use crate::state::ArmState;
 
 use super::Actions;
 
-/// What a step, an autoreset included, reads and writes of one sub-env, in two cache
-/// lines.
+/// What a step, an autoreset included, reads and writes of one sub-env, in one cache
+/// line.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]
 pub(super) struct Hot {
-    /// The body's equations of motion.
-    pub dynamics: Dynamics,
     /// The arm's state.
     pub state: ArmState,
     /// The start-noise generator.
     pub rng: SplitMix64,
     /// Simulation steps since the trial began.
     pub steps: u32,
+    /// The body's index in the batch's table of [`Dynamics`].
+    pub body: u32,
     /// The trial ended at the last step: the next one resets it.
     pub pending: bool,
 }
@@ -53,6 +55,8 @@ impl Hot {
         self.pending = false;
     }
 }
+
+const _: () = assert!(size_of::<Hot>() == 64);
 
 /// What every sub-env of a batch shares.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,16 +84,16 @@ pub(super) struct Rules {
 /// at the end of the trial, the reward summed — [`crate::Env::step`] over
 /// [`crate::Arm::step`], on a [`Hot`] record.
 #[inline(always)]
-fn advance<const PLAIN: bool>(h: &mut Hot, rules: &Rules, tau: [f64; 2]) -> Step {
+fn advance<const PLAIN: bool>(h: &mut Hot, d: &Dynamics, rules: &Rules, tau: [f64; 2]) -> Step {
     let mut total = 0.0;
-    let mut last = simulate::<PLAIN>(h, rules, tau);
+    let mut last = simulate::<PLAIN>(h, d, rules, tau);
     total += last.reward;
     if !PLAIN {
         for _ in 1..rules.frame_skip {
             if last.done() {
                 break;
             }
-            last = simulate::<PLAIN>(h, rules, tau);
+            last = simulate::<PLAIN>(h, d, rules, tau);
             total += last.reward;
         }
     }
@@ -99,15 +103,16 @@ fn advance<const PLAIN: bool>(h: &mut Hot, rules: &Rules, tau: [f64; 2]) -> Step
     }
 }
 
-/// One simulation step, then the classification of the new state: [`crate::Arm::step`].
+/// One simulation step of body `d`, then the classification of the new state:
+/// [`crate::Arm::step`].
 #[inline(always)]
-fn simulate<const PLAIN: bool>(h: &mut Hot, rules: &Rules, tau: [f64; 2]) -> Step {
+fn simulate<const PLAIN: bool>(h: &mut Hot, d: &Dynamics, rules: &Rules, tau: [f64; 2]) -> Step {
     let integrator = if PLAIN {
         Integrator::SemiImplicitEuler
     } else {
         rules.integrator
     };
-    integrator.step(&h.dynamics, &mut h.state, tau, rules.dt);
+    integrator.step(d, &mut h.state, tau, rules.dt);
     h.steps += 1;
     Step::after(&h.state, h.steps, rules.max_steps)
 }
@@ -121,6 +126,8 @@ pub(super) enum ObsChunk<'a> {
 /// One contiguous piece of a batch and its outputs: sub-envs `offset..offset + hot.len()`.
 pub(super) struct Chunk<'a> {
     pub hot: &'a mut [Hot],
+    /// The whole batch's bodies, which [`Hot::body`] indexes.
+    pub bodies: &'a [Dynamics],
     pub reward: &'a mut [f64],
     pub terminated: &'a mut [bool],
     pub truncated: &'a mut [bool],
@@ -147,6 +154,7 @@ impl<'a> Chunk<'a> {
         };
         let head = Chunk {
             hot: h,
+            bodies: self.bodies,
             reward: r,
             terminated: te,
             truncated: tr,
@@ -155,6 +163,7 @@ impl<'a> Chunk<'a> {
         };
         let tail = Chunk {
             hot: h2,
+            bodies: self.bodies,
             reward: r2,
             terminated: te2,
             truncated: tr2,
@@ -272,6 +281,7 @@ impl Writer<f32> for Floats {
 fn by_layout<const PLAIN: bool, A: Torques>(chunk: Chunk<'_>, rules: &Rules, tau: A) {
     let Chunk {
         hot,
+        bodies,
         reward,
         terminated,
         truncated,
@@ -285,11 +295,19 @@ fn by_layout<const PLAIN: bool, A: Torques>(chunk: Chunk<'_>, rules: &Rules, tau
     };
     let (observed, layout, w) = (rules.observed, rules.layout, rules.width);
     match (obs, layout) {
-        (ObsChunk::Int(o), ObsLayout::Bins) => {
-            step_loop::<PLAIN, _, _, _>(hot, out, o, 4, rules, tau, Ints(ObsLayout::Bins, observed))
-        }
+        (ObsChunk::Int(o), ObsLayout::Bins) => step_loop::<PLAIN, _, _, _>(
+            hot,
+            bodies,
+            out,
+            o,
+            4,
+            rules,
+            tau,
+            Ints(ObsLayout::Bins, observed),
+        ),
         (ObsChunk::Int(o), ObsLayout::Index) => step_loop::<PLAIN, _, _, _>(
             hot,
+            bodies,
             out,
             o,
             1,
@@ -298,13 +316,13 @@ fn by_layout<const PLAIN: bool, A: Torques>(chunk: Chunk<'_>, rules: &Rules, tau
             Ints(ObsLayout::Index, observed),
         ),
         (ObsChunk::Float(o), ObsLayout::Raw) => {
-            step_loop::<PLAIN, _, _, _>(hot, out, o, 4, rules, tau, Floats(ObsLayout::Raw))
+            step_loop::<PLAIN, _, _, _>(hot, bodies, out, o, 4, rules, tau, Floats(ObsLayout::Raw))
         }
         (ObsChunk::Int(o), _) => {
-            step_loop::<PLAIN, _, _, _>(hot, out, o, w, rules, tau, Ints(layout, observed))
+            step_loop::<PLAIN, _, _, _>(hot, bodies, out, o, w, rules, tau, Ints(layout, observed))
         }
         (ObsChunk::Float(o), _) => {
-            step_loop::<PLAIN, _, _, _>(hot, out, o, w, rules, tau, Floats(layout))
+            step_loop::<PLAIN, _, _, _>(hot, bodies, out, o, w, rules, tau, Floats(layout))
         }
     }
 }
@@ -317,12 +335,18 @@ struct Flags<'a> {
 
 /// An autoreset or a step of one sub-env: reward, terminated, truncated.
 #[inline(always)]
-fn step_one<const PLAIN: bool>(h: &mut Hot, rules: &Rules, tau: [f64; 2]) -> (f64, bool, bool) {
+fn step_one<const PLAIN: bool>(
+    h: &mut Hot,
+    bodies: &[Dynamics],
+    rules: &Rules,
+    tau: [f64; 2],
+) -> (f64, bool, bool) {
     if h.pending {
         autoreset(h, rules);
         (0.0, false, false)
     } else {
-        let st = advance::<PLAIN>(h, rules, tau);
+        // In range: the batch hands out body indices from its own table.
+        let st = advance::<PLAIN>(h, &bodies[h.body as usize], rules, tau);
         (st.reward, st.outcome.is_terminal(), st.truncated)
     }
 }
@@ -337,6 +361,7 @@ fn step_one<const PLAIN: bool>(h: &mut Hot, rules: &Rules, tau: [f64; 2]) -> (f6
 #[allow(clippy::too_many_arguments)]
 fn step_loop<const PLAIN: bool, T, A: Torques, W: Writer<T>>(
     hot: &mut [Hot],
+    bodies: &[Dynamics],
     f: Flags<'_>,
     obs: &mut [T],
     w: usize,
@@ -361,10 +386,10 @@ fn step_loop<const PLAIN: bool, T, A: Torques, W: Writer<T>>(
             unreachable!("groups of LANES sub-envs")
         };
         let res = [
-            step_one::<PLAIN>(h0, rules, tau.at(base)),
-            step_one::<PLAIN>(h1, rules, tau.at(base + 1)),
-            step_one::<PLAIN>(h2, rules, tau.at(base + 2)),
-            step_one::<PLAIN>(h3, rules, tau.at(base + 3)),
+            step_one::<PLAIN>(h0, bodies, rules, tau.at(base)),
+            step_one::<PLAIN>(h1, bodies, rules, tau.at(base + 1)),
+            step_one::<PLAIN>(h2, bodies, rules, tau.at(base + 2)),
+            step_one::<PLAIN>(h3, bodies, rules, tau.at(base + 3)),
         ];
         let outs = g.iter_mut().zip(og.chunks_exact_mut(w));
         for (j, ((h, o), (r, te, tr))) in outs.zip(res).enumerate() {
@@ -377,7 +402,7 @@ fn step_loop<const PLAIN: bool, T, A: Torques, W: Writer<T>>(
     }
     for i in full..n {
         let h = &mut hot[i];
-        let (r, term, trunc) = step_one::<PLAIN>(h, rules, tau.at(i));
+        let (r, term, trunc) = step_one::<PLAIN>(h, bodies, rules, tau.at(i));
         h.pending = term | trunc;
         reward[i] = r;
         terminated[i] = term;
