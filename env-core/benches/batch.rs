@@ -1,22 +1,39 @@
 //! Cost of one [`Batch::step`] per sub-env: the vector env's native work, without Python.
 //! Table 8 actions drawn once, all four bins observed, at batch sizes that fit in the cache
-//! and sizes that do not, on one thread and on two.
+//! and sizes that do not, on one thread and on two; every sub-env with the same body, and
+//! (`distinct_bodies`) every sub-env with its own.
 
 use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use twolink_env_core::{Actions, Batch, EnvConfig, ObsBuf, Outputs, splitmix64};
+use twolink_env_core::{Actions, ArmParams, Batch, EnvConfig, ObsBuf, Outputs, splitmix64};
 
 fn batch(c: &mut Criterion) {
-    let mut g = c.benchmark_group("batch_step");
-    for (n, threads) in [(256, 1), (4096, 1), (4096, 2), (65_536, 1), (65_536, 2)] {
-        let cfgs = vec![
-            EnvConfig {
+    let same =
+        [(256, 1), (4096, 1), (4096, 2), (65_536, 1), (65_536, 2)].map(|(n, t)| (n, t, false));
+    for (n, threads, distinct) in same
+        .into_iter()
+        .chain([(65_536, 1, true), (65_536, 2, true)])
+    {
+        let mut g = c.benchmark_group(if distinct {
+            "batch_step_distinct_bodies"
+        } else {
+            "batch_step"
+        });
+        let cfgs: Vec<EnvConfig> = (0..n)
+            .map(|i| EnvConfig {
+                params: if distinct {
+                    let x = i as f64 / n as f64;
+                    ArmParams::default()
+                        .with_springs(0.5 * x, 0.2)
+                        .with_dampers(0.3, x)
+                } else {
+                    ArmParams::default()
+                },
                 start_noise: 0.05,
                 ..EnvConfig::default()
-            };
-            n
-        ];
+            })
+            .collect();
         let mut b = Batch::new(&cfgs, threads).unwrap();
         let seeds: Vec<u64> = (0..n as u64).collect();
         let mut obs = vec![0i64; 4 * n];
@@ -52,8 +69,8 @@ fn batch(c: &mut Criterion) {
                 black_box(&obs);
             })
         });
+        g.finish();
     }
-    g.finish();
 }
 
 criterion_group!(benches, batch);
