@@ -490,6 +490,7 @@ impl Batch {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Step;
     use crate::actions::ActionSet;
     use crate::observation::Observed;
     use crate::task::Outcome;
@@ -712,6 +713,24 @@ mod tests {
         assert!(a.2.iter().any(|&e| e), "some sub-env should end");
     }
 
+    /// The single env's side of one batch step of its sub-env, with next-step autoreset:
+    /// a reset if its last trial ended (the batch then reports reward 0, neither
+    /// terminated nor truncated), else a step under `tau`. Returns what the batch must
+    /// report, and the step if there was one.
+    fn single_side(
+        e: &mut Env,
+        pending: &mut bool,
+        tau: impl FnOnce(&Env) -> [f64; 2],
+    ) -> ((f64, bool, bool), Option<Step>) {
+        if std::mem::take(pending) {
+            e.reset();
+            return ((0.0, false, false), None);
+        }
+        let s = e.step(tau(e));
+        *pending = s.done();
+        ((s.reward, s.outcome.is_terminal(), s.truncated), Some(s))
+    }
+
     /// Steps a batch and the same sub-envs as single [`Env`]s side by side for `steps`
     /// steps of varied actions, checking that every output and state agree exactly.
     fn agree_with_single_envs(cfgs: &[EnvConfig], threads: usize, steps: usize) -> usize {
@@ -765,23 +784,17 @@ mod tests {
             )
             .unwrap();
             for i in 0..n {
-                let (rr, tt, uu) = if need_reset[i] {
-                    singles[i].reset();
-                    need_reset[i] = false;
-                    (0.0, false, false)
-                } else {
-                    let tau = match cfgs[0].action_mode {
-                        ActionMode::Discrete(_) => singles[i].discrete_torque(disc[i]).unwrap(),
-                        ActionMode::Continuous => singles[i]
-                            .continuous_torque([cont[2 * i], cont[2 * i + 1]])
-                            .unwrap(),
-                    };
-                    let s = singles[i].step(tau);
-                    need_reset[i] = s.done();
-                    ends += usize::from(s.done());
-                    (s.reward, s.outcome.is_terminal(), s.truncated)
-                };
-                assert_eq!((r[i], te[i], tr[i]), (rr, tt, uu), "sub-env {i}, step {t}");
+                let (want, step) = single_side(&mut singles[i], &mut need_reset[i], |e| match cfgs
+                    [0]
+                .action_mode
+                {
+                    ActionMode::Discrete(_) => e.discrete_torque(disc[i]).unwrap(),
+                    ActionMode::Continuous => {
+                        e.continuous_torque([cont[2 * i], cont[2 * i + 1]]).unwrap()
+                    }
+                });
+                ends += usize::from(step.is_some_and(|s| s.done()));
+                assert_eq!((r[i], te[i], tr[i]), want, "sub-env {i}, step {t}");
                 let e = b.env(i).unwrap();
                 assert_eq!(e.arm().state(), singles[i].arm().state());
                 assert_eq!(e.arm().steps(), singles[i].arm().steps());
@@ -946,17 +959,10 @@ mod tests {
             )
             .unwrap();
             for i in 0..n {
-                let (rr, tt, uu) = if need_reset[i] {
-                    singles[i].reset();
-                    need_reset[i] = false;
-                    (0.0, false, false)
-                } else {
-                    let tau = singles[i].discrete_torque(acts[i]).unwrap();
-                    let s = singles[i].step(tau);
-                    need_reset[i] = s.done();
-                    (s.reward, s.outcome.is_terminal(), s.truncated)
-                };
-                assert_eq!((r[i], te[i], tr[i]), (rr, tt, uu), "sub-env {i}, step {t}");
+                let (want, _) = single_side(&mut singles[i], &mut need_reset[i], |e| {
+                    e.discrete_torque(acts[i]).unwrap()
+                });
+                assert_eq!((r[i], te[i], tr[i]), want, "sub-env {i}, step {t}");
                 assert_eq!(b.states().nth(i).unwrap(), singles[i].arm().state());
                 assert_eq!(b.configs().nth(i).unwrap(), singles[i].config());
             }
@@ -994,17 +1000,9 @@ mod tests {
             )
             .unwrap();
             for i in 0..n {
-                let (rr, tt, uu) = if need_reset[i] {
-                    singles[i].reset();
-                    need_reset[i] = false;
-                    resets += 1;
-                    (0.0, false, false)
-                } else {
-                    let s = singles[i].step([0.0, 0.0]);
-                    need_reset[i] = s.done();
-                    (s.reward, s.outcome.is_terminal(), s.truncated)
-                };
-                assert_eq!((r[i], te[i], tr[i]), (rr, tt, uu));
+                let (want, step) = single_side(&mut singles[i], &mut need_reset[i], |_| [0.0; 2]);
+                resets += usize::from(step.is_none());
+                assert_eq!((r[i], te[i], tr[i]), want);
                 assert_eq!(b.states().nth(i).unwrap(), singles[i].arm().state());
             }
         }

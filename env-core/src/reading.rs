@@ -50,14 +50,10 @@ impl Reading {
         let (bins, failed, reached) = avx2::read(x);
         #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
         let (bins, failed, reached) = scalar_read(x);
-        let outcome = if failed {
-            Outcome::Failure
-        } else if reached {
-            Outcome::Success
-        } else {
-            Outcome::Running
-        };
-        Self { bins, outcome }
+        Self {
+            bins,
+            outcome: outcome(failed, reached),
+        }
     }
 
     /// The state index for the place values `weights` (see [`crate::Observed::weights`]):
@@ -72,6 +68,18 @@ impl Reading {
         {
             (0..4).map(|i| self.bins[i] * weights[i]).sum::<u64>() as usize
         }
+    }
+}
+
+/// Table 3's classification once the boxes are tested (they are disjoint).
+#[inline(always)]
+fn outcome(failed: bool, reached: bool) -> Outcome {
+    if failed {
+        Outcome::Failure
+    } else if reached {
+        Outcome::Success
+    } else {
+        Outcome::Running
     }
 }
 
@@ -179,14 +187,7 @@ mod tests {
                     let r = Reading::of(&ArmState::from_array(x));
                     let (bins, failed, reached) = scalar_read(x);
                     assert_eq!(r.bins, bins, "{x:?}");
-                    let want = if failed {
-                        Outcome::Failure
-                    } else if reached {
-                        Outcome::Success
-                    } else {
-                        Outcome::Running
-                    };
-                    assert_eq!(r.outcome, want, "{x:?}");
+                    assert_eq!(r.outcome, outcome(failed, reached), "{x:?}");
                 }
             }
         }
