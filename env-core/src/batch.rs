@@ -667,6 +667,48 @@ mod tests {
         assert_eq!(f, [0.0, 0.2, -0.5, 0.69]);
     }
 
+    /// Integer observations and the per-sub-env outputs of a batch's steps.
+    struct IntOut {
+        obs: Vec<i64>,
+        r: Vec<f64>,
+        te: Vec<bool>,
+        tr: Vec<bool>,
+    }
+
+    impl IntOut {
+        /// Buffers for the sub-envs of `b`, filled by a reset of it.
+        fn reset(b: &mut Batch, seeds: Option<&[u64]>) -> Self {
+            let n = b.len();
+            let mut out = Self {
+                obs: vec![0; n * b.obs_width()],
+                r: vec![0.0; n],
+                te: vec![false; n],
+                tr: vec![false; n],
+            };
+            b.reset(seeds, ObsBuf::Int(&mut out.obs)).unwrap();
+            out
+        }
+
+        /// One step of `b` under discrete actions.
+        fn step(&mut self, b: &mut Batch, acts: &[i64]) {
+            b.step(
+                Actions::Discrete(acts),
+                Outputs {
+                    obs: ObsBuf::Int(&mut self.obs),
+                    reward: &mut self.r,
+                    terminated: &mut self.te,
+                    truncated: &mut self.tr,
+                },
+            )
+            .unwrap();
+        }
+
+        /// What sub-env `i` reported: reward, terminated, truncated.
+        fn of(&self, i: usize) -> (f64, bool, bool) {
+            (self.r[i], self.te[i], self.tr[i])
+        }
+    }
+
     fn run_batch(n: usize, threads: usize, steps: usize) -> (Vec<i64>, Vec<f64>, Vec<bool>) {
         let cfgs: Vec<EnvConfig> = (0..n)
             .map(|i| EnvConfig {
@@ -679,29 +721,18 @@ mod tests {
             .collect();
         let mut b = Batch::new(&cfgs, threads).unwrap();
         let seeds: Vec<u64> = (0..n as u64).collect();
-        let mut obs = vec![0i64; 4 * n];
-        let (mut r, mut te, mut tr) = (vec![0.0; n], vec![false; n], vec![false; n]);
-        b.reset(Some(&seeds), ObsBuf::Int(&mut obs)).unwrap();
+        let mut out = IntOut::reset(&mut b, Some(&seeds));
         let mut sum_r = vec![0.0; n];
         let mut ends = vec![false; n];
         for t in 0..steps {
             let acts: Vec<i64> = (0..n).map(|i| ((i + t / 50) % 9) as i64).collect();
-            b.step(
-                Actions::Discrete(&acts),
-                Outputs {
-                    obs: ObsBuf::Int(&mut obs),
-                    reward: &mut r,
-                    terminated: &mut te,
-                    truncated: &mut tr,
-                },
-            )
-            .unwrap();
+            out.step(&mut b, &acts);
             for i in 0..n {
-                sum_r[i] += r[i];
-                ends[i] |= te[i];
+                sum_r[i] += out.r[i];
+                ends[i] |= out.te[i];
             }
         }
-        (obs, sum_r, ends)
+        (out.obs, sum_r, ends)
     }
 
     #[test]
@@ -924,13 +955,11 @@ mod tests {
         let mut b = Batch::new(&cfgs, 1).unwrap();
         let mut singles: Vec<Env> = cfgs.iter().map(|c| Env::new(*c).unwrap()).collect();
         let seeds: Vec<u64> = (0..n as u64).collect();
-        let mut obs = vec![0i64; 4 * n];
-        b.reset(Some(&seeds), ObsBuf::Int(&mut obs)).unwrap();
+        let mut out = IntOut::reset(&mut b, Some(&seeds));
         for (e, &s) in singles.iter_mut().zip(&seeds) {
             e.seed(s);
             e.reset();
         }
-        let (mut r, mut te, mut tr) = (vec![0.0; n], vec![false; n], vec![false; n]);
         let mut need_reset = vec![false; n];
         for t in 0..3000 {
             if t % 250 == 100 {
@@ -948,21 +977,12 @@ mod tests {
                 assert!(b.bodies.entries() <= n + 1, "{}", b.bodies.entries());
             }
             let acts: Vec<i64> = (0..n).map(|i| ((i + t / 40) % 9) as i64).collect();
-            b.step(
-                Actions::Discrete(&acts),
-                Outputs {
-                    obs: ObsBuf::Int(&mut obs),
-                    reward: &mut r,
-                    terminated: &mut te,
-                    truncated: &mut tr,
-                },
-            )
-            .unwrap();
+            out.step(&mut b, &acts);
             for i in 0..n {
                 let (want, _) = single_side(&mut singles[i], &mut need_reset[i], |e| {
                     e.discrete_torque(acts[i]).unwrap()
                 });
-                assert_eq!((r[i], te[i], tr[i]), want, "sub-env {i}, step {t}");
+                assert_eq!(out.of(i), want, "sub-env {i}, step {t}");
                 assert_eq!(b.states().nth(i).unwrap(), singles[i].arm().state());
                 assert_eq!(b.configs().nth(i).unwrap(), singles[i].config());
             }
@@ -979,30 +999,19 @@ mod tests {
         let mut b = Batch::new(&[cfg; 3], 1).unwrap();
         let mut singles: Vec<Env> = (0..n).map(|_| Env::new(cfg).unwrap()).collect();
         let seeds = [11u64, 12, 13];
-        let mut obs = vec![0i64; n];
-        b.reset(Some(&seeds), ObsBuf::Int(&mut obs)).unwrap();
+        let mut out = IntOut::reset(&mut b, Some(&seeds));
         for (e, &s) in singles.iter_mut().zip(&seeds) {
             e.seed(s);
             e.reset();
         }
-        let (mut r, mut te, mut tr) = (vec![0.0; n], vec![false; n], vec![false; n]);
         let mut need_reset = vec![false; n];
         let mut resets = 0;
         for _ in 0..7000 {
-            b.step(
-                Actions::Discrete(&[0, 0, 0]),
-                Outputs {
-                    obs: ObsBuf::Int(&mut obs),
-                    reward: &mut r,
-                    terminated: &mut te,
-                    truncated: &mut tr,
-                },
-            )
-            .unwrap();
+            out.step(&mut b, &[0, 0, 0]);
             for i in 0..n {
                 let (want, step) = single_side(&mut singles[i], &mut need_reset[i], |_| [0.0; 2]);
                 resets += usize::from(step.is_none());
-                assert_eq!((r[i], te[i], tr[i]), want);
+                assert_eq!(out.of(i), want);
                 assert_eq!(b.states().nth(i).unwrap(), singles[i].arm().state());
             }
         }
