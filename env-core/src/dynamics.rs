@@ -5,9 +5,10 @@ use nalgebra::{Matrix2, Vector2};
 use crate::error::Result;
 use crate::params::ArmParams;
 use crate::state::ArmState;
+use crate::trig::{self, Powers};
 
-/// The arm's dynamics with the configuration-independent parts of M(q) folded into three
-/// constants, so that one evaluation costs one `sin_cos` and a handful of flops.
+/// The arm's dynamics with the configuration-independent parts of M(q) folded into
+/// constants, so that one evaluation costs a few short polynomials in q2² and one division.
 ///
 /// With `a = I1 + M1·lg1² + I2 + M2·(l1² + lg2²)`, `b = M2·l1·lg2` and `d = I2 + M2·lg2²`:
 /// `M11 = a + 2·b·cos q2`, `M12 = M21 = d + b·cos q2` (C2: symmetric), `M22 = d`,
@@ -15,13 +16,18 @@ use crate::state::ArmState;
 /// (C1: `K·q`, not `K·q̇`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dynamics {
+    /// kg·m².
     a: f64,
+    /// kg·m².
     b: f64,
+    /// kg·m².
     d: f64,
-    /// det M = (a·d − d²) − b²·cos²q2: its two constants.
-    det0: f64,
-    b2: f64,
+    /// det M = (a·d − d² − b²) + b²·sin²q2 as a polynomial in y = q2² (kg²·m⁴): the
+    /// constant, then b² times the coefficients of (sin q2 / q2)², shifted up one degree.
+    det_poly: [f64; 10],
+    /// N·m/rad.
     k: Vector2<f64>,
+    /// N·m·s/rad.
     c: Vector2<f64>,
 }
 
@@ -33,15 +39,32 @@ impl Dynamics {
         let a = p.i1 + p.m1 * p.lg1 * p.lg1 + p.i2 + p.m2 * (p.l1 * p.l1 + p.lg2 * p.lg2);
         let b = p.m2 * p.l1 * p.lg2;
         let d = p.i2 + p.m2 * p.lg2 * p.lg2;
+        let b2 = b * b;
+        let mut det_poly = [0.0; 10];
+        det_poly[0] = a * d - d * d - b2;
+        for (c, s) in det_poly[1..].iter_mut().zip(trig::SINC2) {
+            *c = b2 * s;
+        }
         Ok(Self {
             a,
             b,
             d,
-            det0: a * d - d * d,
-            b2: b * b,
+            det_poly,
             k: Vector2::new(p.k1, p.k2),
             c: Vector2::new(p.c1, p.c2),
         })
+    }
+
+    /// sin q2 / q2, cos q2 and det M(q2) (kg²·m⁴).
+    #[inline(always)]
+    fn elbow(&self, q2: f64) -> (f64, f64, f64) {
+        if q2.abs() > trig::RANGE {
+            let (sin, cos) = q2.sin_cos();
+            let b_sin = self.b * sin;
+            return (sin / q2, cos, b_sin.mul_add(b_sin, self.det_poly[0]));
+        }
+        let p = Powers::of(q2);
+        (p.sinc(), p.cos(), p.deg9(&self.det_poly))
     }
 
     /// The inertia matrix M(q) (kg·m²); it depends on the elbow angle `q2` (rad) only.
@@ -62,44 +85,37 @@ impl Dynamics {
         )
     }
 
-    /// The accelerations at state `s` as an affine map of the torques: q̈ = M⁻¹·τ + f with
-    /// f = −M⁻¹·(h + K·q + C·q̇). Everything here depends on the state only, so a caller
-    /// can compute it before it knows the torques (see [`Affine`]).
+    /// Everything q̈ needs from the state `s`, before the torques are known (see [`Accel`]).
     ///
     /// Written for a short dependency chain (this is the hot path of every trainer): the
-    /// closed-form inverse of the symmetric 2×2 M, its determinant as `(a·d − d²) − b²·cos²q2`
-    /// and fused multiply-adds. It agrees with [`Dynamics::mass_matrix`] and
+    /// elbow's sine, cosine and det M come from polynomials in q2² that share their first
+    /// levels, the Coriolis terms fold b·q2 into the rates before the sine is ready, and the
+    /// one division waits for det M alone. It agrees with [`Dynamics::mass_matrix`] and
     /// [`Dynamics::bias`] to rounding (tested).
     #[inline(always)]
-    pub fn affine(&self, s: &ArmState) -> Affine {
-        let (sin_q2, cos_q2) = crate::trig::sin_cos(s.q2);
-        let m11 = (2.0 * self.b).mul_add(cos_q2, self.a);
-        let m12 = self.b.mul_add(cos_q2, self.d);
-        let m22 = self.d;
-        // det M > 0 for any physical arm (M is positive definite): no check needed.
-        let det = (-self.b2).mul_add(cos_q2 * cos_q2, self.det0);
-        let inv = 1.0 / det;
-        let bs = self.b * sin_q2;
-        // h1 = −b·sin q2·q̇2·(2·q̇1 + q̇2), h2 = b·sin q2·q̇1².
-        let h1 = -bs * (s.dq2 * 2.0f64.mul_add(s.dq1, s.dq2));
-        let h2 = bs * s.dq1 * s.dq1;
-        // The torque-free right-hand side, −(h + K·q + C·q̇).
-        let e1 = (-self.k.x).mul_add(s.q1, (-self.c.x).mul_add(s.dq1, -h1));
-        let e2 = (-self.k.y).mul_add(s.q2, (-self.c.y).mul_add(s.dq2, -h2));
-        let (g11, g12, g22) = (m22 * inv, -m12 * inv, m11 * inv);
-        Affine {
-            g11,
-            g12,
-            g22,
-            f1: g11.mul_add(e1, g12 * e2),
-            f2: g12.mul_add(e1, g22 * e2),
+    pub fn accel(&self, s: &ArmState) -> Accel {
+        let (sinc, cos, det) = self.elbow(s.q2);
+        // h = −b·sin q2·v with v = (q̇2·(2·q̇1 + q̇2), −q̇1²), and b·sin q2 = sinc·b·q2.
+        let bq2 = self.b * s.q2;
+        let v1 = s.dq2 * 2.0f64.mul_add(s.dq1, s.dq2);
+        let v2 = -(s.dq1 * s.dq1);
+        // The torque-free right-hand side e = −(h + K·q + C·q̇).
+        let p1 = (-self.k.x).mul_add(s.q1, -(self.c.x * s.dq1));
+        let p2 = (-self.k.y).mul_add(s.q2, -(self.c.y * s.dq2));
+        Accel {
+            m11: (2.0 * self.b).mul_add(cos, self.a),
+            m12: self.b.mul_add(cos, self.d),
+            m22: self.d,
+            e1: sinc.mul_add(bq2 * v1, p1),
+            e2: sinc.mul_add(bq2 * v2, p2),
+            det,
         }
     }
 
     /// Joint accelerations q̈ (rad/s²) under torques `tau` (N·m): q̈ = M⁻¹·(τ − h − K·q − C·q̇).
     #[inline(always)]
     pub fn acceleration(&self, s: &ArmState, tau: [f64; 2]) -> Vector2<f64> {
-        self.affine(s).acceleration(tau)
+        self.accel(s).acceleration(tau)
     }
 
     /// q̈ by the textbook route: M(q) and h(q, q̇) as matrices, then a linear solve. Slower;
@@ -126,46 +142,59 @@ impl Dynamics {
     }
 }
 
-/// q̈ = G·τ + f at one state: G = M⁻¹ (symmetric; in 1/(kg·m²)) and the torque-free
-/// acceleration f (rad/s²).
+/// q̈ at one state with the torques still to come: q̈ = adj M·(τ + e) / det M, where
+/// e = −(h + K·q + C·q̇) is the torque-free right-hand side (N·m).
 ///
 /// The torque is the last input of a step to be known (a learner picks it from the state
-/// the previous step reached), so the integrator applies it last: the work that waits for
-/// it is two fused multiply-adds per joint.
+/// the previous step reached), while det M is known early and its division is the longest
+/// link of the chain: so the torque meets the state in one add and a 2×2 product, and the
+/// division runs beside them.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Affine {
-    /// G11 = M22 / det M.
-    pub g11: f64,
-    /// G12 = G21 = −M12 / det M.
-    pub g12: f64,
-    /// G22 = M11 / det M.
-    pub g22: f64,
-    /// f1 (rad/s²).
-    pub f1: f64,
-    /// f2 (rad/s²).
-    pub f2: f64,
+pub struct Accel {
+    /// M11 (kg·m²).
+    pub m11: f64,
+    /// M12 = M21 (kg·m²).
+    pub m12: f64,
+    /// M22 (kg·m²).
+    pub m22: f64,
+    /// e1 (N·m).
+    pub e1: f64,
+    /// e2 (N·m).
+    pub e2: f64,
+    /// det M (kg²·m⁴).
+    pub det: f64,
 }
 
-impl Affine {
+impl Accel {
+    /// adj M·x for a vector `x` (N·m); in kg·m²·N·m.
+    #[inline(always)]
+    fn adj(&self, x: [f64; 2]) -> [f64; 2] {
+        [
+            self.m22.mul_add(x[0], -(self.m12 * x[1])),
+            self.m11.mul_add(x[1], -(self.m12 * x[0])),
+        ]
+    }
+
     /// q̈ (rad/s²) under torques `tau` (N·m).
     #[inline(always)]
     pub fn acceleration(&self, tau: [f64; 2]) -> Vector2<f64> {
-        Vector2::new(
-            self.g11.mul_add(tau[0], self.g12.mul_add(tau[1], self.f1)),
-            self.g12.mul_add(tau[0], self.g22.mul_add(tau[1], self.f2)),
-        )
+        let [w1, w2] = self.adj([tau[0] + self.e1, tau[1] + self.e2]);
+        Vector2::new(w1 / self.det, w2 / self.det)
     }
 
-    /// The rates after `dt` seconds of constant acceleration under `tau`:
-    /// q̇ + (G·τ + f)·dt, with `dt` folded into G and f before the torques are used.
+    /// The rates (rad/s) after `dt` seconds of constant acceleration under `tau`:
+    /// q̇ + (adj M·e)·(dt / det M) + (adj M·τ)·(dt / det M).
+    ///
+    /// The state's share and the torque's share are scaled separately, so that the work
+    /// that waits for the torque is a 2×2 product and one fused multiply-add per joint.
     #[inline(always)]
     pub fn rates_after(&self, dq: [f64; 2], tau: [f64; 2], dt: f64) -> [f64; 2] {
-        let base1 = self.f1.mul_add(dt, dq[0]);
-        let base2 = self.f2.mul_add(dt, dq[1]);
-        let (g11, g12, g22) = (self.g11 * dt, self.g12 * dt, self.g22 * dt);
+        let scale = dt / self.det;
+        let [w1, w2] = self.adj([self.e1, self.e2]);
+        let [t1, t2] = self.adj(tau);
         [
-            g11.mul_add(tau[0], g12.mul_add(tau[1], base1)),
-            g12.mul_add(tau[0], g22.mul_add(tau[1], base2)),
+            scale.mul_add(t1, scale.mul_add(w1, dq[0])),
+            scale.mul_add(t2, scale.mul_add(w2, dq[1])),
         ]
     }
 }

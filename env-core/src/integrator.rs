@@ -39,7 +39,7 @@ impl Integrator {
     pub fn step(self, dynamics: &Dynamics, s: &mut ArmState, tau: [f64; 2], dt: f64) {
         match self {
             Integrator::SemiImplicitEuler => {
-                let [dq1, dq2] = dynamics.affine(s).rates_after([s.dq1, s.dq2], tau, dt);
+                let [dq1, dq2] = dynamics.accel(s).rates_after([s.dq1, s.dq2], tau, dt);
                 s.dq1 = dq1;
                 s.dq2 = dq2;
                 s.q1 = s.dq1.mul_add(dt, s.q1);

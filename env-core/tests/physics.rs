@@ -230,3 +230,36 @@ fn the_fast_acceleration_agrees_with_the_textbook_solve() {
     }
     assert!(worst < 1e-12, "relative disagreement {worst}");
 }
+
+#[test]
+fn the_determinant_agrees_with_the_mass_matrix_inside_and_outside_the_polynomials_range() {
+    // The paper's body and two far from it (a light upper arm, a heavy forearm).
+    let bodies = [
+        ArmParams::default(),
+        ArmParams {
+            m1: 0.1,
+            i1: 0.1 * 0.01 / 12.0,
+            ..ArmParams::default()
+        },
+        ArmParams {
+            m2: 30.0,
+            i2: 30.0 * 0.01 / 12.0,
+            ..ArmParams::default()
+        },
+    ];
+    for p in bodies {
+        let d = Dynamics::new(&p).unwrap();
+        let mut worst: f64 = 0.0;
+        for i in -30_000..=30_000 {
+            let q2 = f64::from(i) * 1e-4;
+            let s = ArmState::from_array([0.2, q2, 0.0, 0.0]);
+            let m = d.mass_matrix(q2);
+            let textbook = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+            let fast = d.accel(&s).det;
+            worst = worst.max((fast - textbook).abs() / textbook);
+        }
+        // The textbook product loses a few digits to cancellation; the two agree far
+        // below anything a step could show.
+        assert!(worst < 1e-13, "{p:?}: relative disagreement {worst}");
+    }
+}
