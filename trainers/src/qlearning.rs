@@ -4,7 +4,7 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 use twolink_env_core::{
-    ActionSet, Arm, ArmParams, ArmState, Integrator, Observed, Outcome, Reading, TaskParams,
+    ActionSet, Arm, ArmParams, ArmState, Integrator, Observed, Outcome, Reading, Step, TaskParams,
 };
 
 use crate::error::{TrainError, in_range};
@@ -177,19 +177,7 @@ pub fn learn(
     seed: u64,
     record: bool,
 ) -> Result<LearnReport, TrainError> {
-    cfg.validate()?;
-    let mut arm = Arm::new(learner.body, cfg.task, cfg.integrator)?;
-    let mut run = Run {
-        table: QTable::new(learner.observed.n_states(), learner.actions.len()),
-        rng: Pcg64Mcg::seed_from_u64(seed),
-        weights: learner.observed.weights(),
-        n_actions: learner.actions.len(),
-        pairs: padded(learner.actions.pairs()),
-        alpha: cfg.alpha,
-        keep: 1.0 - cfg.alpha,
-        gamma: cfg.gamma,
-        explore_below: epsilon_threshold(cfg.epsilon),
-    };
+    let (mut run, mut arm) = Run::new(learner, cfg, seed)?;
     let n = cfg.trials as usize;
     let mut outcomes = Vec::with_capacity(n);
     let mut steps = 0u64;
@@ -237,6 +225,24 @@ struct Run {
 }
 
 impl Run {
+    /// A learner with an empty table (A6) and its arm at the start state.
+    fn new(learner: &Learner, cfg: &LearnConfig, seed: u64) -> Result<(Self, Arm), TrainError> {
+        cfg.validate()?;
+        let arm = Arm::new(learner.body, cfg.task, cfg.integrator)?;
+        let run = Run {
+            table: QTable::new(learner.observed.n_states(), learner.actions.len()),
+            rng: Pcg64Mcg::seed_from_u64(seed),
+            weights: learner.observed.weights(),
+            n_actions: learner.actions.len(),
+            pairs: padded(learner.actions.pairs()),
+            alpha: cfg.alpha,
+            keep: 1.0 - cfg.alpha,
+            gamma: cfg.gamma,
+            explore_below: epsilon_threshold(cfg.epsilon),
+        };
+        Ok((run, arm))
+    }
+
     #[inline(always)]
     fn choose(&mut self, s: usize) -> usize {
         let n = self.n_actions;
@@ -252,6 +258,42 @@ impl Run {
         }
     }
 
+    /// The state index of the arm's current state.
+    #[inline(always)]
+    fn index(&self, arm: &Arm) -> usize {
+        Reading::of(arm.state()).index(self.weights)
+    }
+
+    /// One learning step from state index `s`: choose, integrate, observe, update. Returns
+    /// the step and the new state's index.
+    #[inline(always)]
+    fn step<const RECORD: bool>(
+        &mut self,
+        arm: &mut Arm,
+        s: usize,
+        samples: &mut Vec<Sample>,
+    ) -> (Step, usize) {
+        let a = self.choose(s);
+        let tau = self.pairs[a % MAX_ACTIONS];
+        let (step, reading) = arm.step_read(tau);
+        let s2 = reading.index(self.weights);
+        let target = if step.outcome.is_terminal() {
+            step.reward
+        } else {
+            step.reward + self.gamma * self.table.max(s2)
+        };
+        let q = self.table.get(s, a);
+        self.table.set(s, a, self.keep * q + self.alpha * target);
+        if RECORD {
+            samples.push(Sample {
+                t: arm.time(),
+                state: *arm.state(),
+                tau,
+            });
+        }
+        (step, s2)
+    }
+
     /// One trial from the task's start; returns its outcome and length in steps.
     #[inline(always)]
     fn trial<const RECORD: bool>(
@@ -260,26 +302,9 @@ impl Run {
         samples: &mut Vec<Sample>,
     ) -> (Outcome, u32) {
         arm.reset();
-        let mut s = Reading::of(arm.state()).index(self.weights);
+        let mut s = self.index(arm);
         loop {
-            let a = self.choose(s);
-            let tau = self.pairs[a % MAX_ACTIONS];
-            let (step, reading) = arm.step_read(tau);
-            let s2 = reading.index(self.weights);
-            let target = if step.outcome.is_terminal() {
-                step.reward
-            } else {
-                step.reward + self.gamma * self.table.max(s2)
-            };
-            let q = self.table.get(s, a);
-            self.table.set(s, a, self.keep * q + self.alpha * target);
-            if RECORD {
-                samples.push(Sample {
-                    t: arm.time(),
-                    state: *arm.state(),
-                    tau,
-                });
-            }
+            let (step, s2) = self.step::<RECORD>(arm, s, samples);
             if step.done() {
                 return (step.outcome, arm.steps());
             }
