@@ -50,11 +50,12 @@ struct RowInfo {
     /// in a self-loop the greedy action is updated step after step and its rivals stay
     /// what they were.
     others: Summary,
-    /// The maximum of the other values in `runner_of`'s block.
+    /// The maximum of the other values in `runner_of`'s block (rows of several blocks).
     others_in_block: f64,
     /// The action left out of `others`, or [`NONE`] when nothing is kept.
     runner_of: u32,
-    /// The maxima of the row's blocks; blocks beyond the last hold −∞.
+    /// The maxima of the row's blocks; blocks beyond the last hold −∞. Kept for rows of
+    /// several blocks only: a one-block row's summaries say all there is.
     maxima: [f64; MAX_BLOCKS],
 }
 
@@ -176,8 +177,20 @@ impl QTable {
         }
         let block = &self.values[at].0;
         let info = &mut self.rows[s];
-        let sum = info.summary;
         let a32 = a as u32;
+        if self.blocks == 1 {
+            // One block (the nine actions of Table 8): the others' summary is one scan of
+            // the block, so no case needs more than keeping it while only `a` changes.
+            // The block maxima are not kept; nothing of a one-block table reads them.
+            if info.runner_of != a32 {
+                info.others = summary_except(block, lane);
+                info.runner_of = a32;
+            }
+            info.summary = above(v, a32, info.others);
+            self.values[at].0[lane] = v;
+            return;
+        }
+        let sum = info.summary;
         if info.runner_of == a32 && sum.count == 1 && sum.first == a32 {
             // The self-loop: `a` alone holds the maximum and its rivals' summary is kept.
             // Whether `v` rises or falls, the row's summary is the larger of `v` and the
@@ -285,6 +298,26 @@ fn others(info: &RowInfo, row: &[Block], b: usize, lane: usize, in_block: f64) -
         holders &= holders - 1;
     }
     summary
+}
+
+/// The summary of one block without lane `skip`: of a one-block row without that action.
+/// Its maximum is −∞ when there is no other action (values are finite).
+#[inline(always)]
+fn summary_except(block: &[f64; LANES], skip: usize) -> Summary {
+    let max = lanes::max_except(block, skip);
+    if max == f64::NEG_INFINITY {
+        return Summary {
+            max,
+            count: 0,
+            first: NONE,
+        };
+    }
+    let mask = lanes::equal_bits(block, max) & !(1 << skip);
+    Summary {
+        max,
+        count: mask.count_ones(),
+        first: mask.trailing_zeros(),
+    }
 }
 
 /// The summary of a row whose action `a` holds `v` and whose other actions have the
