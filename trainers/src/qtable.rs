@@ -12,6 +12,10 @@
 //! update that can change the summary compares the new value with the others' summary;
 //! that summary is reduced afresh (a few wide compares on fixed-size arrays) only when
 //! another action has changed since.
+//!
+//! A row of one block (at most [`LANES`] actions, such as the nine of Table 8) needs no
+//! block maxima and no case analysis: the others' summary is one scan of the block, and an
+//! update is one comparison with it.
 
 use crate::lanes;
 
@@ -182,6 +186,8 @@ impl QTable {
             // One block (the nine actions of Table 8): the others' summary is one scan of
             // the block, so no case needs more than keeping it while only `a` changes.
             // The block maxima are not kept; nothing of a one-block table reads them.
+            // (Scanning at every update would drop this branch, which often mispredicts,
+            // but measures slower: its inputs are ready early, so it resolves cheaply.)
             if info.runner_of != a32 {
                 info.others = summary_except(block, lane);
                 info.runner_of = a32;
@@ -405,15 +411,18 @@ mod tests {
 
     #[test]
     fn decaying_maxima_pass_between_actions() {
-        // The self-loop pattern: the greedy value shrinks a little at every update.
-        let mut t = QTable::new(1, 100);
-        for a in 0..100 {
-            t.set(0, a, 50.0 + f64::from(a as u32 % 7) * 1e-4);
-        }
-        for _ in 0..5_000 {
-            let a = t.first_greedy(0);
-            t.set(0, a, t.get(0, a) * 0.99995);
-            check(&t, 0);
+        // The self-loop pattern: the greedy value shrinks a little at every update. Nine
+        // actions take the one-block path, a hundred the block maxima.
+        for n in [9usize, 100] {
+            let mut t = QTable::new(1, n);
+            for a in 0..n {
+                t.set(0, a, 50.0 + f64::from(a as u32 % 7) * 1e-4);
+            }
+            for _ in 0..5_000 {
+                let a = t.first_greedy(0);
+                t.set(0, a, t.get(0, a) * 0.99995);
+                check(&t, 0);
+            }
         }
     }
 }
