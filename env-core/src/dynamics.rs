@@ -146,9 +146,9 @@ impl Dynamics {
 /// e = −(h + K·q + C·q̇) is the torque-free right-hand side (N·m).
 ///
 /// The torque is the last input of a step to be known (a learner picks it from the state
-/// the previous step reached), while det M is known early and its division is the longest
-/// link of the chain: so the torque meets the state in one add and a 2×2 product, and the
-/// division runs beside them.
+/// the previous step reached), while the division by det M is the longest link of the
+/// state's chain: so [`Accel::rates_after`] forms the torque's share adj M·τ apart from the
+/// state's and scales it last, and the division runs beside it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Accel {
     /// M11 (kg·m²).
