@@ -141,7 +141,7 @@ impl Env {
         }
     }
 
-    /// Checked, clipped continuous torques (N·m, ±[`TORQUE_LIMIT`]).
+    /// Checked, clipped continuous torques (N·m, ±[`TORQUE_LIMIT`](crate::TORQUE_LIMIT)).
     #[inline]
     pub fn continuous_torque(&self, tau: [f64; 2]) -> Result<[f64; 2]> {
         clip_torque(tau)

@@ -83,7 +83,7 @@ impl FromStr for ObsMode {
 pub enum ActionMode {
     /// An index into a discrete torque set.
     Discrete(ActionSet),
-    /// Two torques (N·m), checked finite and clipped to ±[`TORQUE_LIMIT`].
+    /// Two torques (N·m), checked finite and clipped to ±[`TORQUE_LIMIT`](crate::TORQUE_LIMIT).
     Continuous,
 }
 
