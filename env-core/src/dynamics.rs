@@ -198,3 +198,23 @@ impl Accel {
         ]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_determinants_polynomial_agrees_with_the_library_sine() {
+        // det M = d0 + (b·sin q2)², with the C library's sine, against the polynomial in q2².
+        let d = Dynamics::new(&ArmParams::default()).unwrap();
+        let (d0, b) = (d.det_poly[0], d.b);
+        let mut worst = 0.0f64;
+        for i in -100_000..=100_000 {
+            let q2 = f64::from(i) * (trig::RANGE / 100_000.0);
+            let b_sin = b * q2.sin();
+            let exact = b_sin.mul_add(b_sin, d0);
+            worst = worst.max((d.elbow(q2).2 - exact).abs() / exact);
+        }
+        assert!(worst <= 3.0 * f64::EPSILON, "relative error {worst}");
+    }
+}
