@@ -8,7 +8,7 @@ use twolink_env_core::{
 };
 
 use crate::error::{TrainError, in_range};
-use crate::qtable::{MAX_ACTIONS, QTable};
+use crate::qtable::{LANES, MAX_ACTIONS, QTable};
 
 /// Settings of one learning run (Table 2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -177,7 +177,24 @@ pub fn learn(
     seed: u64,
     record: bool,
 ) -> Result<LearnReport, TrainError> {
-    let (mut run, mut arm) = Run::new(learner, cfg, seed)?;
+    // The row shapes of the action sets (9 and 100 actions) are compiled apart, so that
+    // addresses in the table and its one-block case are constants; any other size reads
+    // the shape from the table.
+    match learner.actions.len().div_ceil(LANES) {
+        1 => learn_in::<1>(learner, cfg, seed, record),
+        7 => learn_in::<7>(learner, cfg, seed, record),
+        _ => learn_in::<0>(learner, cfg, seed, record),
+    }
+}
+
+/// [`learn`] with the Q-table's blocks per row fixed at `B` (0: read from the table).
+fn learn_in<const B: usize>(
+    learner: &Learner,
+    cfg: &LearnConfig,
+    seed: u64,
+    record: bool,
+) -> Result<LearnReport, TrainError> {
+    let (mut run, mut arm) = Run::<B>::new(learner, cfg, seed)?;
     let n = cfg.trials as usize;
     let mut outcomes = Vec::with_capacity(n);
     let mut steps = 0u64;
@@ -208,7 +225,8 @@ fn padded(pairs: &[[f64; 2]]) -> [[f64; 2]; MAX_ACTIONS] {
     out
 }
 
-struct Run {
+/// A learning run whose Q-table rows have `B` blocks (0: as many as the table says).
+struct Run<const B: usize> {
     table: QTable,
     rng: Pcg64Mcg,
     /// Place values of the observed variables' bins in the state index.
@@ -224,7 +242,7 @@ struct Run {
     explore_below: u64,
 }
 
-impl Run {
+impl<const B: usize> Run<B> {
     /// A learner with an empty table (A6) and its arm at the start state.
     fn new(learner: &Learner, cfg: &LearnConfig, seed: u64) -> Result<(Self, Arm), TrainError> {
         cfg.validate()?;
@@ -254,7 +272,7 @@ impl Run {
             self.table.first_greedy(s)
         } else {
             let r = self.rng.random_range(0..ties);
-            self.table.tied(s, r)
+            self.table.tied_in::<B>(s, r)
         }
     }
 
@@ -282,8 +300,9 @@ impl Run {
         } else {
             step.reward + self.gamma * self.table.max(s2)
         };
-        let q = self.table.get(s, a);
-        self.table.set(s, a, self.keep * q + self.alpha * target);
+        let q = self.table.get_in::<B>(s, a);
+        self.table
+            .set_in::<B>(s, a, self.keep * q + self.alpha * target);
         if RECORD {
             samples.push(Sample {
                 t: arm.time(),

@@ -114,12 +114,34 @@ impl QTable {
         self.n_actions
     }
 
+    /// Blocks per row: `B` when the caller fixes it at compile time (not 0), else the
+    /// table's own count. A learner passes its action set's count so that row addresses
+    /// and the one-block case are settled by the compiler.
+    #[inline(always)]
+    fn row_blocks<const B: usize>(&self) -> usize {
+        debug_assert!(B == 0 || B == self.blocks);
+        if B == 0 { self.blocks } else { B }
+    }
+
+    /// The block of action `a` (`% MAX_BLOCKS` changes no valid action's block; it spares
+    /// the block maxima a bounds check).
+    #[inline(always)]
+    const fn block_of<const B: usize>(a: usize) -> usize {
+        if B == 1 { 0 } else { (a / LANES) % MAX_BLOCKS }
+    }
+
     /// Q(s, a).
     #[inline(always)]
     pub fn get(&self, s: usize, a: usize) -> f64 {
+        self.get_in::<0>(s, a)
+    }
+
+    /// [`QTable::get`] with the row's block count `B` fixed (0: the table's).
+    #[inline(always)]
+    pub(crate) fn get_in<const B: usize>(&self, s: usize, a: usize) -> f64 {
         // The same block index as `set` computes, so that a `get` and a `set` of one pair
         // share their address and its check.
-        self.values[s * self.blocks + (a / LANES) % MAX_BLOCKS].0[a % LANES]
+        self.values[s * self.row_blocks::<B>() + Self::block_of::<B>(a)].0[a % LANES]
     }
 
     /// The values of row `s`, in action order.
@@ -147,9 +169,16 @@ impl QTable {
 
     /// The `r`-th (0-based, in action order) of the actions tied at the maximum of state
     /// `s`; `r` must be below [`QTable::ties`].
-    pub fn tied(&self, s: usize, mut r: u32) -> usize {
+    pub fn tied(&self, s: usize, r: u32) -> usize {
+        self.tied_in::<0>(s, r)
+    }
+
+    /// [`QTable::tied`] with the row's block count `B` fixed (0: the table's).
+    #[inline(always)]
+    pub(crate) fn tied_in<const B: usize>(&self, s: usize, mut r: u32) -> usize {
         let max = self.rows[s].summary.max;
-        let row = &self.values[s * self.blocks..(s + 1) * self.blocks];
+        let blocks = self.row_blocks::<B>();
+        let row = &self.values[s * blocks..(s + 1) * blocks];
         for (b, block) in row.iter().enumerate() {
             let mask = lanes::equal_bits(&block.0, max);
             let n = mask.count_ones();
@@ -169,11 +198,16 @@ impl QTable {
     /// choice waits for the summary).
     #[inline(always)]
     pub fn set(&mut self, s: usize, a: usize, v: f64) {
+        self.set_in::<0>(s, a, v);
+    }
+
+    /// [`QTable::set`] with the row's block count `B` fixed (0: the table's).
+    #[inline(always)]
+    pub(crate) fn set_in<const B: usize>(&mut self, s: usize, a: usize, v: f64) {
         debug_assert!(a < self.n_actions);
-        // `% MAX_BLOCKS` changes no valid action's block; it tells the compiler that the
-        // block maxima need no bounds check.
-        let (b, lane) = ((a / LANES) % MAX_BLOCKS, a % LANES);
-        let at = s * self.blocks + b;
+        let blocks = self.row_blocks::<B>();
+        let (b, lane) = (Self::block_of::<B>(a), a % LANES);
+        let at = s * blocks + b;
         let old = self.values[at].0[lane];
         if old == v {
             // Common while a state is new: 0 stays 0. Nothing changes.
@@ -182,7 +216,7 @@ impl QTable {
         let block = &self.values[at].0;
         let info = &mut self.rows[s];
         let a32 = a as u32;
-        if self.blocks == 1 {
+        if blocks == 1 {
             // One block (the nine actions of Table 8): the others' summary is one scan of
             // the block, so no case needs more than keeping it while only `a` changes.
             // The block maxima are not kept; nothing of a one-block table reads them.
@@ -263,7 +297,7 @@ impl QTable {
             // others (usually kept from the previous step, the self-loop).
             if !kept {
                 let in_block = lanes::max_except(block, lane);
-                info.others = others(info, &self.values[s * self.blocks..], b, lane, in_block);
+                info.others = others(info, &self.values[s * blocks..], b, lane, in_block);
                 info.others_in_block = in_block;
                 info.runner_of = a32;
             }
@@ -407,6 +441,32 @@ mod tests {
                 check(&t, s);
             }
         }
+    }
+
+    /// Drives `t` with a shape fixed at `B` and checks it against a scan after every update.
+    fn random_updates_in<const B: usize>(n: usize) {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut t = QTable::new(2, n);
+        for _ in 0..20_000 {
+            x = crate::seeds::splitmix64(x);
+            let (s, a) = ((x % 2) as usize, ((x >> 8) % n as u64) as usize);
+            let v = f64::from((x >> 32) as u8 % 5) - 2.0;
+            t.set_in::<B>(s, a, v);
+            assert_eq!(t.get_in::<B>(s, a), v);
+            check(&t, s);
+            for r in 0..t.ties(s) {
+                assert_eq!(t.tied_in::<B>(s, r), t.tied(s, r));
+            }
+        }
+    }
+
+    #[test]
+    fn fixed_row_shapes_match_a_scan() {
+        // The shapes the learner compiles apart: one block (9 actions) and seven (100).
+        random_updates_in::<1>(9);
+        random_updates_in::<1>(16);
+        random_updates_in::<7>(100);
+        random_updates_in::<7>(97);
     }
 
     #[test]
