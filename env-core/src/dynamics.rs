@@ -183,19 +183,18 @@ impl Accel {
     }
 
     /// The rates (rad/s) after `dt` seconds of constant acceleration under `tau`:
-    /// q̇ + (adj M·e)·(dt / det M) + (adj M·τ)·(dt / det M).
+    /// q̇ + (adj M·e + adj M·τ)·(dt / det M).
     ///
-    /// The state's share and the torque's share are scaled separately, so that the work
-    /// that waits for the torque is a 2×2 product and one fused multiply-add per joint.
+    /// The torque enters last in the 2×2 product, onto the state's share adj M·e, and the
+    /// sum is scaled once: what waits for the torque is two fused multiply-adds per joint,
+    /// and what waits for the division is one.
     #[inline(always)]
     pub fn rates_after(&self, dq: [f64; 2], tau: [f64; 2], dt: f64) -> [f64; 2] {
         let scale = dt / self.det;
         let [w1, w2] = self.adj([self.e1, self.e2]);
-        let [t1, t2] = self.adj(tau);
-        [
-            scale.mul_add(t1, scale.mul_add(w1, dq[0])),
-            scale.mul_add(t2, scale.mul_add(w2, dq[1])),
-        ]
+        let t1 = self.m22.mul_add(tau[0], (-self.m12).mul_add(tau[1], w1));
+        let t2 = self.m11.mul_add(tau[1], (-self.m12).mul_add(tau[0], w2));
+        [scale.mul_add(t1, dq[0]), scale.mul_add(t2, dq[1])]
     }
 }
 
