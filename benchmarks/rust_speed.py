@@ -27,6 +27,7 @@ import datetime as dt
 import json
 import os
 import platform
+import random
 import statistics
 import subprocess
 import sys
@@ -88,6 +89,34 @@ def evolve_wall(extra: list[str]) -> tuple[float, int]:
     return wall, runs
 
 
+def sampled_step_cost(run: Path, n: int, seed: int) -> list[tuple[str, int, float]]:
+    """This build's ns per step on one thread for `n` of the run's learning genomes, drawn
+    with probability proportional to their steps, so that the plain mean of the results
+    estimates the run's mean cost per step. Each is learned in full (`evolve eval` with the
+    run's seed and trials): the first trials of a run cost more per step than the rest."""
+    cp = json.loads((run / "checkpoint.json").read_text())
+    learners = [(g, f["steps"]) for g, f in cp["known"] if g[2] == 1]
+    rng = random.Random(seed)
+    picked = rng.choices(learners, weights=[st for _, st in learners], k=n)
+    out = []
+    for genome, steps in picked:
+        code = ",".join(map(str, genome))
+        t, j = median_run(["eval", "--genome", code, "--seed", str(cp["settings"]["seed"]),
+                           "--json"], 1)  # fmt: skip
+        out.append(("".join(map(str, genome)), steps, t / j["steps"] * 1e9))
+    return out
+
+
+def schedule_bound(run: Path) -> str:
+    """The replay of the run's schedule (trainers/examples/schedule.rs), its summary line."""
+    res = subprocess.run(
+        ["cargo", "run", "-q", "--release", "-p", "twolink-trainers", "--example", "schedule",
+         "--", str(run), "2"],
+        check=True, capture_output=True, text=True, cwd=ROOT,
+    )  # fmt: skip
+    return res.stderr.strip().splitlines()[-1]
+
+
 def paper_run_summary(run: Path, step_ns: float) -> list[str]:
     """The figures of a paper-scale run folder; `step_ns` is this build's wall time per
     learning step on one thread (from `evolve eval`), for the projected whole-run time."""
@@ -118,6 +147,24 @@ def paper_run_summary(run: Path, step_ns: float) -> list[str]:
         "",
         "Learning runs per generation: " + ", ".join(r["learning_runs"] for r in rows) + ".",
     ]
+    if (run / "checkpoint.json").is_file():
+        sample = sampled_step_cost(run, 8, 1)
+        mean_ns = statistics.mean(ns for _, _, ns in sample)
+        lines += [
+            "",
+            "What a step of the run's learners costs with this build: eight of its learning "
+            "genomes drawn in proportion to their steps, each learned in full on one thread "
+            "(`evolve eval --genome G --seed 0`):",
+            "",
+            "| genome | steps | ns per step |",
+            "|---|---|---|",
+            *[f"| `{g}` | {st / 1e6:.0f} × 10⁶ | {ns:.1f} |" for g, st, ns in sample],
+            "",
+            f"Mean: {mean_ns:.1f} ns per step, so the run's steps on two threads project to "
+            f"{steps * mean_ns * 1e-9 / 2 / 60:.1f} min with this build. Replaying the run's "
+            "generations with their recorded step counts (`cargo run --release -p "
+            f"twolink-trainers --example schedule -- DIR`): {schedule_bound(run)}",
+        ]
     return lines
 
 
@@ -185,6 +232,8 @@ def main() -> int:
         f"| physics, one arm serially (latency) | {p('latency/semi-implicit-euler'):.1f} | "
         f"{p('latency/anchor_textbook_euler'):.1f} | "
         f"{p('latency/anchor_textbook_euler') / p('latency/semi-implicit-euler'):.2f} | ≤ 15 |",
+        f"| physics, one arm serially, state kept in registers (1 000 steps per iteration) | "
+        f"{p('latency_in_registers/semi-implicit-euler'):.1f} | | | ≤ 15 |",
         f"| physics, eight independent arms (throughput) | "
         f"{p('throughput_8_arms/semi-implicit-euler'):.1f} | | | ≤ 15 |",
         f"| physics RK4, one arm | {p('latency/rk4'):.1f} | | | |",
@@ -198,7 +247,10 @@ def main() -> int:
         f"{lstep('anchor_plain', n100) / lstep('native', n100):.2f} | ≤ 25 |",
         "",
         "The anchor is `twolink_trainers::reference::plain_learn` with textbook physics: the "
-        "Q-row scanned at every step, M(q) and h as matrices with an LU solve and libm trig.",
+        "Q-row scanned at every step, M(q) and h as matrices with an LU solve and libm trig. "
+        "The first physics row passes the state through `black_box` after every step, so each "
+        "step also waits for a store and a load; the in-register row steps 1 000 times per "
+        "iteration from a local copy, as a learner's loop can.",
         "",
         "## Whole learning runs (20 000 trials)",
         "",

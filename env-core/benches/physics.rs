@@ -7,6 +7,9 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use twolink_env_core::{Arm, ArmParams, ArmState, Dynamics, Integrator, Observed, TaskParams};
 
+/// Steps per iteration of the in-register latency bench.
+const STEPS: u64 = 1000;
+
 fn physics(c: &mut Criterion) {
     let body = ArmParams::default()
         .with_dampers(0.7, 0.8)
@@ -23,6 +26,19 @@ fn physics(c: &mut Criterion) {
             })
         });
     }
+    g.throughput(Throughput::Elements(STEPS));
+    g.bench_function("latency_in_registers/semi-implicit-euler", |b| {
+        let mut s = ArmState::PAPER_START;
+        let tau = black_box([0.1, -0.1]);
+        b.iter(|| {
+            let mut x = s;
+            for _ in 0..STEPS {
+                x = Integrator::SemiImplicitEuler.next(&dynamics, &x, tau, dt);
+            }
+            s = black_box(x);
+        })
+    });
+    g.throughput(Throughput::Elements(1));
     g.bench_function("latency/anchor_textbook_euler", |b| {
         let mut s = ArmState::PAPER_START;
         b.iter(|| {
