@@ -47,7 +47,7 @@ pub struct RunArgs {
     /// TOML file of settings (see benchmarks/configs/paper.toml); flags override it.
     #[arg(long, value_name = "FILE", conflicts_with = "resume")]
     pub config: Option<PathBuf>,
-    /// Run folder to create; it must not exist or be empty [default: runs/evolve__seed<S>__<unix time>].
+    /// Run folder to create; it must not exist or be empty [default: runs/evolve__seedS__T, S the seed and T the Unix time].
     #[arg(long, value_name = "DIR", conflicts_with = "resume")]
     pub out: Option<PathBuf>,
     /// Continue the killed or finished run in DIR from its checkpoint.
@@ -101,7 +101,7 @@ pub struct CompareArgs {
     #[arg(long, value_name = "N", default_value_t = 500)]
     pub window: usize,
     /// Folder to write success_rate.csv/png, response.csv/png and summary.json into
-    /// [default: runs/compare__seed<S>__<unix time>].
+    /// [default: runs/compare__seedS__T, S the seed and T the Unix time].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Print the summary as one JSON object on stdout.
