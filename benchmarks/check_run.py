@@ -25,7 +25,7 @@ EVOLVE = ROOT / "target" / "release" / "evolve"
 
 def relearn(genome: list[int], run_seed: int) -> dict:
     """The `evolve eval --json` summary of one genome under the run's seed."""
-    out = subprocess.run(
+    res = subprocess.run(
         [
             str(EVOLVE),
             "eval",
@@ -37,9 +37,10 @@ def relearn(genome: list[int], run_seed: int) -> dict:
         ],
         capture_output=True,
         text=True,
-        check=True,
-    ).stdout
-    return json.loads(out)
+    )
+    if res.returncode != 0:
+        sys.exit(f"evolve eval --genome {genome} failed: {res.stderr.strip()}")
+    return json.loads(res.stdout)
 
 
 def main() -> int:
@@ -61,6 +62,8 @@ def main() -> int:
     subprocess.run(
         ["cargo", "build", "-q", "--release", "-p", "twolink-trainers"], cwd=ROOT, check=True
     )
+    if not known:
+        sys.exit(f"{cp_path}: the run has no learning genomes to re-learn")
     picked = random.Random(a.seed).sample(known, min(a.sample, len(known)))
     differ, steps = 0, 0
     with ThreadPoolExecutor(a.jobs) as pool:

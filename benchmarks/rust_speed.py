@@ -96,6 +96,8 @@ def sampled_step_cost(run: Path, n: int, seed: int) -> list[tuple[str, int, floa
     run's seed and trials): the first trials of a run cost more per step than the rest."""
     cp = json.loads((run / "checkpoint.json").read_text())
     learners = [(g, f["steps"]) for g, f in cp["known"] if g[2] == 1]
+    if not learners:
+        return []
     rng = random.Random(seed)
     picked = rng.choices(learners, weights=[st for _, st in learners], k=n)
     out = []
@@ -147,8 +149,9 @@ def paper_run_summary(run: Path, step_ns: float) -> list[str]:
         "",
         "Learning runs per generation: " + ", ".join(r["learning_runs"] for r in rows) + ".",
     ]
-    if (run / "checkpoint.json").is_file():
-        sample = sampled_step_cost(run, 8, 1)
+    has_cp = (run / "checkpoint.json").is_file()
+    sample = sampled_step_cost(run, 8, 1) if has_cp else []
+    if sample:
         mean_ns = statistics.mean(ns for _, _, ns in sample)
         lines += [
             "",
