@@ -22,9 +22,10 @@ pub struct Dynamics {
     b: f64,
     /// kg·m².
     d: f64,
-    /// det M = (a·d − d² − b²) + b²·sin²q2 as a polynomial in y = q2² (kg²·m⁴): the
-    /// constant, then b² times the coefficients of (sin q2 / q2)², shifted up one degree.
-    det_poly: [f64; 10],
+    /// det M at q2 = 0, a·d − d² − b² (kg²·m⁴); det M = d0 + b²·sin²q2.
+    d0: f64,
+    /// b² (kg²·m⁴).
+    b2: f64,
     /// N·m/rad.
     k: Vector2<f64>,
     /// N·m·s/rad.
@@ -40,31 +41,34 @@ impl Dynamics {
         let b = p.m2 * p.l1 * p.lg2;
         let d = p.i2 + p.m2 * p.lg2 * p.lg2;
         let b2 = b * b;
-        let mut det_poly = [0.0; 10];
-        det_poly[0] = a * d - d * d - b2;
-        for (c, s) in det_poly[1..].iter_mut().zip(trig::SINC2) {
-            *c = b2 * s;
-        }
         Ok(Self {
             a,
             b,
             d,
-            det_poly,
+            d0: a * d - d * d - b2,
+            b2,
             k: Vector2::new(p.k1, p.k2),
             c: Vector2::new(p.c1, p.c2),
         })
     }
 
     /// sin q2 / q2, cos q2 and det M(q2) (kg²·m⁴).
+    ///
+    /// det M = d0 + b²·sin²q2 is formed from the versine v = 1 − cos q2 as
+    /// d0 + b²·v·(2 − v): every term is positive, so nothing cancels however small d0 is
+    /// against b² (a light upper link with a heavy forearm), and det M waits for one
+    /// polynomial of degree 7 in q2² and two operations.
     #[inline(always)]
     fn elbow(&self, q2: f64) -> (f64, f64, f64) {
         if q2.abs() > trig::RANGE {
             let (sin, cos) = q2.sin_cos();
             let b_sin = self.b * sin;
-            return (sin / q2, cos, b_sin.mul_add(b_sin, self.det_poly[0]));
+            return (sin / q2, cos, b_sin.mul_add(b_sin, self.d0));
         }
         let p = Powers::of(q2);
-        (p.sinc(), p.cos(), p.deg9(&self.det_poly))
+        let vers = p.versine();
+        let det = (self.b2 * vers).mul_add(2.0 - vers, self.d0);
+        (p.sinc(), 1.0 - vers, det)
     }
 
     /// The inertia matrix M(q) (kg·m²); it depends on the elbow angle `q2` (rad) only.
@@ -145,10 +149,9 @@ impl Dynamics {
 /// q̈ at one state with the torques still to come: q̈ = adj M·(τ + e) / det M, where
 /// e = −(h + K·q + C·q̇) is the torque-free right-hand side (N·m).
 ///
-/// The torque is the last input of a step to be known (a learner picks it from the state
-/// the previous step reached), while the division by det M is the longest link of the
-/// state's chain: so [`Accel::rates_after`] forms the torque's share adj M·τ apart from the
-/// state's and scales it last, and the division runs beside it.
+/// The division by det M is the longest link of the state's chain, and it needs nothing of
+/// the torque: it runs beside the 2×2 product, and [`Accel::advance`] applies its result
+/// last.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Accel {
     /// M11 (kg·m²).
@@ -182,19 +185,53 @@ impl Accel {
         Vector2::new(w1 / self.det, w2 / self.det)
     }
 
-    /// The rates (rad/s) after `dt` seconds of constant acceleration under `tau`:
-    /// q̇ + (adj M·e + adj M·τ)·(dt / det M).
+    /// The state `dt` seconds after `s` under torques `tau` (N·m) by semi-implicit Euler,
+    /// q̇' = q̇ + q̈·dt and q' = q + q̇'·dt, computed as
+    /// q̇' = q̇ + t·(dt / det M) and q' = (q + q̇·dt) + t·(dt² / det M) with
+    /// t = adj M·(τ + e).
     ///
-    /// The torque enters last in the 2×2 product, onto the state's share adj M·e, and the
-    /// sum is scaled once: what waits for the torque is two fused multiply-adds per joint,
-    /// and what waits for the division is one.
+    /// The new angles wait for one fused multiply-add after their division, not for the new
+    /// rates as well; the two divisions by det M run side by side.
     #[inline(always)]
-    pub fn rates_after(&self, dq: [f64; 2], tau: [f64; 2], dt: f64) -> [f64; 2] {
+    pub fn advance(&self, s: &ArmState, tau: [f64; 2], dt: f64) -> ArmState {
+        let scale2 = (dt * dt) / self.det;
         let scale = dt / self.det;
-        let [w1, w2] = self.adj([self.e1, self.e2]);
-        let t1 = self.m22.mul_add(tau[0], (-self.m12).mul_add(tau[1], w1));
-        let t2 = self.m11.mul_add(tau[1], (-self.m12).mul_add(tau[0], w2));
-        [scale.mul_add(t1, dq[0]), scale.mul_add(t2, dq[1])]
+        let [t1, t2] = self.adj([self.e1 + tau[0], self.e2 + tau[1]]);
+        ArmState {
+            q1: scale2.mul_add(t1, s.dq1.mul_add(dt, s.q1)),
+            q2: opaque(scale2.mul_add(t2, s.dq2.mul_add(dt, s.q2))),
+            dq1: scale.mul_add(t1, s.dq1),
+            dq2: opaque(scale.mul_add(t2, s.dq2)),
+        }
+    }
+}
+
+/// `x` unchanged, but opaque to the optimiser.
+///
+/// LLVM's SLP vectoriser would pack the two joints' updates into the lanes of one vector,
+/// which suits the batch kernel's many arms but puts lane shuffles on a single arm's chain:
+/// the elbow angle must leave its lane for the next step's polynomials. Passing the elbow's
+/// new angle and rate through here keeps the joints apart; it emits no instruction.
+#[inline(always)]
+fn opaque(x: f64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    #[allow(unsafe_code)]
+    {
+        let mut x = x;
+        // SAFETY: the template is empty (a comment): it reads and writes `x` in place in a
+        // vector register and touches no memory, stack or flags.
+        unsafe {
+            core::arch::asm!(
+                "/* {0} */",
+                inout(xmm_reg) x,
+                options(pure, nomem, nostack, preserves_flags)
+            );
+        }
+        x
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        x
     }
 }
 
@@ -205,15 +242,26 @@ mod tests {
     #[test]
     fn the_determinants_polynomial_agrees_with_the_library_sine() {
         // det M = d0 + (b·sin q2)², with the C library's sine, against the polynomial in q2².
-        let d = Dynamics::new(&ArmParams::default()).unwrap();
-        let (d0, b) = (d.det_poly[0], d.b);
-        let mut worst = 0.0f64;
-        for i in -100_000..=100_000 {
-            let q2 = f64::from(i) * (trig::RANGE / 100_000.0);
-            let b_sin = b * q2.sin();
-            let exact = b_sin.mul_add(b_sin, d0);
-            worst = worst.max((d.elbow(q2).2 - exact).abs() / exact);
+        // The paper's arm, and one with a light upper link and a heavy forearm, for which
+        // det M at q2 = 0 is far below b² (a form with cos² would cancel there).
+        let heavy_forearm = ArmParams {
+            m1: 0.05,
+            i1: 1e-5,
+            m2: 5.0,
+            i2: 1e-4,
+            ..ArmParams::default()
+        };
+        for body in [ArmParams::default(), heavy_forearm] {
+            let d = Dynamics::new(&body).unwrap();
+            let mut worst = 0.0f64;
+            for i in -100_000..=100_000 {
+                let q2 = f64::from(i) * (trig::RANGE / 100_000.0);
+                let b_sin = d.b * q2.sin();
+                let exact = b_sin.mul_add(b_sin, d.d0);
+                worst = worst.max((d.elbow(q2).2 - exact).abs() / exact);
+            }
+            // The reference rounds too: b·sin and its square.
+            assert!(worst <= 4.0 * f64::EPSILON, "relative error {worst}");
         }
-        assert!(worst <= 3.0 * f64::EPSILON, "relative error {worst}");
     }
 }

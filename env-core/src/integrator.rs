@@ -39,11 +39,7 @@ impl Integrator {
     pub fn step(self, dynamics: &Dynamics, s: &mut ArmState, tau: [f64; 2], dt: f64) {
         match self {
             Integrator::SemiImplicitEuler => {
-                let [dq1, dq2] = dynamics.accel(s).rates_after([s.dq1, s.dq2], tau, dt);
-                s.dq1 = dq1;
-                s.dq2 = dq2;
-                s.q1 = s.dq1.mul_add(dt, s.q1);
-                s.q2 = s.dq2.mul_add(dt, s.q2);
+                *s = dynamics.accel(s).advance(s, tau, dt);
             }
             Integrator::Rk4 => rk4(dynamics, s, tau, dt),
         }
