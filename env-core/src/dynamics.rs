@@ -251,7 +251,9 @@ mod tests {
             i2: 1e-4,
             ..ArmParams::default()
         };
-        for body in [ArmParams::default(), heavy_forearm] {
+        // The reference rounds too (b·sin and its square), which is most of the heavy
+        // forearm's error; the paper's arm keeps the old bound.
+        for (body, bound) in [(ArmParams::default(), 3.0), (heavy_forearm, 4.0)] {
             let d = Dynamics::new(&body).unwrap();
             let mut worst = 0.0f64;
             for i in -100_000..=100_000 {
@@ -260,8 +262,7 @@ mod tests {
                 let exact = b_sin.mul_add(b_sin, d.d0);
                 worst = worst.max((d.elbow(q2).2 - exact).abs() / exact);
             }
-            // The reference rounds too: b·sin and its square.
-            assert!(worst <= 4.0 * f64::EPSILON, "relative error {worst}");
+            assert!(worst <= bound * f64::EPSILON, "relative error {worst}");
         }
     }
 }

@@ -114,5 +114,9 @@ mod tests {
         let vers = worst(|p| p.versine(), |x| 2.0 * (x / 2.0).sin().powi(2));
         assert!(vers <= 3.0 * f64::EPSILON, "1 − cos x error {vers}");
         assert_eq!(Powers::of(0.0).versine(), 0.0);
+        // The cosine the dynamics use, 1 − versine.
+        let cos = worst(|p| 1.0 - p.versine(), f64::cos);
+        assert!(cos <= 3.0 * f64::EPSILON, "cos x error {cos}");
+        assert_eq!(1.0 - Powers::of(0.0).versine(), 1.0);
     }
 }
