@@ -6,12 +6,13 @@
 Measures, side by side on this machine:
 
 * one physics step (criterion): latency of one arm stepping serially, throughput of eight
-  independent arms, and the textbook anchor (matrices, a linear solve, libm trig);
+  independent arms, and the textbook anchor (matrices, a linear solve, libm trig); and the
+  throughput of the arm with the trial's classification, a floor under any learner's step;
 * one learning step (criterion) with 9 and 100 actions, beside the plain anchor that scans
   the Q-row every step with textbook physics ("a naive compiled implementation");
 * `evolve eval --genome 1,1,1,7,8,4,5` and `evolve compare` at the paper's 20 000 trials;
-* an evolve run on 1 and on 2 threads (the speed-up), and how its cost grows with trials and
-  with the population;
+* an evolve run on 1 and on 2 threads (the speed-up, and a check that both give the same
+  results: exit 1 if not), and how its cost grows with trials and with the population;
 * with --paper-run DIR, the figures of a finished paper-scale run folder (learning runs,
   steps, wall time per generation).
 
@@ -77,16 +78,23 @@ def median_run(args: list[str], repeat: int) -> tuple[float, dict]:
     return statistics.median(times), last
 
 
-def evolve_wall(extra: list[str]) -> tuple[float, int]:
-    """Wall time of a small evolve run and the learning runs it performed."""
+def evolve_wall(extra: list[str]) -> tuple[float, int, str]:
+    """Wall time of a small evolve run, the learning runs it performed, and its results:
+    `generations.csv` without the `seconds` column, then `best.json`."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
         t0 = time.perf_counter()
         sh(str(EVOLVE), "-q", "--out", str(out), *extra)
         wall = time.perf_counter() - t0
         with open(out / "generations.csv") as f:
-            runs = sum(int(r["learning_runs"]) for r in csv.DictReader(f))
-    return wall, runs
+            rows = list(csv.DictReader(f))
+        runs = sum(int(r["learning_runs"]) for r in rows)
+        results = (
+            "\n".join(",".join(v for k, v in r.items() if k != "seconds") for r in rows)
+            + "\n"
+            + (out / "best.json").read_text()
+        )
+    return wall, runs, results
 
 
 def sampled_step_cost(run: Path, n: int, seed: int) -> list[tuple[str, int, float]]:
@@ -119,9 +127,11 @@ def schedule_bound(run: Path) -> str:
     return res.stderr.strip().splitlines()[-1]
 
 
-def paper_run_summary(run: Path, step_ns: float) -> list[str]:
+def paper_run_summary(run: Path, step_ns: float, floor_ns: float) -> list[str]:
     """The figures of a paper-scale run folder; `step_ns` is this build's wall time per
-    learning step on one thread (from `evolve eval`), for the projected whole-run time."""
+    learning step on one thread (from `evolve eval`), for the projected whole-run time, and
+    `floor_ns` the cost of a step's arm and classification with no state index and no
+    learning, eight arms overlapping (criterion), for what a 10-minute run would need."""
     with open(run / "generations.csv") as f:
         rows = list(csv.DictReader(f))
     best = (run / "best.json").exists()
@@ -168,6 +178,24 @@ def paper_run_summary(run: Path, step_ns: float) -> list[str]:
             "generations with their recorded step counts (`cargo run --release -p "
             f"twolink-trainers --example schedule -- DIR`): {schedule_bound(run)}",
         ]
+    budget_ns = 600 * 2 / steps * 1e9
+    if floor_ns >= budget_ns:
+        verdict = (
+            "The step count is fixed by SPEC §5–6 and the seed (the learning runs and their "
+            "trials are the experiment), so the exact method cannot finish this run in 10 "
+            "minutes on this machine."
+        )
+    else:
+        verdict = f"That leaves {budget_ns - floor_ns:.1f} ns per step for the learning."
+    lines += [
+        "",
+        f"**What a 10-minute run needs.** These {steps / 1e9:.1f} × 10⁹ steps in 600 s on "
+        f"two threads leave {budget_ns:.1f} ns per step per thread. Stepping the arm and "
+        "classifying the state, which every learner does every step, cost "
+        f"{floor_ns:.1f} ns with eight arms overlapping (the throughput row above): "
+        f"{floor_ns / budget_ns:.0%} of that budget before any state index, ε draw, greedy "
+        f"choice or update. {verdict}",
+    ]
     return lines
 
 
@@ -180,6 +208,7 @@ def main() -> int:
     if a.paper_run and not (a.paper_run / "generations.csv").is_file():
         ap.error(f"--paper-run {a.paper_run}: no generations.csv there")
 
+    load_start = os.getloadavg()
     sh("cargo", "build", "-q", "--release", "-p", "twolink-trainers")
     secs = 2 if a.quick else 5
     rep = 1 if a.quick else 3
@@ -193,11 +222,12 @@ def main() -> int:
             cmp_times.append(t)
     cmp_s = statistics.median(cmp_times)
     small = ["--generations", "3", "--population", "30", "--seed", "1"]
-    t1, runs1 = evolve_wall([*small, "--trials", "2000", "--threads", "1"])
-    t2, runs2 = evolve_wall([*small, "--trials", "2000", "--threads", "2"])
-    t4k, _ = evolve_wall([*small, "--trials", "4000", "--threads", "2"])
-    p60, runs60 = evolve_wall(["--generations", "3", "--population", "60", "--seed", "1",
-                               "--trials", "2000", "--threads", "2"])  # fmt: skip
+    t1, runs1, res1 = evolve_wall([*small, "--trials", "2000", "--threads", "1"])
+    t2, runs2, res2 = evolve_wall([*small, "--trials", "2000", "--threads", "2"])
+    t4k, _, _ = evolve_wall([*small, "--trials", "4000", "--threads", "2"])
+    p60, runs60, _ = evolve_wall(["--generations", "3", "--population", "60", "--seed", "1",
+                                  "--trials", "2000", "--threads", "2"])  # fmt: skip
+    same = res1 == res2
 
     def p(key: str) -> float:
         return phys.get(f"physics_step/{key}", float("nan"))
@@ -214,7 +244,7 @@ def main() -> int:
     cpu = models[0] if models else platform.processor()
     rustc = sh("rustc", "--version").strip()
     rev = sh("git", "rev-parse", "--short", "HEAD").strip()
-    load = os.getloadavg()
+    load_end = os.getloadavg()
     eval_ns = eval_s / eval_j["steps"] * 1e9
     cmp_ns = cmp_s / cmp_j["steps"] * 1e9
     n9, n100 = "9_actions_bare_arm_table8", "100_actions_1117845_table5"
@@ -224,8 +254,9 @@ def main() -> int:
         f"Made by `python3 benchmarks/rust_speed.py{' --quick' if a.quick else ''}"
         f"{f' --paper-run {a.paper_run}' if a.paper_run else ''}` on "
         f"{dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC, commit {rev}.",
-        f"Machine: {cpu}, {os.cpu_count()} cores, load average {load[0]:.1f} at the end "
-        "(other work was running; ratios to the anchor come from the same run).",
+        f"Machine: {cpu}, {os.cpu_count()} cores, load average (1 min) {load_start[0]:.2f} "
+        f"at the start and {load_end[0]:.2f} at the end; ratios to the anchor come from the "
+        "same run.",
         f"Toolchain: {rustc}; release profile (fat LTO, x86-64-v3).",
         "",
         "## One step",
@@ -242,6 +273,8 @@ def main() -> int:
         f"| physics RK4, one arm | {p('latency/rk4'):.1f} | | | |",
         f"| arm step + classification + state index | "
         f"{p('arm_step_classify_index/semi-implicit-euler'):.1f} | | | |",
+        f"| arm step + classification, eight independent arms (throughput) | "
+        f"{p('throughput_8_arms_classify/semi-implicit-euler'):.1f} | | | |",
         f"| learning step, 9 actions (Table 8) | {lstep('native', n9):.1f} | "
         f"{lstep('anchor_plain', n9):.1f} | "
         f"{lstep('anchor_plain', n9) / lstep('native', n9):.2f} | |",
@@ -274,19 +307,25 @@ def main() -> int:
         f"| 4 000 trials, 2 threads | {runs2} | {t4k:.1f} |",
         f"| 2 000 trials, population 60, 2 threads | {runs60} | {p60:.1f} |",
         "",
-        f"Speed-up from 1 to 2 threads: {t1 / t2:.2f}× (results identical). Cost grows with "
+        f"Speed-up from 1 to 2 threads: {t1 / t2:.2f}× (results "
+        f"{'identical' if same else 'DIFFERENT: a determinism bug'}). Cost grows with "
         f"the trials as {t4k / t2:.2f}× for twice the trials (later trials of a learner are "
         f"shorter or longer as it learns) and with the population through the learning runs "
         f"it brings ({runs60} against {runs2}: {p60 / t2:.2f}× the time).",
         "",
     ]
     if a.paper_run:
-        lines += ["## The paper-scale run", "", *paper_run_summary(a.paper_run, eval_ns), ""]
+        floor_ns = p("throughput_8_arms_classify/semi-implicit-euler")
+        lines += ["## The paper-scale run", "", *paper_run_summary(a.paper_run, eval_ns, floor_ns),
+                  ""]  # fmt: skip
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
     tmp.write_text("\n".join(lines))
     tmp.replace(a.out)
     print(f"wrote {a.out}")
+    if not same:
+        print("error: 1 and 2 threads gave different results", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -1,6 +1,8 @@
 //! Cost of one physics step: latency (one arm, each step waiting for the last, as in a
 //! learner) and throughput (eight independent arms, as in a vector env), beside the
-//! textbook anchor (matrices, a linear solve and the C library's sine and cosine).
+//! textbook anchor (matrices, a linear solve and the C library's sine and cosine). The last
+//! bench is a floor under any learner's step: the arm and the trial's classification of
+//! eight independent arms, with no state index and no learning at all.
 
 use std::hint::black_box;
 
@@ -72,6 +74,22 @@ fn physics(c: &mut Criterion) {
                 arm.reset();
             }
             black_box(Observed::ALL.index(arm.state()))
+        })
+    });
+    g.throughput(Throughput::Elements(8));
+    g.bench_function("throughput_8_arms_classify/semi-implicit-euler", |b| {
+        // Each arm holds its own torque, so the eight trials differ.
+        let mut arms: [(Arm, [f64; 2]); 8] = std::array::from_fn(|i| {
+            let arm = Arm::new(body, TaskParams::default(), Integrator::default()).unwrap();
+            (arm, [0.05 * i as f64, -0.05 * i as f64])
+        });
+        b.iter(|| {
+            for (arm, tau) in arms.iter_mut() {
+                if arm.step(black_box(*tau)).done() {
+                    arm.reset();
+                }
+            }
+            black_box(&arms);
         })
     });
     g.finish();
