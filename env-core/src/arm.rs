@@ -126,13 +126,20 @@ impl Arm {
     /// without comparing again.
     #[inline(always)]
     pub fn step_read(&mut self, tau: [f64; 2]) -> (Step, Reading) {
+        self.step_read_as::<true>(tau)
+    }
+
+    /// [`Arm::step_read`] with the joints kept apart in the machine code or not (see
+    /// [`crate::joints_apart_pays`]); the results are the same.
+    #[inline(always)]
+    pub fn step_read_as<const APART: bool>(&mut self, tau: [f64; 2]) -> (Step, Reading) {
         let (dynamics, s, dt) = (&self.dynamics, &self.state, self.task.dt);
         let read = |next: ArmState| (next, Reading::of(&next));
         // Read in each integrator's branch, where the new state is still in registers
         // (after the branches it would be loaded back from memory).
         let (state, reading) = match self.integrator {
-            i @ Integrator::SemiImplicitEuler => read(i.next(dynamics, s, tau, dt)),
-            i @ Integrator::Rk4 => read(i.next(dynamics, s, tau, dt)),
+            i @ Integrator::SemiImplicitEuler => read(i.next_as::<APART>(dynamics, s, tau, dt)),
+            i @ Integrator::Rk4 => read(i.next_as::<APART>(dynamics, s, tau, dt)),
         };
         self.state = state;
         self.steps += 1;

@@ -194,15 +194,51 @@ impl Accel {
     /// rates as well; the two divisions by det M run side by side.
     #[inline(always)]
     pub fn advance(&self, s: &ArmState, tau: [f64; 2], dt: f64) -> ArmState {
+        self.advance_as::<true>(s, tau, dt)
+    }
+
+    /// [`Accel::advance`] with the joints kept apart in the machine code (`APART`, see
+    /// [`joints_apart_pays`]) or left to the compiler. The arithmetic, and so every result,
+    /// is the same either way.
+    #[inline(always)]
+    pub fn advance_as<const APART: bool>(&self, s: &ArmState, tau: [f64; 2], dt: f64) -> ArmState {
+        let apart = |x| if APART { opaque(x) } else { x };
         let scale2 = (dt * dt) / self.det;
         let scale = dt / self.det;
         let [t1, t2] = self.adj([self.e1 + tau[0], self.e2 + tau[1]]);
         ArmState {
             q1: scale2.mul_add(t1, s.dq1.mul_add(dt, s.q1)),
-            q2: opaque(scale2.mul_add(t2, s.dq2.mul_add(dt, s.q2))),
+            q2: apart(scale2.mul_add(t2, s.dq2.mul_add(dt, s.q2))),
             dq1: scale.mul_add(t1, s.dq1),
-            dq2: opaque(scale.mul_add(t2, s.dq2)),
+            dq2: apart(scale.mul_add(t2, s.dq2)),
         }
+    }
+}
+
+/// Whether a learner's loop is faster on this CPU with the arm's joints kept apart
+/// ([`Accel::advance_as`]); a learner asks once, and is compiled both ways.
+///
+/// Measured with `evolve compare` and `evolve eval`. On Intel's cores (the Xeon of this
+/// project's earlier machines), letting the compiler pack the two joints into one vector
+/// made the learners 15–17 % slower. On AMD's Zen 3 (EPYC) the packed loop was 3.5–4.5 %
+/// faster, since the state is then already one vector for the reading that follows each
+/// step. So: apart, except on AMD's CPUs. (The physics step alone is faster apart on
+/// both, so [`Accel::advance`] keeps the joints apart everywhere else.)
+pub fn joints_apart_pays() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static APART: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        *APART.get_or_init(|| {
+            let id = core::arch::x86_64::__cpuid(0);
+            // The vendor string is EBX, EDX, ECX: "AuthenticAMD".
+            !(id.ebx == u32::from_le_bytes(*b"Auth")
+                && id.edx == u32::from_le_bytes(*b"enti")
+                && id.ecx == u32::from_le_bytes(*b"cAMD"))
+        })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        true
     }
 }
 

@@ -177,24 +177,46 @@ pub fn learn(
     seed: u64,
     record: bool,
 ) -> Result<LearnReport, TrainError> {
+    learn_as(
+        learner,
+        cfg,
+        seed,
+        record,
+        twolink_env_core::joints_apart_pays(),
+    )
+}
+
+/// [`learn`] with the arm's joints kept `apart` in the machine code or not (see
+/// [`twolink_env_core::joints_apart_pays`]): the same report either way.
+pub(crate) fn learn_as(
+    learner: &Learner,
+    cfg: &LearnConfig,
+    seed: u64,
+    record: bool,
+    apart: bool,
+) -> Result<LearnReport, TrainError> {
     // The row shapes of the action sets (9 and 100 actions) are compiled apart, so that
     // addresses in the table and its one-block case are constants; any other size reads
     // the shape from the table.
-    match learner.actions.len().div_ceil(LANES) {
-        1 => learn_in::<1>(learner, cfg, seed, record),
-        7 => learn_in::<7>(learner, cfg, seed, record),
-        _ => learn_in::<0>(learner, cfg, seed, record),
+    match (learner.actions.len().div_ceil(LANES), apart) {
+        (1, true) => learn_in::<1, true>(learner, cfg, seed, record),
+        (1, false) => learn_in::<1, false>(learner, cfg, seed, record),
+        (7, true) => learn_in::<7, true>(learner, cfg, seed, record),
+        (7, false) => learn_in::<7, false>(learner, cfg, seed, record),
+        (_, true) => learn_in::<0, true>(learner, cfg, seed, record),
+        (_, false) => learn_in::<0, false>(learner, cfg, seed, record),
     }
 }
 
-/// [`learn`] with the Q-table's blocks per row fixed at `B` (0: read from the table).
-fn learn_in<const B: usize>(
+/// [`learn`] with the Q-table's blocks per row fixed at `B` (0: read from the table) and
+/// the joints kept apart or not.
+fn learn_in<const B: usize, const APART: bool>(
     learner: &Learner,
     cfg: &LearnConfig,
     seed: u64,
     record: bool,
 ) -> Result<LearnReport, TrainError> {
-    let (mut run, mut arm) = Run::<B>::new(learner, cfg, seed)?;
+    let (mut run, mut arm) = Run::<B, APART>::new(learner, cfg, seed)?;
     let n = cfg.trials as usize;
     let mut outcomes = Vec::with_capacity(n);
     let mut steps = 0u64;
@@ -225,8 +247,9 @@ fn padded(pairs: &[[f64; 2]]) -> [[f64; 2]; MAX_ACTIONS] {
     out
 }
 
-/// A learning run whose Q-table rows have `B` blocks (0: as many as the table says).
-struct Run<const B: usize> {
+/// A learning run whose Q-table rows have `B` blocks (0: as many as the table says), its
+/// arm stepped with the joints kept `APART` or not.
+struct Run<const B: usize, const APART: bool> {
     table: QTable,
     rng: Pcg64Mcg,
     /// Place values of the observed variables' bins in the state index.
@@ -242,7 +265,7 @@ struct Run<const B: usize> {
     explore_below: u64,
 }
 
-impl<const B: usize> Run<B> {
+impl<const B: usize, const APART: bool> Run<B, APART> {
     /// A learner with an empty table (A6) and its arm at the start state.
     fn new(learner: &Learner, cfg: &LearnConfig, seed: u64) -> Result<(Self, Arm), TrainError> {
         cfg.validate()?;
@@ -293,7 +316,7 @@ impl<const B: usize> Run<B> {
     ) -> (Step, usize) {
         let a = self.choose(s);
         let tau = self.pairs[a % MAX_ACTIONS];
-        let (step, reading) = arm.step_read(tau);
+        let (step, reading) = arm.step_read_as::<APART>(tau);
         let s2 = reading.index(self.weights);
         let target = if step.outcome.is_terminal() {
             step.reward
@@ -328,6 +351,43 @@ impl<const B: usize> Run<B> {
                 return (step.outcome, arm.steps());
             }
             s = s2;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_machine_codes_learn_the_same() {
+        // Keeping the joints apart changes the instructions, not the arithmetic: the whole
+        // report, each trial's outcome and the last trial step by step, is the same.
+        let body = ArmParams::default()
+            .with_dampers(0.7, 0.8)
+            .with_springs(0.4, 0.5);
+        let learners = [
+            Learner::paper_comparison(),
+            Learner {
+                body,
+                observed: Observed::ALL,
+                actions: ActionSet::Table5,
+            },
+            Learner {
+                body: ArmParams::default().with_springs(0.9, 0.6),
+                observed: Observed::NONE,
+                actions: ActionSet::Table5,
+            },
+        ];
+        let cfg = LearnConfig {
+            trials: 300,
+            ..LearnConfig::default()
+        };
+        for learner in &learners {
+            let apart = learn_as(learner, &cfg, 7, true, true).unwrap();
+            let packed = learn_as(learner, &cfg, 7, true, false).unwrap();
+            assert!(apart.steps > 0);
+            assert_eq!(apart, packed, "{learner:?}");
         }
     }
 }
