@@ -301,4 +301,17 @@ mod tests {
             assert!(worst <= bound * f64::EPSILON, "relative error {worst}");
         }
     }
+
+    #[test]
+    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+    fn the_vendor_is_read_as_the_kernel_reads_it() {
+        // The kernel's name for the CPU's vendor, from the same CPUID leaf.
+        let info = std::fs::read_to_string("/proc/cpuinfo").unwrap();
+        let vendor = info
+            .lines()
+            .find_map(|l| l.strip_prefix("vendor_id"))
+            .map(|v| v.trim_start_matches([' ', '\t', ':']).trim())
+            .unwrap();
+        assert_eq!(joints_apart_pays(), vendor != "AuthenticAMD", "{vendor}");
+    }
 }
