@@ -3,6 +3,7 @@
 use nalgebra::{Matrix2, Vector2};
 
 use crate::error::Result;
+use crate::lanes::{F64x4, Real};
 use crate::params::ArmParams;
 use crate::state::ArmState;
 use crate::trig::{self, Powers};
@@ -15,21 +16,117 @@ use crate::trig::{self, Powers};
 /// `h1 = −b·sin q2·(2·q̇1·q̇2 + q̇2²)`, `h2 = b·sin q2·q̇1²`. The springs act on the angles
 /// (C1: `K·q`, not `K·q̇`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Dynamics {
+pub struct Dynamics<R = f64> {
     /// kg·m².
-    a: f64,
+    a: R,
     /// kg·m².
-    b: f64,
+    b: R,
     /// kg·m².
-    d: f64,
+    d: R,
     /// det M at q2 = 0, a·d − d² − b² (kg²·m⁴); det M = d0 + b²·sin²q2.
-    d0: f64,
+    d0: R,
     /// b² (kg²·m⁴).
-    b2: f64,
-    /// N·m/rad.
-    k: Vector2<f64>,
-    /// N·m·s/rad.
-    c: Vector2<f64>,
+    b2: R,
+    /// Springs k1, k2 (N·m/rad).
+    k: [R; 2],
+    /// Dampers c1, c2 (N·m·s/rad).
+    c: [R; 2],
+}
+
+impl<R: Real> Dynamics<R> {
+    /// [`Dynamics::elbow`] by the polynomials, for |q2| ≤ [`trig::RANGE`].
+    ///
+    /// det M = d0 + b²·sin²q2 is formed from the versine v = 1 − cos q2 as
+    /// d0 + b²·v·(2 − v): every term is positive, so nothing cancels however small d0 is
+    /// against b² (a light upper link with a heavy forearm), and det M waits for one
+    /// polynomial of degree 7 in q2² and two operations.
+    #[inline(always)]
+    fn elbow_near(&self, q2: R) -> (R, R, R) {
+        let p = Powers::of(q2);
+        let vers = p.versine();
+        let det = (self.b2 * vers).mul_add(R::splat(2.0) - vers, self.d0);
+        (p.sinc(), R::splat(1.0) - vers, det)
+    }
+
+    /// [`Dynamics::accel`] of the state `[q1, q2, q̇1, q̇2]` whose elbow terms
+    /// (sin q2 / q2, cos q2, det M) are `elbow`.
+    #[inline(always)]
+    fn accel_with(&self, s: [R; 4], elbow: (R, R, R)) -> Accel<R> {
+        let [q1, q2, dq1, dq2] = s;
+        let (sinc, cos, det) = elbow;
+        // h = −b·sin q2·v with v = (q̇2·(2·q̇1 + q̇2), −q̇1²), and b·sin q2 = sinc·b·q2.
+        let bq2 = self.b * q2;
+        let v1 = dq2 * R::splat(2.0).mul_add(dq1, dq2);
+        let v2 = -(dq1 * dq1);
+        // The torque-free right-hand side e = −(h + K·q + C·q̇).
+        let p1 = (-self.k[0]).mul_add(q1, -(self.c[0] * dq1));
+        let p2 = (-self.k[1]).mul_add(q2, -(self.c[1] * dq2));
+        Accel {
+            m11: (R::splat(2.0) * self.b).mul_add(cos, self.a),
+            m12: self.b.mul_add(cos, self.d),
+            m22: self.d,
+            e1: sinc.mul_add(bq2 * v1, p1),
+            e2: sinc.mul_add(bq2 * v2, p2),
+            det,
+        }
+    }
+}
+
+impl Dynamics<F64x4> {
+    /// The dynamics of four bodies, one in each lane.
+    pub fn lanes(bodies: &[Dynamics; 4]) -> Self {
+        let lane = |f: fn(&Dynamics) -> f64| F64x4(bodies.each_ref().map(f));
+        Self {
+            a: lane(|d| d.a),
+            b: lane(|d| d.b),
+            d: lane(|d| d.d),
+            d0: lane(|d| d.d0),
+            b2: lane(|d| d.b2),
+            k: [lane(|d| d.k[0]), lane(|d| d.k[1])],
+            c: [lane(|d| d.c[0]), lane(|d| d.c[1])],
+        }
+    }
+
+    /// Puts `body` in lane `i`.
+    pub fn set_lane(&mut self, i: usize, body: &Dynamics) {
+        self.a.0[i] = body.a;
+        self.b.0[i] = body.b;
+        self.d.0[i] = body.d;
+        self.d0.0[i] = body.d0;
+        self.b2.0[i] = body.b2;
+        for j in 0..2 {
+            self.k[j].0[i] = body.k[j];
+            self.c[j].0[i] = body.c[j];
+        }
+    }
+
+    /// The body of lane `i`.
+    pub fn lane(&self, i: usize) -> Dynamics {
+        Dynamics {
+            a: self.a.0[i],
+            b: self.b.0[i],
+            d: self.d.0[i],
+            d0: self.d0.0[i],
+            b2: self.b2.0[i],
+            k: [self.k[0].0[i], self.k[1].0[i]],
+            c: [self.c[0].0[i], self.c[1].0[i]],
+        }
+    }
+
+    /// [`Dynamics::accel`] of four arms, the state's variables `[q1, q2, q̇1, q̇2]` each
+    /// holding the four arms' values: each lane gives exactly what its arm's own
+    /// [`Dynamics::accel`] gives, a lane beyond the polynomials' range included.
+    #[inline(always)]
+    pub fn accel_lanes(&self, s: [F64x4; 4]) -> Accel<F64x4> {
+        let q2 = s[1];
+        let (mut sinc, mut cos, mut det) = self.elbow_near(q2);
+        if q2.any_beyond(trig::RANGE) {
+            for i in 0..4 {
+                (sinc.0[i], cos.0[i], det.0[i]) = self.lane(i).elbow(q2.0[i]);
+            }
+        }
+        self.accel_with(s, (sinc, cos, det))
+    }
 }
 
 impl Dynamics {
@@ -47,17 +144,13 @@ impl Dynamics {
             d,
             d0: a * d - d * d - b2,
             b2,
-            k: Vector2::new(p.k1, p.k2),
-            c: Vector2::new(p.c1, p.c2),
+            k: [p.k1, p.k2],
+            c: [p.c1, p.c2],
         })
     }
 
-    /// sin q2 / q2, cos q2 and det M(q2) (kg²·m⁴).
-    ///
-    /// det M = d0 + b²·sin²q2 is formed from the versine v = 1 − cos q2 as
-    /// d0 + b²·v·(2 − v): every term is positive, so nothing cancels however small d0 is
-    /// against b² (a light upper link with a heavy forearm), and det M waits for one
-    /// polynomial of degree 7 in q2² and two operations.
+    /// sin q2 / q2, cos q2 and det M(q2) (kg²·m⁴): the polynomials within their range
+    /// (see [`Dynamics::elbow_near`]), the C library's sine and cosine outside it.
     #[inline(always)]
     fn elbow(&self, q2: f64) -> (f64, f64, f64) {
         if q2.abs() > trig::RANGE {
@@ -65,10 +158,7 @@ impl Dynamics {
             let b_sin = self.b * sin;
             return (sin / q2, cos, b_sin.mul_add(b_sin, self.d0));
         }
-        let p = Powers::of(q2);
-        let vers = p.versine();
-        let det = (self.b2 * vers).mul_add(2.0 - vers, self.d0);
-        (p.sinc(), 1.0 - vers, det)
+        self.elbow_near(q2)
     }
 
     /// The inertia matrix M(q) (kg·m²); it depends on the elbow angle `q2` (rad) only.
@@ -98,22 +188,7 @@ impl Dynamics {
     /// [`Dynamics::bias`] to rounding (tested).
     #[inline(always)]
     pub fn accel(&self, s: &ArmState) -> Accel {
-        let (sinc, cos, det) = self.elbow(s.q2);
-        // h = −b·sin q2·v with v = (q̇2·(2·q̇1 + q̇2), −q̇1²), and b·sin q2 = sinc·b·q2.
-        let bq2 = self.b * s.q2;
-        let v1 = s.dq2 * 2.0f64.mul_add(s.dq1, s.dq2);
-        let v2 = -(s.dq1 * s.dq1);
-        // The torque-free right-hand side e = −(h + K·q + C·q̇).
-        let p1 = (-self.k.x).mul_add(s.q1, -(self.c.x * s.dq1));
-        let p2 = (-self.k.y).mul_add(s.q2, -(self.c.y * s.dq2));
-        Accel {
-            m11: (2.0 * self.b).mul_add(cos, self.a),
-            m12: self.b.mul_add(cos, self.d),
-            m22: self.d,
-            e1: sinc.mul_add(bq2 * v1, p1),
-            e2: sinc.mul_add(bq2 * v2, p2),
-            det,
-        }
+        self.accel_with(s.to_array(), self.elbow(s.q2))
     }
 
     /// Joint accelerations q̈ (rad/s²) under torques `tau` (N·m): q̈ = M⁻¹·(τ − h − K·q − C·q̇).
@@ -128,8 +203,8 @@ impl Dynamics {
         let m = self.mass_matrix(s.q2);
         let rhs = Vector2::from(tau)
             - self.bias(s)
-            - self.k.component_mul(&Vector2::new(s.q1, s.q2))
-            - self.c.component_mul(&Vector2::new(s.dq1, s.dq2));
+            - Vector2::from(self.k).component_mul(&Vector2::new(s.q1, s.q2))
+            - Vector2::from(self.c).component_mul(&Vector2::new(s.dq1, s.dq2));
         m.lu().solve(&rhs).unwrap_or_else(Vector2::zeros)
     }
 
@@ -142,7 +217,7 @@ impl Dynamics {
     /// Kinetic plus spring energy, ½·q̇ᵀ·M·q̇ + ½·k1·q1² + ½·k2·q2² (J).
     pub fn energy(&self, s: &ArmState) -> f64 {
         let q = Vector2::new(s.q1, s.q2);
-        self.kinetic_energy(s) + 0.5 * q.dot(&self.k.component_mul(&q))
+        self.kinetic_energy(s) + 0.5 * q.dot(&Vector2::from(self.k).component_mul(&q))
     }
 }
 
@@ -153,31 +228,49 @@ impl Dynamics {
 /// the torque: it runs beside the 2×2 product, and [`Accel::advance`] applies its result
 /// last.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Accel {
+pub struct Accel<R = f64> {
     /// M11 (kg·m²).
-    pub m11: f64,
+    pub m11: R,
     /// M12 = M21 (kg·m²).
-    pub m12: f64,
+    pub m12: R,
     /// M22 (kg·m²).
-    pub m22: f64,
+    pub m22: R,
     /// e1 (N·m).
-    pub e1: f64,
+    pub e1: R,
     /// e2 (N·m).
-    pub e2: f64,
+    pub e2: R,
     /// det M (kg²·m⁴).
-    pub det: f64,
+    pub det: R,
 }
 
-impl Accel {
+impl<R: Real> Accel<R> {
     /// adj M·x for a vector `x` (N·m); in kg·m²·N·m.
     #[inline(always)]
-    fn adj(&self, x: [f64; 2]) -> [f64; 2] {
+    fn adj(&self, x: [R; 2]) -> [R; 2] {
         [
             self.m22.mul_add(x[0], -(self.m12 * x[1])),
             self.m11.mul_add(x[1], -(self.m12 * x[0])),
         ]
     }
 
+    /// [`Accel::advance_as`] on the state `[q1, q2, q̇1, q̇2]`, returned the same way.
+    #[inline(always)]
+    pub fn advance_parts<const APART: bool>(&self, s: [R; 4], tau: [R; 2], dt: R) -> [R; 4] {
+        let apart = |x: R| if APART { x.opaque() } else { x };
+        let [q1, q2, dq1, dq2] = s;
+        let scale2 = (dt * dt) / self.det;
+        let scale = dt / self.det;
+        let [t1, t2] = self.adj([self.e1 + tau[0], self.e2 + tau[1]]);
+        [
+            scale2.mul_add(t1, dq1.mul_add(dt, q1)),
+            apart(scale2.mul_add(t2, dq2.mul_add(dt, q2))),
+            scale.mul_add(t1, dq1),
+            apart(scale.mul_add(t2, dq2)),
+        ]
+    }
+}
+
+impl Accel {
     /// q̈ (rad/s²) under torques `tau` (N·m).
     #[inline(always)]
     pub fn acceleration(&self, tau: [f64; 2]) -> Vector2<f64> {
@@ -202,16 +295,7 @@ impl Accel {
     /// is the same either way.
     #[inline(always)]
     pub fn advance_as<const APART: bool>(&self, s: &ArmState, tau: [f64; 2], dt: f64) -> ArmState {
-        let apart = |x| if APART { opaque(x) } else { x };
-        let scale2 = (dt * dt) / self.det;
-        let scale = dt / self.det;
-        let [t1, t2] = self.adj([self.e1 + tau[0], self.e2 + tau[1]]);
-        ArmState {
-            q1: scale2.mul_add(t1, s.dq1.mul_add(dt, s.q1)),
-            q2: apart(scale2.mul_add(t2, s.dq2.mul_add(dt, s.q2))),
-            dq1: scale.mul_add(t1, s.dq1),
-            dq2: apart(scale.mul_add(t2, s.dq2)),
-        }
+        ArmState::from_array(self.advance_parts::<APART>(s.to_array(), tau, dt))
     }
 }
 
@@ -249,7 +333,7 @@ pub fn joints_apart_pays() -> bool {
 /// the elbow angle must leave its lane for the next step's polynomials. Passing the elbow's
 /// new angle and rate through here keeps the joints apart; it emits no instruction.
 #[inline(always)]
-fn opaque(x: f64) -> f64 {
+pub(crate) fn opaque(x: f64) -> f64 {
     #[cfg(target_arch = "x86_64")]
     #[allow(unsafe_code)]
     {

@@ -6,6 +6,7 @@
 //! allowed box (bin 0 or 9) or lies in the target (bin 5), and a step that needs both, as
 //! a learner's does, compares each variable with each edge once.
 
+use crate::lanes::F64x4;
 use crate::observation::{BIN_EDGES, bin};
 use crate::state::ArmState;
 use crate::task::{FAILURE_BOX, Outcome, SUCCESS_BOX};
@@ -71,6 +72,31 @@ impl Reading {
     }
 }
 
+/// The readings of four states held variable by variable (`x[v]` holds variable `v` of
+/// the four states, one per lane), reduced to what a learner uses: each state's outcome
+/// and its state index under its own place values (`weights[v]` holds the four states'
+/// place values of variable `v`). Each lane gives exactly its state's
+/// [`Reading::of`] and [`Reading::index`].
+#[inline(always)]
+pub(crate) fn read_lanes(x: &[F64x4; 4], weights: &[[u64; 4]; 4]) -> ([Outcome; 4], [usize; 4]) {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    {
+        let (failed, reached, index) = avx2::read_lanes(x, weights);
+        let out = std::array::from_fn(|i| outcome(failed >> i & 1 != 0, reached >> i & 1 != 0));
+        (out, index.map(|k| k as usize))
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    {
+        let r: [Reading; 4] =
+            std::array::from_fn(|i| Reading::of(&ArmState::from_array(x.map(|v| v.0[i]))));
+        let w = |i: usize| weights.map(|v| v[i]);
+        (
+            r.map(|r| r.outcome),
+            std::array::from_fn(|i| r[i].index(w(i))),
+        )
+    }
+}
+
 /// Table 3's classification once the boxes are tested (they are disjoint).
 #[inline(always)]
 fn outcome(failed: bool, reached: bool) -> Outcome {
@@ -103,13 +129,14 @@ fn scalar_read(x: [f64; 4]) -> ([u64; 4], bool, bool) {
 mod avx2 {
     use std::arch::x86_64::{
         _CMP_LE_OQ, _CMP_LT_OQ, _mm_add_epi64, _mm_cvtsi128_si64, _mm_unpackhi_epi64,
-        _mm256_add_epi64, _mm256_andnot_pd, _mm256_castpd_si256, _mm256_castsi256_si128,
-        _mm256_cmp_pd, _mm256_extracti128_si256, _mm256_loadu_si256, _mm256_movemask_pd,
-        _mm256_mul_epu32, _mm256_or_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_setzero_si256,
-        _mm256_storeu_si256, _mm256_sub_epi64,
+        _mm256_add_epi64, _mm256_and_pd, _mm256_andnot_pd, _mm256_castpd_si256,
+        _mm256_castsi256_pd, _mm256_castsi256_si128, _mm256_cmp_pd, _mm256_extracti128_si256,
+        _mm256_loadu_pd, _mm256_loadu_si256, _mm256_movemask_pd, _mm256_mul_epi32,
+        _mm256_mul_epu32, _mm256_or_pd, _mm256_set_pd, _mm256_set1_epi64x, _mm256_set1_pd,
+        _mm256_setzero_pd, _mm256_setzero_si256, _mm256_storeu_si256, _mm256_sub_epi64,
     };
 
-    use super::{BIN_EDGES, HIGH, LOW, TARGET_HIGH, TARGET_LOW};
+    use super::{BIN_EDGES, F64x4, HIGH, LOW, TARGET_HIGH, TARGET_LOW};
 
     /// One compare of the four values per edge; each true lane (all ones, −1 as an
     /// integer) counts one bin. The masks of the boxes' edges give the outcome; the low
@@ -139,6 +166,48 @@ mod avx2 {
             let n = _mm256_sub_epi64(_mm256_setzero_si256(), sum);
             _mm256_storeu_si256(bins.as_mut_ptr().cast(), n);
             (bins, failed, reached)
+        }
+    }
+
+    /// [`super::read_lanes`]: per variable, one compare of the four states per edge, the
+    /// masks summed as in [`read`] (−bin in each lane) and scaled by the place values, so
+    /// the index needs no transposition; the boxes' masks are gathered over the variables.
+    /// Returns the failed and the reached lanes as bits, and the indices.
+    #[inline(always)]
+    pub fn read_lanes(x: &[F64x4; 4], weights: &[[u64; 4]; 4]) -> (i32, i32, [u64; 4]) {
+        let mut index = [0u64; 4];
+        // SAFETY: AVX2 is enabled for the whole build (see the module's cfg); the loads
+        // read exactly the four lanes of `x[v]` and `weights[v]`, the store writes exactly
+        // the four elements of `index`.
+        unsafe {
+            let (mut failed, mut inside) = (
+                _mm256_setzero_pd(),
+                _mm256_castsi256_pd(_mm256_set1_epi64x(-1)),
+            );
+            let mut sum = _mm256_setzero_si256();
+            for v in 0..4 {
+                let x = _mm256_loadu_pd(x[v].0.as_ptr());
+                let le = BIN_EDGES.map(|e| _mm256_cmp_pd::<_CMP_LE_OQ>(_mm256_set1_pd(e), x));
+                let below = _mm256_cmp_pd::<_CMP_LT_OQ>(x, _mm256_set1_pd(BIN_EDGES[LOW]));
+                failed = _mm256_or_pd(failed, _mm256_or_pd(below, le[HIGH]));
+                inside = _mm256_and_pd(inside, _mm256_andnot_pd(le[TARGET_HIGH], le[TARGET_LOW]));
+                let m = le.map(|l| _mm256_castpd_si256(l));
+                let add = |a, b| _mm256_add_epi64(a, b);
+                let neg_bin = add(
+                    add(add(m[0], m[1]), add(m[2], m[3])),
+                    add(add(m[4], m[5]), add(add(m[6], m[7]), m[8])),
+                );
+                // −bin · weight: both fit in 32 bits, signed.
+                let w = _mm256_loadu_si256(weights[v].as_ptr().cast());
+                sum = _mm256_add_epi64(sum, _mm256_mul_epi32(neg_bin, w));
+            }
+            let n = _mm256_sub_epi64(_mm256_setzero_si256(), sum);
+            _mm256_storeu_si256(index.as_mut_ptr().cast(), n);
+            (
+                _mm256_movemask_pd(failed),
+                _mm256_movemask_pd(inside),
+                index,
+            )
         }
     }
 
@@ -189,6 +258,31 @@ mod tests {
                     assert_eq!(r.bins, bins, "{x:?}");
                     assert_eq!(r.outcome, outcome(failed, reached), "{x:?}");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn four_lanes_read_as_four_states() {
+        let values = values();
+        let weights = [
+            [1000, 10, 0, 0],
+            [100, 1, 0, 0],
+            [10, 0, 10, 0],
+            [1, 0, 1, 0],
+        ];
+        let n = values.len();
+        for i in 0..n * 8 {
+            let x: [F64x4; 4] = std::array::from_fn(|v| {
+                F64x4(std::array::from_fn(|l| {
+                    values[(i * (2 * v + 1) + 5 * l + v) % n]
+                }))
+            });
+            let (outcomes, index) = read_lanes(&x, &weights);
+            for l in 0..4 {
+                let r = Reading::of(&ArmState::from_array(x.map(|v| v.0[l])));
+                assert_eq!(outcomes[l], r.outcome, "{i} {l}");
+                assert_eq!(index[l], r.index(weights.map(|w| w[l])), "{i} {l}");
             }
         }
     }

@@ -15,6 +15,8 @@
 //! nodes of [0, 1]) and rounded to `f64`; the tests bound the error against the standard
 //! library.
 
+use crate::lanes::Real;
+
 /// The polynomials hold for |q2| ≤ `RANGE` (rad).
 pub const RANGE: f64 = 1.0;
 
@@ -43,16 +45,16 @@ const VERS: [f64; 7] = [
 
 /// y, y² and y⁴ for one angle x: the shared first levels of every polynomial.
 #[derive(Debug, Clone, Copy)]
-pub struct Powers {
-    y: f64,
-    y2: f64,
-    y4: f64,
+pub struct Powers<R = f64> {
+    y: R,
+    y2: R,
+    y4: R,
 }
 
-impl Powers {
+impl<R: Real> Powers<R> {
     /// The powers of y = x².
     #[inline(always)]
-    pub fn of(x: f64) -> Self {
+    pub fn of(x: R) -> Self {
         let y = x * x;
         let y2 = y * y;
         Self { y, y2, y4: y2 * y2 }
@@ -60,8 +62,9 @@ impl Powers {
 
     /// Σ c[k]·y^k for degree 7: three levels of fused multiply-adds after y.
     #[inline(always)]
-    pub fn deg7(&self, c: &[f64; 8]) -> f64 {
+    pub fn deg7(&self, c: &[f64; 8]) -> R {
         let Self { y, y2, y4 } = *self;
+        let c = c.map(R::splat);
         let p03 = c[3].mul_add(y, c[2]).mul_add(y2, c[1].mul_add(y, c[0]));
         let p47 = c[7].mul_add(y, c[6]).mul_add(y2, c[5].mul_add(y, c[4]));
         p47.mul_add(y4, p03)
@@ -69,16 +72,16 @@ impl Powers {
 
     /// sin x / x.
     #[inline(always)]
-    pub fn sinc(&self) -> f64 {
+    pub fn sinc(&self) -> R {
         self.deg7(&SINC)
     }
 
     /// 1 − cos x = y·Σ VERS[k]·y^k, accurate relative to itself as x → 0 (no cancellation
     /// against 1): three levels of fused multiply-adds after y, as for the sine.
     #[inline(always)]
-    pub fn versine(&self) -> f64 {
+    pub fn versine(&self) -> R {
         let Self { y, y2, y4 } = *self;
-        let c = &VERS;
+        let c = VERS.map(R::splat);
         let p03 = c[2].mul_add(y, c[1]).mul_add(y2, c[0] * y);
         let p47 = c[6].mul_add(y, c[5]).mul_add(y2, c[4].mul_add(y, c[3]));
         p47.mul_add(y4, p03)
