@@ -11,6 +11,7 @@ mod fitness;
 mod ga;
 mod genome;
 mod lanes;
+mod lockstep;
 pub mod output;
 pub mod plots;
 mod qlearning;
@@ -24,6 +25,7 @@ pub use evolution::{CHECKPOINT_VERSION, Checkpoint, Evolution, EvolveSettings, G
 pub use fitness::{BatchCost, Evaluation, Evaluator, evaluate_genome, genome_seed};
 pub use ga::{Ga, GaConfig, GenerationStats};
 pub use genome::{ALLELES, GENOME_LEN, Genome, Phenotype};
+pub use lockstep::{Job, learn_all};
 pub use qlearning::{LearnConfig, LearnReport, Learner, Sample, learn};
 pub use qtable::{MAX_ACTIONS, QTable};
 pub use seeds::{mix, splitmix64};

@@ -249,7 +249,7 @@ fn padded(pairs: &[[f64; 2]]) -> [[f64; 2]; MAX_ACTIONS] {
 
 /// A learning run whose Q-table rows have `B` blocks (0: as many as the table says), its
 /// arm stepped with the joints kept `APART` or not.
-struct Run<const B: usize, const APART: bool> {
+pub(crate) struct Run<const B: usize, const APART: bool> {
     table: QTable,
     rng: Pcg64Mcg,
     /// Place values of the observed variables' bins in the state index.
@@ -267,7 +267,11 @@ struct Run<const B: usize, const APART: bool> {
 
 impl<const B: usize, const APART: bool> Run<B, APART> {
     /// A learner with an empty table (A6) and its arm at the start state.
-    fn new(learner: &Learner, cfg: &LearnConfig, seed: u64) -> Result<(Self, Arm), TrainError> {
+    pub(crate) fn new(
+        learner: &Learner,
+        cfg: &LearnConfig,
+        seed: u64,
+    ) -> Result<(Self, Arm), TrainError> {
         cfg.validate()?;
         let arm = Arm::new(learner.body, cfg.task, cfg.integrator)?;
         let run = Run {
@@ -284,8 +288,9 @@ impl<const B: usize, const APART: bool> Run<B, APART> {
         Ok((run, arm))
     }
 
+    /// An ε-greedy action in state `s`, greedy ties broken uniformly (A6).
     #[inline(always)]
-    fn choose(&mut self, s: usize) -> usize {
+    pub(crate) fn choose(&mut self, s: usize) -> usize {
         let n = self.n_actions;
         if self.rng.next_u64() < self.explore_below {
             return self.rng.random_range(0..n);
@@ -297,6 +302,33 @@ impl<const B: usize, const APART: bool> Run<B, APART> {
             let r = self.rng.random_range(0..ties);
             self.table.tied_in::<B>(s, r)
         }
+    }
+
+    /// The torques of action `a` (N·m).
+    #[inline(always)]
+    pub(crate) fn torques(&self, a: usize) -> [f64; 2] {
+        self.pairs[a % MAX_ACTIONS]
+    }
+
+    /// Equation (3) for action `a` taken in state `s`, which led to `step` and the state
+    /// `s2`: Q(s, a) moves towards `r` at a success or failure (A7) and towards
+    /// `r + γ·max Q(s2, ·)` otherwise.
+    #[inline(always)]
+    pub(crate) fn update(&mut self, s: usize, a: usize, step: &Step, s2: usize) {
+        let target = if step.outcome.is_terminal() {
+            step.reward
+        } else {
+            step.reward + self.gamma * self.table.max(s2)
+        };
+        let q = self.table.get_in::<B>(s, a);
+        self.table
+            .set_in::<B>(s, a, self.keep * q + self.alpha * target);
+    }
+
+    /// The state index of `reading`.
+    #[inline(always)]
+    pub(crate) fn index_of(&self, reading: &Reading) -> usize {
+        reading.index(self.weights)
     }
 
     /// The state index of the arm's current state.
@@ -315,17 +347,10 @@ impl<const B: usize, const APART: bool> Run<B, APART> {
         samples: &mut Vec<Sample>,
     ) -> (Step, usize) {
         let a = self.choose(s);
-        let tau = self.pairs[a % MAX_ACTIONS];
+        let tau = self.torques(a);
         let (step, reading) = arm.step_read_as::<APART>(tau);
         let s2 = reading.index(self.weights);
-        let target = if step.outcome.is_terminal() {
-            step.reward
-        } else {
-            step.reward + self.gamma * self.table.max(s2)
-        };
-        let q = self.table.get_in::<B>(s, a);
-        self.table
-            .set_in::<B>(s, a, self.keep * q + self.alpha * target);
+        self.update(s, a, &step, s2);
         if RECORD {
             samples.push(Sample {
                 t: arm.time(),
