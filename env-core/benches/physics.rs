@@ -2,12 +2,15 @@
 //! learner) and throughput (eight independent arms, as in a vector env), beside the
 //! textbook anchor (matrices, a linear solve and the C library's sine and cosine). The last
 //! bench is a floor under any learner's step: the arm and the trial's classification of
-//! eight independent arms, with no state index and no learning at all.
+//! eight independent arms, with no state index and no learning at all; and the same eight
+//! arms in lockstep (two `Arms4`), each step also read into its state index.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use twolink_env_core::{Arm, ArmParams, ArmState, Dynamics, Integrator, Observed, TaskParams};
+use twolink_env_core::{
+    ARM_LANES, Arm, ArmParams, ArmState, Arms4, Dynamics, Integrator, Observed, TaskParams,
+};
 
 /// Steps per iteration of the in-register latency bench.
 const STEPS: u64 = 1000;
@@ -90,6 +93,30 @@ fn physics(c: &mut Criterion) {
                 }
             }
             black_box(&arms);
+        })
+    });
+    // The same floor for arms in lockstep, as the GA's learners step them: eight arms as two
+    // `Arms4`, each step read into all four variables' state index.
+    g.bench_function("lockstep_8_arms_classify_index/semi-implicit-euler", |b| {
+        let weights = Observed::ALL.weights().map(|w| [w; ARM_LANES]);
+        let mut fours: [Arms4; 2] =
+            std::array::from_fn(|_| Arms4::new(&[body; ARM_LANES], TaskParams::default()).unwrap());
+        let tau: [[[f64; 2]; ARM_LANES]; 2] = std::array::from_fn(|k| {
+            std::array::from_fn(|i| {
+                let x = 0.05 * (4 * k + i) as f64;
+                [x, -x]
+            })
+        });
+        b.iter(|| {
+            for (four, tau) in fours.iter_mut().zip(&tau) {
+                let (steps, index) = four.step_index(black_box(*tau), &weights);
+                for (lane, step) in steps.iter().enumerate() {
+                    if step.done() {
+                        four.reset(lane);
+                    }
+                }
+                black_box(index);
+            }
         })
     });
     g.finish();

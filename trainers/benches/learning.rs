@@ -1,12 +1,13 @@
 //! Cost of one full learning step (physics, discretise, ε-greedy choice, update) of the
 //! native learner, beside the plain anchor (row scanned every step, textbook physics), over
-//! short learning runs; reported per simulated step.
+//! short learning runs; reported per simulated step. The last pair is eight runs learned one
+//! after another and four at a time in lockstep, as the GA learns them.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use twolink_trainers::reference::{Physics, plain_learn};
-use twolink_trainers::{Genome, LearnConfig, Learner, learn};
+use twolink_trainers::{Genome, Job, LearnConfig, Learner, learn, learn_all};
 
 fn learning(c: &mut Criterion) {
     let mut g = c.benchmark_group("learning_step");
@@ -43,6 +44,41 @@ fn learning(c: &mut Criterion) {
             b.iter(|| black_box(plain_learn(&learner, &cfg, 7, Physics::Textbook).unwrap().1))
         });
     }
+    // Eight learning runs of a GA learner: one after another, and four at a time in
+    // lockstep as the GA runs them (same reports).
+    let learner = Learner {
+        body: p.body,
+        observed: p.observed,
+        actions: p.actions,
+    };
+    let cfg = LearnConfig {
+        trials: 600,
+        ..LearnConfig::default()
+    };
+    let jobs: Vec<Job> = (0..8).map(|seed| (learner, seed)).collect();
+    let steps: u64 = learn_all(&jobs, &cfg)
+        .iter()
+        .flatten()
+        .map(|r| r.steps)
+        .sum();
+    g.throughput(Throughput::Elements(steps));
+    g.bench_function("one_at_a_time/8_runs_1117845_table5", |b| {
+        b.iter(|| {
+            let runs = jobs.iter().map(|(l, seed)| learn(l, &cfg, *seed, false));
+            black_box(runs.map(|r| r.unwrap().fitness).sum::<i64>())
+        })
+    });
+    g.bench_function("lockstep/8_runs_1117845_table5", |b| {
+        b.iter(|| {
+            black_box(
+                learn_all(&jobs, &cfg)
+                    .iter()
+                    .flatten()
+                    .map(|r| r.fitness)
+                    .sum::<i64>(),
+            )
+        })
+    });
     g.finish();
 }
 
