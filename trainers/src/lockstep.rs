@@ -104,6 +104,8 @@ struct Slot<const B: usize> {
     run: Run<B, true>,
     /// The state index the arm is in.
     s: usize,
+    /// The action chosen there, which the next step takes.
+    a: usize,
     outcomes: Vec<Outcome>,
     steps: u64,
 }
@@ -116,7 +118,11 @@ struct Lanes<'a, const B: usize> {
     arms: Arms4,
     /// The place values of each variable, lane by lane (0 in an idle lane).
     weights: [[u64; ARM_LANES]; 4],
+    /// The torques of each lane's chosen action (N·m; 0 in an idle lane).
+    tau: [[f64; 2]; ARM_LANES],
     slots: [Option<Slot<B>>; ARM_LANES],
+    /// Lanes holding a run.
+    busy: usize,
     done: Vec<Done>,
 }
 
@@ -132,21 +138,24 @@ impl<'a, const B: usize> Lanes<'a, B> {
             next,
             arms,
             weights: [[0; ARM_LANES]; 4],
+            tau: [[0.0; 2]; ARM_LANES],
             slots: std::array::from_fn(|_| None),
+            busy: 0,
             done: Vec::new(),
         };
         for lane in 0..ARM_LANES {
             lanes.fill(lane);
         }
-        while lanes.slots.iter().any(Option::is_some) {
+        while lanes.busy > 0 {
             lanes.step();
         }
         lanes.done
     }
 
-    /// Starts the next job of the queue in `lane`, or leaves it empty if there is none.
+    /// Starts the next job of the queue in `lane` and chooses its first action, or leaves
+    /// the lane empty if there is none.
     fn fill(&mut self, lane: usize) {
-        self.slots[lane] = None;
+        self.tau[lane] = [0.0; 2];
         while let Some(job) = take(self.jobs, self.next) {
             let (learner, seed) = &self.jobs[job];
             let started = Run::<B, true>::new(learner, self.cfg, *seed).and_then(|(run, _)| {
@@ -154,19 +163,23 @@ impl<'a, const B: usize> Lanes<'a, B> {
                 Ok(run)
             });
             match started {
-                Ok(run) => {
+                Ok(mut run) => {
                     self.arms.reset(lane);
                     for (v, w) in learner.observed.weights().into_iter().enumerate() {
                         self.weights[v][lane] = w;
                     }
                     let s = run.index_of(&Reading::of(&self.cfg.task.start));
+                    let a = run.choose(s);
+                    self.tau[lane] = run.torques(a);
                     self.slots[lane] = Some(Slot {
                         job,
                         run,
                         s,
+                        a,
                         outcomes: Vec::with_capacity(self.cfg.trials as usize),
                         steps: 0,
                     });
+                    self.busy += 1;
                     return;
                 }
                 Err(e) => self.done.push((job, Err(e))),
@@ -174,19 +187,12 @@ impl<'a, const B: usize> Lanes<'a, B> {
         }
     }
 
-    /// One learning step of every run: choose, step the four arms, observe, update; a run
-    /// whose trial ended starts the next trial, or hands its lane on after its last.
+    /// One learning step of every run: step the four arms with the chosen actions, then
+    /// in each lane observe, update and choose the next action. A run whose trial ended
+    /// starts the next trial, or hands its lane on after its last.
     #[inline(always)]
     fn step(&mut self) {
-        let mut actions = [0usize; ARM_LANES];
-        let mut tau = [[0.0; 2]; ARM_LANES];
-        for lane in 0..ARM_LANES {
-            if let Some(slot) = &mut self.slots[lane] {
-                actions[lane] = slot.run.choose(slot.s);
-                tau[lane] = slot.run.torques(actions[lane]);
-            }
-        }
-        let (steps, index) = self.arms.step_index(tau, &self.weights);
+        let (steps, index) = self.arms.step_index(self.tau, &self.weights);
         for lane in 0..ARM_LANES {
             let Some(slot) = &mut self.slots[lane] else {
                 // Keep an idle arm at the start, far from the polynomials' range.
@@ -194,7 +200,7 @@ impl<'a, const B: usize> Lanes<'a, B> {
                 continue;
             };
             let (step, s2) = (&steps[lane], index[lane]);
-            slot.run.update(slot.s, actions[lane], step, s2);
+            slot.run.update(slot.s, slot.a, step, s2);
             slot.s = s2;
             if step.done() {
                 slot.outcomes.push(step.outcome);
@@ -203,8 +209,11 @@ impl<'a, const B: usize> Lanes<'a, B> {
                 slot.s = slot.run.index_of(&Reading::of(&self.cfg.task.start));
                 if slot.outcomes.len() == self.cfg.trials as usize {
                     self.finish(lane);
+                    continue;
                 }
             }
+            slot.a = slot.run.choose(slot.s);
+            self.tau[lane] = slot.run.torques(slot.a);
         }
     }
 
@@ -212,6 +221,7 @@ impl<'a, const B: usize> Lanes<'a, B> {
     #[cold]
     fn finish(&mut self, lane: usize) {
         if let Some(slot) = self.slots[lane].take() {
+            self.busy -= 1;
             let report = LearnReport::tally(slot.outcomes, slot.steps, None);
             self.done.push((slot.job, Ok(report)));
         }
