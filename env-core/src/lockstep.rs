@@ -72,11 +72,18 @@ impl Arms4 {
     /// Puts arm `lane` back at the task's start state, at step 0.
     #[inline]
     pub fn reset(&mut self, lane: usize) {
-        let start = self.task.start.to_array();
-        for (v, x) in self.state.iter_mut().zip(start) {
+        self.set_state(lane, self.task.start, 0);
+    }
+
+    /// Puts arm `lane` in `state` at step `steps` of its trial: continues a trial taken
+    /// out of another `Arms4` (or an [`Arm`](crate::Arm)) with [`Arms4::state`] and
+    /// [`Arms4::steps`]. Any values are taken as they are, as stepping takes them.
+    #[inline]
+    pub fn set_state(&mut self, lane: usize, state: ArmState, steps: u32) {
+        for (v, x) in self.state.iter_mut().zip(state.to_array()) {
             v.0[lane] = x;
         }
-        self.steps[lane] = 0;
+        self.steps[lane] = steps;
     }
 
     /// The state of arm `lane`.

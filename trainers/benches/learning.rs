@@ -18,15 +18,7 @@ fn learning(c: &mut Criterion) {
             Learner::paper_comparison(),
             2_000,
         ),
-        (
-            "100_actions_1117845_table5",
-            Learner {
-                body: p.body,
-                observed: p.observed,
-                actions: p.actions,
-            },
-            600,
-        ),
+        ("100_actions_1117845_table5", p.learner(), 600),
     ];
     for (name, learner, trials) in cases {
         let cfg = LearnConfig {
@@ -46,11 +38,7 @@ fn learning(c: &mut Criterion) {
     }
     // Eight learning runs of a GA learner: one after another, and four at a time in
     // lockstep as the GA runs them (same reports).
-    let learner = Learner {
-        body: p.body,
-        observed: p.observed,
-        actions: p.actions,
-    };
+    let learner = p.learner();
     let cfg = LearnConfig {
         trials: 600,
         ..LearnConfig::default()

@@ -3,7 +3,6 @@
 //! most once per run.
 
 use std::collections::HashMap;
-use std::sync::atomic::AtomicUsize;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -11,8 +10,8 @@ use twolink_env_core::Arm;
 
 use crate::error::TrainError;
 use crate::genome::Genome;
-use crate::lockstep::{self, Done, Job};
-use crate::qlearning::{LearnConfig, LearnReport, Learner, Sample, learn};
+use crate::lockstep::{self, Job};
+use crate::qlearning::{LearnConfig, LearnReport, Sample, learn};
 use crate::seeds::mix;
 
 /// The seed of a genome's learning run: a function of the run's seed and the genome only,
@@ -35,11 +34,7 @@ pub fn evaluate_genome(
     cfg.validate()?;
     let p = genome.phenotype();
     if genome.learns() {
-        let learner = Learner {
-            body: p.body,
-            observed: p.observed,
-            actions: p.actions,
-        };
+        let learner = p.learner();
         return learn(&learner, cfg, genome_seed(run_seed, genome), record);
     }
     let mut arm = Arm::new(p.body, cfg.task, cfg.integrator)?;
@@ -185,40 +180,23 @@ impl Evaluator {
     /// Fitness of each genome (same order); new genomes are learned in parallel, each once.
     ///
     /// The learning runs go to the pool's threads four at a time in lockstep (see
-    /// [`crate::lockstep`]), which gives each run the report it would get alone; with an
+    /// `lockstep`), which gives each run the report it would get alone; with an
     /// integrator other than semi-implicit Euler, one at a time.
     pub fn evaluate(&mut self, genomes: &[Genome]) -> Result<(Vec<i64>, BatchCost), TrainError> {
         let todo = self.pending(genomes);
         let (cfg, seed) = (self.cfg, self.seed);
-        let (learners, rest): (Vec<Genome>, Vec<Genome>) = if lockstep::supports(&cfg) {
-            todo.iter().partition(|g| g.learns())
-        } else {
-            (Vec::new(), todo)
-        };
+        let (learners, rest): (Vec<Genome>, Vec<Genome>) = todo.iter().partition(|g| g.learns());
         let jobs: Vec<Job> = learners
             .iter()
-            .map(|g| {
-                let p = g.phenotype();
-                let learner = Learner {
-                    body: p.body,
-                    observed: p.observed,
-                    actions: p.actions,
-                };
-                (learner, genome_seed(seed, g))
-            })
+            .map(|g| (g.phenotype().learner(), genome_seed(seed, g)))
             .collect();
-        let next = AtomicUsize::new(0);
-        let learned = self
-            .pool
-            .broadcast(|_| lockstep::learn_queue(&jobs, &cfg, &next));
+        let learned = lockstep::learn_on(Some(&self.pool), &jobs, &cfg);
         let others: Vec<Result<(Genome, Evaluation), TrainError>> = self.pool.install(|| {
             rest.par_iter()
                 .with_max_len(1)
                 .map(|g| evaluate_genome(g, &cfg, seed, false).map(|r| (*g, Evaluation::from(&r))))
                 .collect()
         });
-        let mut learned: Vec<Done> = learned.into_iter().flatten().collect();
-        learned.sort_by_key(|(i, _)| *i);
         let fresh = learned
             .into_iter()
             .map(|(i, r)| r.map(|r| (learners[i], Evaluation::from(&r))))

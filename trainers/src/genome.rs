@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use twolink_env_core::{ActionSet, ArmParams, Observed};
 
 use crate::error::GenomeError;
+use crate::qlearning::Learner;
 
 /// Number of genes.
 pub const GENOME_LEN: usize = 7;
@@ -40,6 +41,17 @@ pub struct Phenotype {
     pub actions: ActionSet,
     /// The arm with the genome's dampers and springs.
     pub body: ArmParams,
+}
+
+impl Phenotype {
+    /// The learner this phenotype is: its body, what it observes and how it acts.
+    pub const fn learner(&self) -> Learner {
+        Learner {
+            body: self.body,
+            observed: self.observed,
+            actions: self.actions,
+        }
+    }
 }
 
 impl Genome {

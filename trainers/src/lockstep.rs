@@ -5,16 +5,19 @@
 //! as one [`Arms4`] (one vector instruction per operation of the physics) and then does
 //! each run's ε-greedy choice and update, so the four runs' chains overlap. When a run
 //! ends, its lane takes the next run of the shared queue; a lane with nothing left idles
-//! until the others end.
+//! until the others end, and a thread with nothing left takes runs over from a busy one
+//! (see [`queue`]).
 //!
 //! Each run is computed exactly as [`learn`](crate::learn) computes it alone: its own
 //! generator, its own table, the same choices and updates in the same order, and an arm
 //! whose every step is bit for bit an [`Arm`](twolink_env_core::Arm)'s. So its report does
 //! not depend on which lane or thread ran it, or beside which other runs (tested).
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+mod queue;
 
-use twolink_env_core::{ARM_LANES, ArmParams, Arms4, Integrator, Outcome, Reading};
+use twolink_env_core::{ARM_LANES, ArmParams, ArmState, Arms4, Integrator, Outcome, Reading};
+
+use queue::{Parked, Queue};
 
 use crate::error::TrainError;
 use crate::qlearning::{LearnConfig, LearnReport, Learner, Run};
@@ -28,7 +31,7 @@ pub(crate) type Done = (usize, Result<LearnReport, TrainError>);
 
 /// Whether the runs of `cfg` can be stepped in lockstep: [`Arms4`] integrates by
 /// semi-implicit Euler only.
-pub(crate) fn supports(cfg: &LearnConfig) -> bool {
+fn supports(cfg: &LearnConfig) -> bool {
     cfg.integrator == Integrator::SemiImplicitEuler
 }
 
@@ -40,23 +43,44 @@ pub(crate) fn supports(cfg: &LearnConfig) -> bool {
 /// ```
 /// use twolink_trainers::{Genome, LearnConfig, Learner, learn, learn_all};
 /// let p = "1117845".parse::<Genome>().unwrap().phenotype();
-/// let learner = Learner { body: p.body, observed: p.observed, actions: p.actions };
+/// let learner = p.learner();
 /// let cfg = LearnConfig { trials: 50, ..LearnConfig::default() };
 /// let jobs: Vec<_> = (0..5).map(|seed| (learner, seed)).collect();
 /// let reports = learn_all(&jobs, &cfg);
 /// assert_eq!(reports[3], learn(&learner, &cfg, 3, false));
 /// ```
 pub fn learn_all(jobs: &[Job], cfg: &LearnConfig) -> Vec<Result<LearnReport, TrainError>> {
+    learn_on(None, jobs, cfg)
+        .into_iter()
+        .map(|(_, r)| r)
+        .collect()
+}
+
+/// [`learn_all`] on every thread of `pool` (on the calling thread without one), each
+/// report with its job's index, in job order.
+pub(crate) fn learn_on(
+    pool: Option<&rayon::ThreadPool>,
+    jobs: &[Job],
+    cfg: &LearnConfig,
+) -> Vec<Done> {
     if let Err(e) = cfg.validate() {
-        return vec![Err(e); jobs.len()];
+        return (0..jobs.len()).map(|i| (i, Err(e.clone()))).collect();
     }
     if !supports(cfg) {
-        return jobs
-            .iter()
-            .map(|(l, seed)| crate::learn(l, cfg, *seed, false))
-            .collect();
+        let alone = |(i, (l, seed)): (usize, &Job)| (i, crate::learn(l, cfg, *seed, false));
+        return match pool {
+            Some(pool) => pool.install(|| {
+                use rayon::prelude::*;
+                jobs.par_iter()
+                    .enumerate()
+                    .with_max_len(1)
+                    .map(alone)
+                    .collect()
+            }),
+            None => jobs.iter().enumerate().map(alone).collect(),
+        };
     }
-    let mut out: Vec<Option<Result<LearnReport, TrainError>>> = vec![None; jobs.len()];
+    let mut out = Vec::with_capacity(jobs.len());
     // Runs of each row shape go through the lanes together.
     for blocks in [1, 7, 0] {
         let (idx, group): (Vec<usize>, Vec<Job>) = jobs
@@ -65,12 +89,18 @@ pub fn learn_all(jobs: &[Job], cfg: &LearnConfig) -> Vec<Result<LearnReport, Tra
             .filter(|(_, (l, _))| shape(l) == blocks)
             .map(|(i, j)| (i, *j))
             .unzip();
-        for (k, r) in learn_queue(&group, cfg, &AtomicUsize::new(0)) {
-            out[idx[k]] = Some(r);
+        if group.is_empty() {
+            continue;
         }
+        let done = match blocks {
+            1 => Lanes::<1>::on(pool, &group, cfg),
+            7 => Lanes::<7>::on(pool, &group, cfg),
+            _ => Lanes::<0>::on(pool, &group, cfg),
+        };
+        out.extend(done.into_iter().map(|(k, r)| (idx[k], r)));
     }
-    // Every job has one of the three shapes, so every entry is filled.
-    out.into_iter().flatten().collect()
+    out.sort_by_key(|(i, _)| *i);
+    out
 }
 
 /// The Q-table row shape a run is compiled for: 1 or 7 blocks (Tables 8 and 5), or 0 for
@@ -79,21 +109,6 @@ fn shape(l: &Learner) -> usize {
     match l.actions.len().div_ceil(LANES) {
         b @ (1 | 7) => b,
         _ => 0,
-    }
-}
-
-/// Takes jobs from `jobs` (the next index is `next`, shared with other threads) and learns
-/// them on this thread, up to four at a time, until none are left. Every run's action set
-/// must have the same row [`shape`].
-pub(crate) fn learn_queue(jobs: &[Job], cfg: &LearnConfig, next: &AtomicUsize) -> Vec<Done> {
-    debug_assert!(supports(cfg));
-    let blocks = jobs.first().map_or(0, |(l, _)| shape(l));
-    debug_assert!(jobs.iter().all(|(l, _)| shape(l) == blocks));
-    // The row shapes of the two action sets are compiled apart, as in `learn`.
-    match blocks {
-        1 => Lanes::<1>::work(jobs, cfg, next),
-        7 => Lanes::<7>::work(jobs, cfg, next),
-        _ => Lanes::<0>::work(jobs, cfg, next),
     }
 }
 
@@ -110,11 +125,13 @@ struct Slot<const B: usize> {
     steps: u64,
 }
 
-/// Four lanes of runs whose Q-table rows have `B` blocks.
-struct Lanes<'a, const B: usize> {
-    jobs: &'a [Job],
-    cfg: &'a LearnConfig,
-    next: &'a AtomicUsize,
+/// Steps between two looks at whether another thread waits for a run.
+const LOOK_EVERY: u32 = 4096;
+
+/// Four lanes of runs whose Q-table rows have `B` blocks, on one thread.
+struct Lanes<'q, 'a, const B: usize> {
+    queue: &'q Queue<'a, B>,
+    cfg: &'q LearnConfig,
     arms: Arms4,
     /// The place values of each variable, lane by lane (0 in an idle lane).
     weights: [[u64; ARM_LANES]; 4],
@@ -126,16 +143,39 @@ struct Lanes<'a, const B: usize> {
     done: Vec<Done>,
 }
 
-impl<'a, const B: usize> Lanes<'a, B> {
-    fn work(jobs: &'a [Job], cfg: &'a LearnConfig, next: &'a AtomicUsize) -> Vec<Done> {
+impl<'q, 'a, const B: usize> Lanes<'q, 'a, B> {
+    /// Learns `jobs` on every thread of `pool` (or on this thread), the runs handed
+    /// between threads at the end so that none waits while another holds several.
+    fn on(pool: Option<&rayon::ThreadPool>, jobs: &[Job], cfg: &LearnConfig) -> Vec<Done> {
+        let queue = Queue::<B>::new(jobs);
+        match pool {
+            Some(pool) => pool
+                .broadcast(|_| Lanes::work(&queue, cfg))
+                .into_iter()
+                .flatten()
+                .collect(),
+            None => Lanes::work(&queue, cfg),
+        }
+    }
+
+    /// Takes runs from `queue` until every run is finished; returns those this thread
+    /// finished.
+    fn work(queue: &'q Queue<'a, B>, cfg: &'q LearnConfig) -> Vec<Done> {
         let arms = match Arms4::new(&[ArmParams::default(); ARM_LANES], cfg.task) {
             Ok(arms) => arms,
-            Err(e) => return drain(jobs, next, &TrainError::from(e)),
+            Err(e) => {
+                let e = TrainError::from(e);
+                return std::iter::from_fn(|| queue.take())
+                    .map(|i| {
+                        queue.finished();
+                        (i, Err(e.clone()))
+                    })
+                    .collect();
+            }
         };
-        let mut lanes = Lanes::<B> {
-            jobs,
+        let mut lanes = Lanes {
+            queue,
             cfg,
-            next,
             arms,
             weights: [[0; ARM_LANES]; 4],
             tau: [[0.0; 2]; ARM_LANES],
@@ -143,48 +183,101 @@ impl<'a, const B: usize> Lanes<'a, B> {
             busy: 0,
             done: Vec::new(),
         };
-        for lane in 0..ARM_LANES {
-            lanes.fill(lane);
+        loop {
+            for lane in 0..ARM_LANES {
+                lanes.fill(lane);
+            }
+            let mut count = 0u32;
+            while lanes.busy > 0 {
+                lanes.step();
+                count = count.wrapping_add(1);
+                if count % LOOK_EVERY == 0 && queue.wants(lanes.busy) {
+                    lanes.hand_over();
+                }
+            }
+            let runs = queue.wait_for_run(ARM_LANES);
+            if runs.is_empty() {
+                return lanes.done;
+            }
+            for (lane, parked) in runs.into_iter().enumerate() {
+                lanes.resume(lane, parked);
+            }
         }
-        while lanes.busy > 0 {
-            lanes.step();
-        }
-        lanes.done
     }
 
-    /// Starts the next job of the queue in `lane` and chooses its first action, or leaves
-    /// the lane empty if there is none.
+    /// Starts the next job of the queue in `lane` if it is empty, and chooses its first
+    /// action; leaves it empty if no job is left.
     fn fill(&mut self, lane: usize) {
+        if self.slots[lane].is_some() {
+            return;
+        }
         self.tau[lane] = [0.0; 2];
-        while let Some(job) = take(self.jobs, self.next) {
-            let (learner, seed) = &self.jobs[job];
-            let started = Run::<B, true>::new(learner, self.cfg, *seed).and_then(|(run, _)| {
-                self.arms.set_body(lane, &learner.body)?;
-                Ok(run)
-            });
-            match started {
-                Ok(mut run) => {
-                    self.arms.reset(lane);
-                    for (v, w) in learner.observed.weights().into_iter().enumerate() {
-                        self.weights[v][lane] = w;
-                    }
+        while let Some(job) = self.queue.take() {
+            let (learner, seed) = &self.queue.jobs[job];
+            match Run::<B, true>::new(learner, self.cfg, *seed) {
+                Ok((mut run, _)) => {
                     let s = run.index_of(&Reading::of(&self.cfg.task.start));
                     let a = run.choose(s);
-                    self.tau[lane] = run.torques(a);
-                    self.slots[lane] = Some(Slot {
+                    let slot = Slot {
                         job,
                         run,
                         s,
                         a,
                         outcomes: Vec::with_capacity(self.cfg.trials as usize),
                         steps: 0,
-                    });
-                    self.busy += 1;
+                    };
+                    let start = self.cfg.task.start;
+                    self.place(lane, slot, start, 0);
                     return;
                 }
-                Err(e) => self.done.push((job, Err(e))),
+                Err(e) => {
+                    self.queue.finished();
+                    self.done.push((job, Err(e)));
+                }
             }
         }
+    }
+
+    /// Puts `slot` into `lane`, its arm in `state` at step `steps`.
+    fn place(&mut self, lane: usize, slot: Slot<B>, state: ArmState, steps: u32) {
+        let learner = &self.queue.jobs[slot.job].0;
+        // The body was validated when the run started (`Run::new` builds its arm).
+        if let Err(e) = self.arms.set_body(lane, &learner.body) {
+            self.queue.finished();
+            self.done.push((slot.job, Err(e.into())));
+            return;
+        }
+        self.arms.set_state(lane, state, steps);
+        for (v, w) in learner.observed.weights().into_iter().enumerate() {
+            self.weights[v][lane] = w;
+        }
+        self.tau[lane] = slot.run.torques(slot.a);
+        self.slots[lane] = Some(slot);
+        self.busy += 1;
+    }
+
+    /// Continues a run handed over by another thread in `lane`.
+    fn resume(&mut self, lane: usize, parked: Parked<B>) {
+        self.place(lane, parked.slot, parked.state, parked.steps);
+    }
+
+    /// Hands half of this thread's runs to the queue for a waiting thread.
+    #[cold]
+    fn hand_over(&mut self) {
+        let mut runs = Vec::new();
+        for lane in 0..ARM_LANES {
+            if runs.len() == self.busy / 2 {
+                break;
+            }
+            if let Some(slot) = self.slots[lane].take() {
+                self.busy -= 1;
+                self.tau[lane] = [0.0; 2];
+                let (state, steps) = (self.arms.state(lane), self.arms.steps(lane));
+                self.arms.reset(lane);
+                runs.push(Parked { slot, state, steps });
+            }
+        }
+        self.queue.hand_over(runs);
     }
 
     /// One learning step of every run: step the four arms with the chosen actions, then
@@ -222,24 +315,12 @@ impl<'a, const B: usize> Lanes<'a, B> {
     fn finish(&mut self, lane: usize) {
         if let Some(slot) = self.slots[lane].take() {
             self.busy -= 1;
+            self.queue.finished();
             let report = LearnReport::tally(slot.outcomes, slot.steps, None);
             self.done.push((slot.job, Ok(report)));
         }
         self.fill(lane);
     }
-}
-
-/// The next job's index, if any are left.
-fn take(jobs: &[Job], next: &AtomicUsize) -> Option<usize> {
-    let i = next.fetch_add(1, Ordering::Relaxed);
-    (i < jobs.len()).then_some(i)
-}
-
-/// Every job left in the queue, failed with `e`.
-fn drain(jobs: &[Job], next: &AtomicUsize, e: &TrainError) -> Vec<Done> {
-    std::iter::from_fn(|| take(jobs, next))
-        .map(|i| (i, Err(e.clone())))
-        .collect()
 }
 
 #[cfg(test)]
@@ -251,10 +332,9 @@ mod tests {
 
     /// The jobs' reports by lockstep on one thread, in job order.
     fn by_lockstep(jobs: &[Job], cfg: &LearnConfig) -> Vec<Result<LearnReport, TrainError>> {
-        let mut done = learn_queue(jobs, cfg, &AtomicUsize::new(0));
-        done.sort_by_key(|(i, _)| *i);
-        assert_eq!(done.len(), jobs.len());
-        done.into_iter().map(|(_, r)| r).collect()
+        let got = learn_all(jobs, cfg);
+        assert_eq!(got.len(), jobs.len());
+        got
     }
 
     #[test]
@@ -278,11 +358,7 @@ mod tests {
         .enumerate()
         .map(|(i, g)| {
             let p = Genome::new(*g).unwrap().phenotype();
-            let learner = Learner {
-                body: p.body,
-                observed: p.observed,
-                actions: p.actions,
-            };
+            let learner = p.learner();
             (learner, 1000 + i as u64)
         })
         .collect();
@@ -291,6 +367,44 @@ mod tests {
             let alone = learn(learner, &cfg, *seed, false).unwrap();
             assert!(alone.steps > 0);
             assert_eq!(report.unwrap(), alone, "{learner:?}");
+        }
+    }
+
+    #[test]
+    fn runs_handed_to_another_thread_learn_as_alone() {
+        // The second thread starts only once the first has taken every job, so it waits
+        // and the first hands two of its four runs over, mid-trial.
+        let cfg = LearnConfig {
+            trials: 300,
+            ..LearnConfig::default()
+        };
+        let jobs: Vec<Job> = [[1, 1, 1, 7, 8, 4, 5], [0, 1, 1, 3, 2, 9, 1]]
+            .iter()
+            .flat_map(|g| {
+                let learner = Genome::new(*g).unwrap().phenotype().learner();
+                [(learner, 1), (learner, 2)]
+            })
+            .collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let queue = Queue::<7>::new(&jobs);
+        let mut done: Vec<Done> = pool
+            .broadcast(|ctx| {
+                while ctx.index() == 1 && !queue.all_started() {
+                    std::thread::yield_now();
+                }
+                Lanes::work(&queue, &cfg)
+            })
+            .into_iter()
+            .flatten()
+            .collect();
+        assert!(queue.handovers() > 0);
+        done.sort_by_key(|(i, _)| *i);
+        assert_eq!(done.len(), jobs.len());
+        for ((learner, seed), (_, report)) in jobs.iter().zip(done) {
+            assert_eq!(report.unwrap(), learn(learner, &cfg, *seed, false).unwrap());
         }
     }
 

@@ -19,11 +19,7 @@ fn native_learner_equals_the_plain_statement_of_the_algorithm() {
     ];
     for (genes, trials) in cases {
         let p = genes.parse::<Genome>().unwrap().phenotype();
-        let learner = Learner {
-            body: p.body,
-            observed: p.observed,
-            actions: p.actions,
-        };
+        let learner = p.learner();
         let cfg = LearnConfig {
             trials,
             ..LearnConfig::default()
@@ -60,11 +56,7 @@ fn the_passive_short_cut_is_exact() {
             trials: 40,
             ..LearnConfig::default()
         };
-        let learner = Learner {
-            body: p.body,
-            observed: p.observed,
-            actions: p.actions,
-        };
+        let learner = p.learner();
         let full = learn(&learner, &cfg, genome_seed(3, &genome), false).unwrap();
         let short = evaluate_genome(&genome, &cfg, 3, false).unwrap();
         assert_eq!(full.outcomes, short.outcomes, "{genes}");
