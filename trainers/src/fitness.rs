@@ -163,8 +163,9 @@ impl Evaluator {
     }
 
     /// The genomes of `genomes` not evaluated yet, each once, in the order they are best
-    /// computed: learners first (they are the long tasks, so threads stay busy to the end),
-    /// each group sorted.
+    /// computed: learners first, the longest expected first (see
+    /// [`Evaluator::expected_steps`]), so that the threads and lanes stay busy to the end;
+    /// then the rest, sorted. The order changes no result.
     pub fn pending(&self, genomes: &[Genome]) -> Vec<Genome> {
         let mut todo: Vec<Genome> = genomes
             .iter()
@@ -173,8 +174,49 @@ impl Evaluator {
             .collect();
         todo.sort_unstable();
         todo.dedup();
-        todo.sort_by_key(|g| !g.learns());
-        todo
+        let mut keyed: Vec<(bool, std::cmp::Reverse<u64>, Genome)> = todo
+            .into_iter()
+            .map(|g| {
+                let steps = if g.learns() {
+                    self.expected_steps(&g)
+                } else {
+                    0
+                };
+                (!g.learns(), std::cmp::Reverse(steps), g)
+            })
+            .collect();
+        keyed.sort_unstable();
+        keyed.into_iter().map(|(_, _, g)| g).collect()
+    }
+
+    /// The steps a learning run of `genome` is expected to take, for ordering the runs:
+    /// the mean of the learners already evaluated that differ from it in one gene (most
+    /// share its body), or of all learners evaluated if none does; 0 before any.
+    pub fn expected_steps(&self, genome: &Genome) -> u64 {
+        let genes = genome.genes();
+        let (mut near, mut n_near, mut all, mut n_all) = (0u64, 0u64, 0u64, 0u64);
+        for (g, e) in &self.cache {
+            if !g.learns() {
+                continue;
+            }
+            all += e.steps;
+            n_all += 1;
+            let differ = g
+                .genes()
+                .iter()
+                .zip(genes)
+                .filter(|(a, b)| **a != *b)
+                .count();
+            if differ == 1 {
+                near += e.steps;
+                n_near += 1;
+            }
+        }
+        match (n_near, n_all) {
+            (0, 0) => 0,
+            (0, n) => all / n,
+            (n, _) => near / n,
+        }
     }
 
     /// Fitness of each genome (same order); new genomes are learned in parallel, each once.
@@ -206,5 +248,52 @@ impl Evaluator {
         self.cache.extend(fresh);
         let fitness = genomes.iter().map(|g| self.cache[g].fitness).collect();
         Ok((fitness, cost))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn genome(code: &str) -> Genome {
+        code.parse().unwrap()
+    }
+
+    fn steps(steps: u64) -> Evaluation {
+        Evaluation {
+            fitness: 0,
+            successes: 0,
+            failures: 0,
+            timeouts: 0,
+            steps,
+        }
+    }
+
+    #[test]
+    fn pending_learners_come_longest_expected_first() {
+        let mut ev = Evaluator::new(LearnConfig::default(), 0, 1).unwrap();
+        ev.preload([
+            // Neighbours (one gene apart) of 1117845 and of 0012345.
+            (genome("1117846"), steps(900)),
+            (genome("0117845"), steps(700)),
+            (genome("0012346"), steps(100)),
+            // A non-learner, which says nothing about learners' lengths.
+            (genome("1107845"), steps(5_000)),
+        ]);
+        assert_eq!(ev.expected_steps(&genome("1117845")), 800);
+        assert_eq!(ev.expected_steps(&genome("0012345")), 100);
+        // No neighbour: the mean of every learner known.
+        assert_eq!(ev.expected_steps(&genome("0019999")), 1700 / 3);
+        let asked = ["0012345", "1009999", "1117845", "0019999", "1117845"].map(genome);
+        let order: Vec<String> = ev.pending(&asked).iter().map(|g| g.to_string()).collect();
+        assert_eq!(order, ["1117845", "0019999", "0012345", "1009999"]);
+        // Nothing known yet: learners in genome order.
+        let fresh = Evaluator::new(LearnConfig::default(), 0, 1).unwrap();
+        let order: Vec<String> = fresh
+            .pending(&asked)
+            .iter()
+            .map(|g| g.to_string())
+            .collect();
+        assert_eq!(order, ["0012345", "0019999", "1117845", "1009999"]);
     }
 }
