@@ -7,9 +7,11 @@ Measures, side by side on this machine:
 
 * one physics step (criterion): latency of one arm stepping serially, throughput of eight
   independent arms, and the textbook anchor (matrices, a linear solve, libm trig); and the
-  throughput of the arm with the trial's classification, a floor under any learner's step;
+  throughput of the arm with the trial's classification, a floor under any learner's step,
+  one by one and in lockstep (`Arms4`, with the state index);
 * one learning step (criterion) with 9 and 100 actions, beside the plain anchor that scans
-  the Q-row every step with textbook physics ("a naive compiled implementation");
+  the Q-row every step with textbook physics ("a naive compiled implementation"); and eight
+  runs learned four at a time in lockstep, as the GA learns them, against one at a time;
 * `evolve eval --genome 1,1,1,7,8,4,5` and `evolve compare` at the paper's 20 000 trials;
 * an evolve run on 1 and on 2 threads (the speed-up, and a check that both give the same
   results: exit 1 if not), and how its cost grows with trials and with the population;
@@ -38,6 +40,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 EVOLVE = ROOT / "target" / "release" / "evolve"
+
+
+LOCK_FLOOR = "lockstep_8_arms_classify_index/semi-implicit-euler"
+N8 = "8_runs_1117845_table5"
 
 
 def sh(*cmd: str, **kw) -> str:
@@ -127,11 +133,14 @@ def schedule_bound(run: Path) -> str:
     return res.stderr.strip().splitlines()[-1]
 
 
-def paper_run_summary(run: Path, step_ns: float, floor_ns: float) -> list[str]:
+def paper_run_summary(
+    run: Path, step_ns: float, lock_gain: float, floors: dict[str, float]
+) -> list[str]:
     """The figures of a paper-scale run folder; `step_ns` is this build's wall time per
-    learning step on one thread (from `evolve eval`), for the projected whole-run time, and
-    `floor_ns` the cost of a step's arm and classification with no state index and no
-    learning, eight arms overlapping (criterion), for what a 10-minute run would need."""
+    learning step on one thread (from `evolve eval`) and `lock_gain` how much faster runs
+    learn four at a time in lockstep (criterion), for the projected whole-run time; `floors`
+    the costs of what every learner's step does before any learning (criterion), for what a
+    10-minute run would need."""
     with open(run / "generations.csv") as f:
         rows = list(csv.DictReader(f))
     best = (run / "best.json").exists()
@@ -151,8 +160,10 @@ def paper_run_summary(run: Path, step_ns: float, floor_ns: float) -> list[str]:
         f"| integration steps simulated | {steps / 1e9:.1f} × 10⁹ |",
         f"| steps per learning run (mean) | {steps / max(runs, 1) / 1e6:.1f} × 10⁶ |",
         f"| wall time per learning run, 2 threads | {total_s / max(runs, 1):.2f} s |",
-        f"| projected wall time of these steps with this build, 2 threads "
+        f"| projected wall time of these steps with this build, 2 threads, one run at a time "
         f"(steps × {step_ns:.1f} ns ÷ 2) | {steps * step_ns * 1e-9 / 2 / 60:.1f} min |",
+        f"| … four runs at a time in lockstep, as the GA learns them (÷ {lock_gain:.2f}) | "
+        f"{steps * step_ns * 1e-9 / 2 / 60 / lock_gain:.1f} min |",
         f"| best individual of the last generation done | `{last['best_genome']}`, "
         f"F = {last['best_fitness']} |",
         f"| run finished (best.json written) | {'yes' if best else 'no'} |",
@@ -174,11 +185,14 @@ def paper_run_summary(run: Path, step_ns: float, floor_ns: float) -> list[str]:
             *[f"| `{g}` | {st / 1e6:.0f} × 10⁶ | {ns:.1f} |" for g, st, ns in sample],
             "",
             f"Mean: {mean_ns:.1f} ns per step, so the run's steps on two threads project to "
-            f"{steps * mean_ns * 1e-9 / 2 / 60:.1f} min with this build. Replaying the run's "
-            "generations with their recorded step counts (`cargo run --release -p "
-            f"twolink-trainers --example schedule -- DIR`): {schedule_bound(run)}",
+            f"{steps * mean_ns * 1e-9 / 2 / 60:.1f} min with this build one run at a time, "
+            f"{steps * mean_ns * 1e-9 / 2 / 60 / lock_gain:.1f} min in lockstep. Replaying the "
+            "run's generations with their recorded step counts, one run per thread at a time "
+            "(`cargo run --release -p twolink-trainers --example schedule -- DIR`): "
+            f"{schedule_bound(run)}",
         ]
     budget_ns = 600 * 2 / steps * 1e9
+    floor_what, floor_ns = min(floors.items(), key=lambda kv: kv[1])
     if floor_ns >= budget_ns:
         verdict = (
             "The step count is fixed by SPEC §5–6 and the seed (the learning runs and their "
@@ -190,11 +204,12 @@ def paper_run_summary(run: Path, step_ns: float, floor_ns: float) -> list[str]:
     lines += [
         "",
         f"**What a 10-minute run needs.** These {steps / 1e9:.1f} × 10⁹ steps in 600 s on "
-        f"two threads leave {budget_ns:.1f} ns per step per thread. Stepping the arm and "
-        "classifying the state, which every learner does every step, cost "
-        f"{floor_ns:.1f} ns with eight arms overlapping (the throughput row above): "
-        f"{floor_ns / budget_ns:.0%} of that budget before any state index, ε draw, greedy "
-        f"choice or update. {verdict}",
+        f"two threads leave {budget_ns:.1f} ns per step per thread. What every learner "
+        "does every step before it learns anything costs, per arm (the throughput rows "
+        "above): "
+        + "; ".join(f"{what}, {ns:.1f} ns" for what, ns in floors.items())
+        + f". The cheaper, {floor_what}, is {floor_ns / budget_ns:.0%} of that budget before "
+        f"any ε draw, greedy choice or update. {verdict}",
     ]
     return lines
 
@@ -248,6 +263,7 @@ def main() -> int:
     eval_ns = eval_s / eval_j["steps"] * 1e9
     cmp_ns = cmp_s / cmp_j["steps"] * 1e9
     n9, n100 = "9_actions_bare_arm_table8", "100_actions_1117845_table5"
+    lock_gain = lstep("one_at_a_time", N8) / lstep("lockstep", N8)
     lines = [
         "# Native speed",
         "",
@@ -282,6 +298,19 @@ def main() -> int:
         f"{lstep('anchor_plain', n100):.1f} | "
         f"{lstep('anchor_plain', n100) / lstep('native', n100):.2f} | ≤ 25 |",
         "",
+        "Learning runs side by side, as the GA runs them (the anchor here is the same eight "
+        "runs learned one after another by the native learner):",
+        "",
+        "| what | ns per step | anchor ns | anchor ÷ ours |",
+        "|---|---|---|---|",
+        f"| arms in lockstep: step + classification + state index, eight arms as two `Arms4` "
+        f"(throughput) | {p(LOCK_FLOOR):.1f} | "
+        f"{p('throughput_8_arms_classify/semi-implicit-euler'):.1f} (one by one, no index) | "
+        f"{p('throughput_8_arms_classify/semi-implicit-euler') / p(LOCK_FLOOR):.2f} |",
+        f"| learning step, eight runs of 1117845 (600 trials), four at a time in lockstep | "
+        f"{lstep('lockstep', N8):.1f} | {lstep('one_at_a_time', N8):.1f} | "
+        f"{lock_gain:.2f} |",
+        "",
         "The anchor is `twolink_trainers::reference::plain_learn` with textbook physics: the "
         "Q-row scanned at every step, M(q) and h as matrices with an LU solve and libm trig. "
         "The first physics row passes the state through `black_box` after every step, so each "
@@ -315,9 +344,13 @@ def main() -> int:
         "",
     ]
     if a.paper_run:
-        floor_ns = p("throughput_8_arms_classify/semi-implicit-euler")
-        lines += ["## The paper-scale run", "", *paper_run_summary(a.paper_run, eval_ns, floor_ns),
-                  ""]  # fmt: skip
+        floors = {
+            "stepping the arm and classifying the state, eight arms one by one": p(
+                "throughput_8_arms_classify/semi-implicit-euler"),
+            "the same and the state index, eight arms in lockstep": p(LOCK_FLOOR),
+        }  # fmt: skip
+        lines += ["## The paper-scale run", "",
+                  *paper_run_summary(a.paper_run, eval_ns, lock_gain, floors), ""]  # fmt: skip
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
     tmp.write_text("\n".join(lines))

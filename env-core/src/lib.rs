@@ -5,7 +5,9 @@
 //! discretised observation of Table 4 and the action sets of Tables 5 and 8.
 //!
 //! This crate knows nothing of learning or of Python. [`Arm`] is the one stepping API that
-//! the trainers, the Gymnasium env and the vector env share.
+//! the trainers, the Gymnasium env and the vector env share; [`Arms4`] steps four arms in
+//! lockstep, one in each lane of a vector, for learners run side by side. The equations of
+//! motion are written once, over [`Real`] (`f64`, or [`F64x4`] for the four lanes).
 //!
 //! Numbers and assumptions follow the project's model page (SPEC): the spring acts on the
 //! angle (C1), the inertia matrix is symmetric (C2), links are uniform rods (A1, A2),

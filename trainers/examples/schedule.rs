@@ -1,6 +1,8 @@
 //! Replays a finished run from its checkpoint and reports what bounds its wall time: per
 //! generation, the learning runs it needed, their steps, the longest of them, and how long
-//! two threads take under a few ways of ordering the runs.
+//! two threads take under a few ways of ordering the runs. The model is one run per thread
+//! at a time, its time proportional to its steps; the evaluator learns four at a time per
+//! thread in lockstep, which this does not model.
 //!
 //! `cargo run --release -p twolink-trainers --example schedule -- DIR [THREADS]`
 
