@@ -20,8 +20,7 @@ use twolink_env_core::{ARM_LANES, ArmParams, ArmState, Arms4, Integrator, Outcom
 use queue::{Parked, Queue};
 
 use crate::error::TrainError;
-use crate::qlearning::{LearnConfig, LearnReport, Learner, Run};
-use crate::qtable::LANES;
+use crate::qlearning::{LearnConfig, LearnReport, Learner, Run, row_shape};
 
 /// One learning run to do: who learns, and the seed of its generator.
 pub type Job = (Learner, u64);
@@ -41,7 +40,7 @@ fn supports(cfg: &LearnConfig) -> bool {
 /// module's text). With an integrator other than semi-implicit Euler, one at a time.
 ///
 /// ```
-/// use twolink_trainers::{Genome, LearnConfig, Learner, learn, learn_all};
+/// use twolink_trainers::{Genome, LearnConfig, learn, learn_all};
 /// let p = "1117845".parse::<Genome>().unwrap().phenotype();
 /// let learner = p.learner();
 /// let cfg = LearnConfig { trials: 50, ..LearnConfig::default() };
@@ -86,7 +85,7 @@ pub(crate) fn learn_on(
         let (idx, group): (Vec<usize>, Vec<Job>) = jobs
             .iter()
             .enumerate()
-            .filter(|(_, (l, _))| shape(l) == blocks)
+            .filter(|(_, (l, _))| row_shape(l) == blocks)
             .map(|(i, j)| (i, *j))
             .unzip();
         if group.is_empty() {
@@ -101,15 +100,6 @@ pub(crate) fn learn_on(
     }
     out.sort_by_key(|(i, _)| *i);
     out
-}
-
-/// The Q-table row shape a run is compiled for: 1 or 7 blocks (Tables 8 and 5), or 0 for
-/// any other (read from the table).
-fn shape(l: &Learner) -> usize {
-    match l.actions.len().div_ceil(LANES) {
-        b @ (1 | 7) => b,
-        _ => 0,
-    }
 }
 
 /// A run in a lane.

@@ -198,13 +198,22 @@ pub(crate) fn learn_as(
     // The row shapes of the action sets (9 and 100 actions) are compiled apart, so that
     // addresses in the table and its one-block case are constants; any other size reads
     // the shape from the table.
-    match (learner.actions.len().div_ceil(LANES), apart) {
+    match (row_shape(learner), apart) {
         (1, true) => learn_in::<1, true>(learner, cfg, seed, record),
         (1, false) => learn_in::<1, false>(learner, cfg, seed, record),
         (7, true) => learn_in::<7, true>(learner, cfg, seed, record),
         (7, false) => learn_in::<7, false>(learner, cfg, seed, record),
         (_, true) => learn_in::<0, true>(learner, cfg, seed, record),
         (_, false) => learn_in::<0, false>(learner, cfg, seed, record),
+    }
+}
+
+/// The Q-table row shape a learner's loop is compiled for: 1 or 7 blocks (the nine actions
+/// of Table 8 and the hundred of Table 5), or 0 for any other size (read from the table).
+pub(crate) fn row_shape(learner: &Learner) -> usize {
+    match learner.actions.len().div_ceil(LANES) {
+        b @ (1 | 7) => b,
+        _ => 0,
     }
 }
 
