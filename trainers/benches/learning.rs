@@ -30,10 +30,18 @@ fn learning(c: &mut Criterion) {
         g.bench_function(format!("native/{name}"), |b| {
             b.iter(|| black_box(learn(&learner, &cfg, 7, false).unwrap().fitness))
         });
-        let (_, anchor_steps) = plain_learn(&learner, &cfg, 7, Physics::Textbook).unwrap();
+        let anchor_steps = plain_learn(&learner, &cfg, 7, Physics::Textbook)
+            .unwrap()
+            .steps;
         g.throughput(Throughput::Elements(anchor_steps));
         g.bench_function(format!("anchor_plain/{name}"), |b| {
-            b.iter(|| black_box(plain_learn(&learner, &cfg, 7, Physics::Textbook).unwrap().1))
+            b.iter(|| {
+                black_box(
+                    plain_learn(&learner, &cfg, 7, Physics::Textbook)
+                        .unwrap()
+                        .steps,
+                )
+            })
         });
     }
     // Eight learning runs of a GA learner: one after another, and four at a time in

@@ -61,6 +61,11 @@ struct RowInfo {
     /// The maxima of the row's blocks; blocks beyond the last hold −∞. Kept for rows of
     /// several blocks only: a one-block row's summaries say all there is.
     maxima: [f64; MAX_BLOCKS],
+    /// The actions tied at the maximum, bit `a` for action `a`, as read by the last
+    /// [`QTable::tied_in`] since the row last changed; all zeros when not read (a row
+    /// always has a tie). Rows of several blocks only. It pays where a row stays tied
+    /// while the learner steps: most updates then leave it as it is (0 stays 0).
+    tie_mask: [u64; 2],
 }
 
 /// A dense table of action values over `n_states × n_actions`.
@@ -99,6 +104,7 @@ impl QTable {
             others_in_block: f64::NEG_INFINITY,
             runner_of: NONE,
             maxima: [f64::NEG_INFINITY; MAX_BLOCKS],
+            tie_mask: [0; 2],
         };
         info.maxima[..blocks].fill(0.0);
         Self {
@@ -168,26 +174,52 @@ impl QTable {
     }
 
     /// The `r`-th (0-based, in action order) of the actions tied at the maximum of state
-    /// `s`; `r` must be below [`QTable::ties`].
-    pub fn tied(&self, s: usize, r: u32) -> usize {
-        self.tied_in::<0>(s, r)
-    }
-
-    /// [`QTable::tied`] with the row's block count `B` fixed (0: the table's).
-    #[inline(always)]
-    pub(crate) fn tied_in<const B: usize>(&self, s: usize, mut r: u32) -> usize {
-        let max = self.rows[s].summary.max;
-        let blocks = self.row_blocks::<B>();
-        let row = &self.values[s * blocks..(s + 1) * blocks];
-        for (b, block) in row.iter().enumerate() {
-            let mask = lanes::equal_bits(&block.0, max);
+    /// `s`, read by scanning the row.
+    ///
+    /// # Panics
+    /// If `r` is not below [`QTable::ties`].
+    pub fn tied(&self, s: usize, mut r: u32) -> usize {
+        for b in 0..self.blocks {
+            let mask = self.tie_bits::<0>(s, b);
             let n = mask.count_ones();
             if r < n {
                 return b * LANES + lanes::nth_set_bit(mask, r) as usize;
             }
             r -= n;
         }
-        unreachable!("r is below the number of ties")
+        panic!("tie {r} asked of a row with fewer ties")
+    }
+
+    /// [`QTable::tied`] with the row's block count `B` fixed (0: the table's). A row of
+    /// several blocks keeps the mask of its ties until it changes, so that a row tied for
+    /// many steps is read once, and the r-th tie is then found without a branch on `r`.
+    #[inline(always)]
+    pub(crate) fn tied_in<const B: usize>(&mut self, s: usize, r: u32) -> usize {
+        let blocks = self.row_blocks::<B>();
+        if blocks == 1 {
+            return lanes::nth_set_bit(self.tie_bits::<B>(s, 0), r) as usize;
+        }
+        if self.rows[s].tie_mask == [0; 2] {
+            let mut mask = [0u64; 2];
+            for b in 0..blocks.min(MAX_BLOCKS) {
+                mask[b / 4] |= self.tie_bits::<B>(s, b) << (b % 4 * LANES);
+            }
+            self.rows[s].tie_mask = mask;
+        }
+        let mask = &self.rows[s].tie_mask;
+        let in_low = mask[0].count_ones();
+        // The word is picked by index, not by a branch: a uniformly drawn tie falls in
+        // either word, and a branch the compiler makes of a select mispredicts.
+        let high = usize::from(r >= in_low);
+        let rank = r - in_low * high as u32;
+        high * 64 + lanes::nth_set_bit(mask[high], rank) as usize
+    }
+
+    /// The ties of block `b` of row `s`, bit `i` for its lane `i`.
+    #[inline(always)]
+    fn tie_bits<const B: usize>(&self, s: usize, b: usize) -> u64 {
+        let max = self.rows[s].summary.max;
+        lanes::equal_bits(&self.values[s * self.row_blocks::<B>() + b].0, max)
     }
 
     /// Sets Q(s, a) = v and keeps the block maxima and the summaries exact.
@@ -230,6 +262,7 @@ impl QTable {
             self.values[at].0[lane] = v;
             return;
         }
+        info.tie_mask = [0; 2];
         let sum = info.summary;
         if info.runner_of == a32 && sum.count == 1 && sum.first == a32 {
             // The self-loop: `a` alone holds the maximum and its rivals' summary is kept.

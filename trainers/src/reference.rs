@@ -20,13 +20,25 @@ pub enum Physics {
     Textbook,
 }
 
-/// Outcome of every trial and the steps simulated.
+/// What a plain learning run gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlainRun {
+    /// Outcome of every trial, in order (`Running` marks a timeout).
+    pub outcomes: Vec<Outcome>,
+    /// Integration steps simulated.
+    pub steps: u64,
+    /// The arm's state at the end of the last trial: it tells apart runs whose outcomes
+    /// agree (learners that time out in every trial).
+    pub last: ArmState,
+}
+
+/// Runs `cfg.trials` trials the plain way.
 pub fn plain_learn(
     learner: &Learner,
     cfg: &LearnConfig,
     seed: u64,
     physics: Physics,
-) -> Result<(Vec<Outcome>, u64), TrainError> {
+) -> Result<PlainRun, TrainError> {
     cfg.validate()?;
     let n_a = learner.actions.len();
     let pairs = learner.actions.pairs();
@@ -36,6 +48,7 @@ pub fn plain_learn(
     let mut arm = Arm::new(learner.body, cfg.task, cfg.integrator)?;
     let dynamics = Dynamics::new(&learner.body)?;
     let (mut outcomes, mut steps) = (Vec::with_capacity(cfg.trials as usize), 0u64);
+    let mut last = cfg.task.start;
     let row_max = |q: &[f64], s: usize| {
         q[s * n_a..(s + 1) * n_a]
             .iter()
@@ -84,6 +97,7 @@ pub fn plain_learn(
             };
             q[s * n_a + a] = (1.0 - cfg.alpha) * q[s * n_a + a] + cfg.alpha * target;
             if outcome.is_terminal() || truncated {
+                last = state;
                 outcomes.push(outcome);
                 steps += u64::from(k);
                 break;
@@ -91,5 +105,9 @@ pub fn plain_learn(
             s = s2;
         }
     }
-    Ok((outcomes, steps))
+    Ok(PlainRun {
+        outcomes,
+        steps,
+        last,
+    })
 }

@@ -4,8 +4,15 @@ use twolink_env_core::{ActionSet, Observed, Outcome};
 use twolink_trainers::reference::{Physics, plain_learn};
 use twolink_trainers::{Genome, LearnConfig, Learner, evaluate_genome, genome_seed, learn};
 
-fn plain_q_learning(learner: &Learner, cfg: &LearnConfig, seed: u64) -> (Vec<Outcome>, u64) {
-    plain_learn(learner, cfg, seed, Physics::Native).unwrap()
+/// Learns natively and the plain way, and holds every trial's outcome, the steps and the
+/// arm's last state of the two to each other.
+fn assert_learns_as_plain(learner: &Learner, cfg: &LearnConfig, seed: u64, what: &str) {
+    let native = learn(learner, cfg, seed, true).unwrap();
+    let plain = plain_learn(learner, cfg, seed, Physics::Native).unwrap();
+    assert_eq!(native.outcomes, plain.outcomes, "{what}");
+    assert_eq!(native.steps, plain.steps, "{what}");
+    let last = native.last_trial.as_ref().unwrap().last().unwrap().state;
+    assert_eq!(last, plain.last, "{what}");
 }
 
 #[test]
@@ -24,10 +31,7 @@ fn native_learner_equals_the_plain_statement_of_the_algorithm() {
             trials,
             ..LearnConfig::default()
         };
-        let native = learn(&learner, &cfg, 42, false).unwrap();
-        let (outcomes, steps) = plain_q_learning(&learner, &cfg, 42);
-        assert_eq!(native.outcomes, outcomes, "genome {genes}");
-        assert_eq!(native.steps, steps, "genome {genes}");
+        assert_learns_as_plain(&learner, &cfg, 42, genes);
     }
     // The comparison learner with Table 8 actions.
     let learner = Learner::paper_comparison();
@@ -35,11 +39,31 @@ fn native_learner_equals_the_plain_statement_of_the_algorithm() {
         trials: 400,
         ..LearnConfig::default()
     };
-    let native = learn(&learner, &cfg, 9, false).unwrap();
-    assert_eq!(
-        (native.outcomes, native.steps),
-        plain_q_learning(&learner, &cfg, 9)
-    );
+    assert_learns_as_plain(&learner, &cfg, 9, "comparison learner");
+}
+
+#[test]
+fn learners_that_never_see_a_reward_equal_the_plain_statement() {
+    // Bodies that time out in every trial, as many of the GA's do: their rows keep all
+    // 100 actions tied at 0 (the learner reads the r-th tie as action r), and a few
+    // failures leave rows with all but some actions tied. Every trial's outcome is the
+    // same for any choice of actions here, so the arm's last state tells them apart.
+    let cases = [
+        ("0112722", 12, false),
+        ("1112711", 12, false),
+        ("0012817", 60, true),
+    ];
+    for (genes, trials, some_fail) in cases {
+        let learner = genes.parse::<Genome>().unwrap().phenotype().learner();
+        let cfg = LearnConfig {
+            trials,
+            ..LearnConfig::default()
+        };
+        let native = learn(&learner, &cfg, 5, false).unwrap();
+        assert_eq!(native.successes, 0, "genome {genes}");
+        assert_eq!(native.failures > 0, some_fail, "genome {genes}");
+        assert_learns_as_plain(&learner, &cfg, 5, genes);
+    }
 }
 
 #[test]
