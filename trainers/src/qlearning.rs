@@ -309,14 +309,7 @@ impl<const B: usize, const APART: bool> Run<B, APART> {
             self.table.first_greedy(s)
         } else {
             let r = self.rng.random_range(0..ties);
-            if ties as usize == n {
-                // Every action holds the maximum (a row never rewarded, common in the GA's
-                // learners that time out): the r-th tie is action r. Reading it from the
-                // row instead costs a scan whose exit no predictor learns.
-                r as usize
-            } else {
-                self.table.tied_in::<B>(s, r)
-            }
+            self.table.tied_in::<B>(s, r)
         }
     }
 

@@ -190,11 +190,17 @@ impl QTable {
         panic!("tie {r} asked of a row with fewer ties")
     }
 
-    /// [`QTable::tied`] with the row's block count `B` fixed (0: the table's). A row of
-    /// several blocks keeps the mask of its ties until it changes, so that a row tied for
-    /// many steps is read once, and the r-th tie is then found without a branch on `r`.
+    /// [`QTable::tied`] with the row's block count `B` fixed (0: the table's). A row with
+    /// every action tied (never rewarded, common in the GA's learners that time out) gives
+    /// action `r` without being read. A row of several blocks keeps the mask of its ties
+    /// until it changes, so that a row tied for many steps is read once, and the r-th tie
+    /// is then found without a branch on `r` (a scan to a uniformly drawn block ends where
+    /// no predictor can guess).
     #[inline(always)]
     pub(crate) fn tied_in<const B: usize>(&mut self, s: usize, r: u32) -> usize {
+        if self.rows[s].summary.count as usize == self.n_actions {
+            return r as usize;
+        }
         let blocks = self.row_blocks::<B>();
         if blocks == 1 {
             return lanes::nth_set_bit(self.tie_bits::<B>(s, 0), r) as usize;
@@ -445,10 +451,13 @@ mod tests {
     #[test]
     fn a_new_table_ties_every_action_at_zero() {
         for n in [1usize, 2, 9, 16, 17, 100, 128] {
-            let t = QTable::new(2, n);
+            let mut t = QTable::new(2, n);
             for s in 0..2 {
                 check(&t, s);
                 assert_eq!(t.ties(s) as usize, n);
+                for r in 0..n {
+                    assert_eq!(t.tied_in::<0>(s, r as u32), r);
+                }
             }
         }
     }
