@@ -2,17 +2,25 @@
 
 use twolink_env_core::{ActionSet, Observed, Outcome};
 use twolink_trainers::reference::{Physics, plain_learn};
-use twolink_trainers::{Genome, LearnConfig, Learner, evaluate_genome, genome_seed, learn};
+use twolink_trainers::{
+    Genome, LearnConfig, LearnReport, Learner, evaluate_genome, genome_seed, learn,
+};
 
-/// Learns natively and the plain way, and holds every trial's outcome, the steps and the
-/// arm's last state of the two to each other.
-fn assert_learns_as_plain(learner: &Learner, cfg: &LearnConfig, seed: u64, what: &str) {
+/// Learns natively and the plain way, holds every trial's outcome, the steps and the arm's
+/// last state of the two to each other, and returns the native report.
+fn assert_learns_as_plain(
+    learner: &Learner,
+    cfg: &LearnConfig,
+    seed: u64,
+    what: &str,
+) -> LearnReport {
     let native = learn(learner, cfg, seed, true).unwrap();
     let plain = plain_learn(learner, cfg, seed, Physics::Native).unwrap();
     assert_eq!(native.outcomes, plain.outcomes, "{what}");
     assert_eq!(native.steps, plain.steps, "{what}");
     let last = native.last_trial.as_ref().unwrap().last().unwrap().state;
     assert_eq!(last, plain.last, "{what}");
+    native
 }
 
 #[test]
@@ -59,10 +67,9 @@ fn learners_that_never_see_a_reward_equal_the_plain_statement() {
             trials,
             ..LearnConfig::default()
         };
-        let native = learn(&learner, &cfg, 5, false).unwrap();
+        let native = assert_learns_as_plain(&learner, &cfg, 5, genes);
         assert_eq!(native.successes, 0, "genome {genes}");
         assert_eq!(native.failures > 0, some_fail, "genome {genes}");
-        assert_learns_as_plain(&learner, &cfg, 5, genes);
     }
 }
 
