@@ -18,14 +18,15 @@ use crate::qlearning::Sample;
 #[derive(Debug, Error)]
 pub enum OutputError {
     /// The file system refused.
-    #[error("cannot {action} `{path}`: {source}")]
+    #[error("cannot {action} `{path}`: {cause}")]
     Io {
         /// What was attempted.
         action: &'static str,
         /// The file or folder.
         path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
+        /// The cause, in the message (not a `source()`, which would print it twice in
+        /// an error chain).
+        cause: std::io::Error,
     },
     /// A file exists but its content is not what it should be.
     #[error("`{path}` is not a valid {what}: {message}")]
@@ -48,10 +49,10 @@ pub enum OutputError {
 }
 
 fn io<'a>(action: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> OutputError + 'a {
-    move |source| OutputError::Io {
+    move |cause| OutputError::Io {
         action,
         path: path.to_owned(),
-        source,
+        cause,
     }
 }
 
@@ -72,7 +73,7 @@ pub fn create_run_dir(dir: &Path) -> Result<(), OutputError> {
             return Err(OutputError::Io {
                 action: "use",
                 path: dir.to_owned(),
-                source: std::io::Error::new(
+                cause: std::io::Error::new(
                     std::io::ErrorKind::AlreadyExists,
                     "the folder exists and is not empty; choose a new --out or --resume it",
                 ),

@@ -138,10 +138,10 @@ pub fn write_response(
 /// The genome of a run folder's `best.json`, for tools that start from an evolve run.
 pub fn best_genome(dir: &Path) -> Result<Genome, OutputError> {
     let path = dir.join("best.json");
-    let text = std::fs::read_to_string(&path).map_err(|source| OutputError::Io {
+    let text = std::fs::read_to_string(&path).map_err(|cause| OutputError::Io {
         action: "read",
         path: path.clone(),
-        source,
+        cause,
     })?;
     #[derive(serde::Deserialize)]
     struct Partial {

@@ -172,14 +172,23 @@ fn a_killed_run_resumes_to_the_uninterrupted_result() {
     same_results(&whole, &killed);
 }
 
-fn refused(args: &[&str], needle: &str) {
+/// Runs `evolve args`, checks that it exits with code 2 and says `needle`; returns what it
+/// said.
+fn refused(args: &[&str], needle: &str) -> String {
     let out = evolve(args);
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert_eq!(out.status.code(), Some(2), "evolve {args:?}: {err}");
     assert!(
         err.contains(needle),
         "evolve {args:?}: `{needle}` not in {err}"
     );
+    err
+}
+
+/// [`refused`], with the cause said once (an error chain can repeat it).
+fn refused_once(args: &[&str], cause: &str) {
+    let err = refused(args, cause);
+    assert_eq!(err.matches(cause).count(), 1, "evolve {args:?}: {err}");
 }
 
 #[test]
@@ -194,6 +203,12 @@ fn bad_input_is_refused_with_code_2_and_nothing_written() {
     refused(&["--elitism", "200", "--out", o], "elitism");
     refused(&["--integrator", "leapfrog", "--out", o], "leapfrog");
     refused(&["--bogus"], "--bogus");
+    refused(&["--seed", "-1", "--out", o], "whole number");
+    refused(&["--threads", "2.5", "--out", o], "whole number");
+    refused(
+        &["--trials", "99999999999", "--out", o],
+        "at most 4294967295",
+    );
     assert!(!out.exists(), "nothing may be written on bad input");
 
     let cfg = tmp.path().join("bad.toml");
@@ -201,12 +216,15 @@ fn bad_input_is_refused_with_code_2_and_nothing_written() {
     refused(&["--config", path(&cfg), "--out", o], "colour");
     fs::write(&cfg, "[ga\n").unwrap();
     refused(&["--config", path(&cfg), "--out", o], "bad.toml");
-    refused(&["--config", "/nonexistent/x.toml", "--out", o], "x.toml");
+    refused_once(
+        &["--config", "/nonexistent/x.toml", "--out", o],
+        "No such file or directory",
+    );
     assert!(!out.exists());
 
     fs::create_dir(&out).unwrap();
     fs::write(out.join("keep.txt"), "mine").unwrap();
-    refused(&["--generations", "1", "--out", o], "not empty");
+    refused_once(&["--generations", "1", "--out", o], "not empty");
     assert_eq!(fs::read_to_string(out.join("keep.txt")).unwrap(), "mine");
     assert_eq!(fs::read_dir(&out).unwrap().count(), 1);
 
@@ -227,6 +245,10 @@ fn bad_input_is_refused_with_code_2_and_nothing_written() {
         refused(&["eval", "--genome", g], "genome");
     }
     refused(&["eval", "--genome", "0007845", "--trials", "0"], "trials");
+    refused(
+        &["eval", "--genome", "0007845", "--seed", "-3"],
+        "whole number",
+    );
     refused(&["compare", "--window", "0", "--out", o], "window");
 }
 

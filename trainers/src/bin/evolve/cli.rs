@@ -11,12 +11,27 @@ use twolink_trainers::Genome;
 /// 6) and writes a run folder: generations.csv, best.json, response.csv, fitness.png,
 /// response.png, config.toml and a checkpoint per generation.
 #[derive(Debug, Parser)]
-#[command(name = "evolve", version, args_conflicts_with_subcommands = true)]
+#[command(
+    name = "evolve",
+    version,
+    args_conflicts_with_subcommands = true,
+    allow_negative_numbers = true
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
     #[command(flatten)]
     pub run: RunArgs,
+}
+
+/// A count or a seed: a whole number, not negative, that fits `T` (an unsigned integer of
+/// at most 64 bits). clap's own parser says only "invalid digit" of `-1`.
+fn whole<T: TryFrom<u128>>(text: &str) -> Result<T, String> {
+    let n: u128 = text
+        .parse()
+        .map_err(|_| format!("expected a whole number (0, 1, 2, ...), got `{text}`"))?;
+    let max = u128::from(u64::MAX) >> (64 - 8 * std::mem::size_of::<T>());
+    T::try_from(n).map_err(|_| format!("`{text}` is too large: expected at most {max}"))
 }
 
 #[derive(Debug, Subcommand)]
@@ -32,10 +47,10 @@ pub enum Command {
 #[derive(Debug, Args, Clone, Default)]
 pub struct LearnFlags {
     /// Trials per learning run [default: 20000].
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = whole::<u32>)]
     pub trials: Option<u32>,
     /// Seed of every random choice [default: 0].
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = whole::<u64>)]
     pub seed: Option<u64>,
     /// Integrator of the arm: semi-implicit-euler (default) or rk4.
     #[arg(long, value_name = "NAME")]
@@ -54,13 +69,13 @@ pub struct RunArgs {
     #[arg(long, value_name = "DIR")]
     pub resume: Option<PathBuf>,
     /// Generations [default: 100].
-    #[arg(long, value_name = "N", conflicts_with = "resume")]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>, conflicts_with = "resume")]
     pub generations: Option<usize>,
     /// Individuals per generation [default: 100].
-    #[arg(long, value_name = "N", conflicts_with = "resume")]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>, conflicts_with = "resume")]
     pub population: Option<usize>,
     /// Best individuals copied unchanged to the next generation [default: 0].
-    #[arg(long, value_name = "N", conflicts_with = "resume")]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>, conflicts_with = "resume")]
     pub elitism: Option<usize>,
     /// Crossover probability per selected pair [default: 0.3].
     #[arg(long, value_name = "P", conflicts_with = "resume")]
@@ -69,7 +84,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "P", conflicts_with = "resume")]
     pub mutation: Option<f64>,
     /// Worker threads; 0 uses every core. Results do not depend on it.
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>, default_value_t = 0)]
     pub threads: usize,
     /// Print nothing but errors.
     #[arg(long, short)]
@@ -79,6 +94,7 @@ pub struct RunArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct EvalArgs {
     /// The seven genes, e.g. 0,0,0,7,8,4,5 or 0007845.
     #[arg(long, value_name = "GENES")]
@@ -94,11 +110,12 @@ pub struct EvalArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct CompareArgs {
     #[command(flatten)]
     pub learn: LearnFlags,
     /// Trials per point of the success-rate curve.
-    #[arg(long, value_name = "N", default_value_t = 500)]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>, default_value_t = 500)]
     pub window: usize,
     /// Folder to write success_rate.csv/png, response.csv/png and summary.json into
     /// [default: runs/compare__seedS__T, S the seed and T the Unix time].
