@@ -13,8 +13,10 @@ Measures, side by side on this machine:
   the Q-row every step with textbook physics ("a naive compiled implementation"); and eight
   runs learned four at a time in lockstep, as the GA learns them, against one at a time;
 * `evolve eval --genome 1,1,1,7,8,4,5` and `evolve compare` at the paper's 20 000 trials;
-* an evolve run on 1 and on 2 threads (the speed-up, and a check that both give the same
-  results: exit 1 if not), and how its cost grows with trials and with the population;
+* the paper's first generation (100 individuals) at 2 000 trials on 1 and on 2 threads,
+  in pairs run back to back (the speed-up, and a check that every run gives the same
+  results: exit 1 if not);
+* a small evolve run, and how its cost grows with trials and with the population;
 * with --paper-run DIR, the figures of a finished paper-scale run folder (learning runs,
   steps, wall time per generation).
 
@@ -236,13 +238,22 @@ def main() -> int:
             t, cmp_j = median_run(["compare", "--json", "--out", f"{tmp}/c{i}"], 1)
             cmp_times.append(t)
     cmp_s = statistics.median(cmp_times)
+    # The speed-up on a generation of the paper's shape, its learners as many as in the
+    # paper's first generation; each pair back to back, as the machine's speed drifts.
+    gen1 = ["--generations", "1", "--population", "100", "--seed", "0", "--trials", "2000"]
+    pairs, gen1_results = [], set()
+    for _ in range(rep):
+        w1, gen1_runs, r1 = evolve_wall([*gen1, "--threads", "1"])
+        w2, _, r2 = evolve_wall([*gen1, "--threads", "2"])
+        pairs.append((w1, w2))
+        gen1_results |= {r1, r2}
+    speedup = statistics.median(w1 / w2 for w1, w2 in pairs)
     small = ["--generations", "3", "--population", "30", "--seed", "1"]
-    t1, runs1, res1 = evolve_wall([*small, "--trials", "2000", "--threads", "1"])
-    t2, runs2, res2 = evolve_wall([*small, "--trials", "2000", "--threads", "2"])
+    t2, runs2, _ = evolve_wall([*small, "--trials", "2000", "--threads", "2"])
     t4k, _, _ = evolve_wall([*small, "--trials", "4000", "--threads", "2"])
     p60, runs60, _ = evolve_wall(["--generations", "3", "--population", "60", "--seed", "1",
                                   "--trials", "2000", "--threads", "2"])  # fmt: skip
-    same = res1 == res2
+    same = len(gen1_results) == 1
 
     def p(key: str) -> float:
         return phys.get(f"physics_step/{key}", float("nan"))
@@ -327,20 +338,34 @@ def main() -> int:
         "",
         "## Evolution",
         "",
-        "`evolve --generations 3 --population 30 --seed 1` (and variations):",
+        "**Threads.** The paper's first generation (`--generations 1 --population 100 "
+        f"--seed 0`) at 2 000 trials: {gen1_runs} learning runs. Timed on 1 and on 2 threads, "
+        f"{len(pairs)} pair(s) back to back:",
+        "",
+        "| pair | 1 thread, wall s | 2 threads, wall s | speed-up |",
+        "|---|---|---|---|",
+        *(
+            f"| {i + 1} | {w1:.1f} | {w2:.1f} | {w1 / w2:.2f}× |"
+            for i, (w1, w2) in enumerate(pairs)
+        ),
+        "",
+        f"Speed-up from 1 to 2 threads: {speedup:.2f}× (median of the pairs; results "
+        f"{'identical' if same else 'DIFFERENT: a determinism bug'} on every run). A "
+        "generation's last learning run cannot be split, so a generation of few learners "
+        "scales less.",
+        "",
+        "**Trials and population.** `evolve --generations 3 --population 30 --seed 1` on 2 "
+        "threads (and variations):",
         "",
         "| run | learning runs | wall s |",
         "|---|---|---|",
-        f"| 2 000 trials, 1 thread | {runs1} | {t1:.1f} |",
-        f"| 2 000 trials, 2 threads | {runs2} | {t2:.1f} |",
-        f"| 4 000 trials, 2 threads | {runs2} | {t4k:.1f} |",
-        f"| 2 000 trials, population 60, 2 threads | {runs60} | {p60:.1f} |",
+        f"| 2 000 trials | {runs2} | {t2:.1f} |",
+        f"| 4 000 trials | {runs2} | {t4k:.1f} |",
+        f"| 2 000 trials, population 60 | {runs60} | {p60:.1f} |",
         "",
-        f"Speed-up from 1 to 2 threads: {t1 / t2:.2f}× (results "
-        f"{'identical' if same else 'DIFFERENT: a determinism bug'}). Cost grows with "
-        f"the trials as {t4k / t2:.2f}× for twice the trials (later trials of a learner are "
-        f"shorter or longer as it learns) and with the population through the learning runs "
-        f"it brings ({runs60} against {runs2}: {p60 / t2:.2f}× the time).",
+        f"Cost grows with the trials as {t4k / t2:.2f}× for twice the trials (later trials of "
+        "a learner are shorter or longer as it learns) and with the population through the "
+        f"learning runs it brings ({runs60} against {runs2}: {p60 / t2:.2f}× the time).",
         "",
     ]
     if a.paper_run:
