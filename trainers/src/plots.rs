@@ -127,6 +127,13 @@ fn draw_fitness(path: &Path, history: &[GenerationRecord], trials: u32) -> Resul
     root.present().map_err(|x| e(&x))
 }
 
+/// A tick label: the value to three decimals at most, without trailing zeros, and 0 as
+/// "0" (a tick a rounding error below 0 would read "-0.0").
+fn tick(y: &f64) -> String {
+    let r = (y * 1000.0).round() / 1000.0;
+    format!("{}", if r == 0.0 { 0.0 } else { r })
+}
+
 /// Fig. 6 / Fig. 8: angles, rates and (if any) torques of one trial against time, with the
 /// target band of Table 3 shaded.
 pub fn response_png(
@@ -172,6 +179,7 @@ fn draw_response(
             .configure_mesh()
             .x_desc("time (s)")
             .y_desc(ylabel)
+            .y_label_formatter(&tick)
             .label_style((FONT, 15))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
@@ -218,6 +226,7 @@ fn draw_response(
             .configure_mesh()
             .x_desc("time (s)")
             .y_desc("torque (N·m)")
+            .y_label_formatter(&tick)
             .label_style((FONT, 15))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
@@ -286,4 +295,24 @@ fn draw_success(path: &Path, rates: &[(usize, f64)], window: usize) -> Result<()
         .draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE_.filled())))
         .map_err(|x| e(&x))?;
     root.present().map_err(|x| e(&x))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick;
+
+    #[test]
+    fn tick_labels_are_short_and_never_negative_zero() {
+        for (y, label) in [
+            (-1e-17, "0"),
+            (-0.0, "0"),
+            (0.0, "0"),
+            (0.1 + 0.2, "0.3"),
+            (0.15, "0.15"),
+            (-0.3, "-0.3"),
+            (2.0, "2"),
+        ] {
+            assert_eq!(tick(&y), label, "{y}");
+        }
+    }
 }
