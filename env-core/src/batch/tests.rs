@@ -566,30 +566,19 @@ fn bad_actions_are_reported_before_anything_moves() {
     let mut obs = vec![0i64; 8];
     b.reset(None, ObsBuf::Int(&mut obs)).unwrap();
     let (mut r, mut te, mut tr) = (vec![0.0; 2], vec![false; 2], vec![false; 2]);
-    let err = b
-        .step(
-            Actions::Discrete(&[3, 9]),
-            Outputs {
-                obs: ObsBuf::Int(&mut obs),
-                reward: &mut r,
-                terminated: &mut te,
-                truncated: &mut tr,
-            },
-        )
-        .unwrap_err();
+    let mut refused = |b: &mut Batch, actions| {
+        let outputs = Outputs {
+            obs: ObsBuf::Int(&mut obs),
+            reward: &mut r,
+            terminated: &mut te,
+            truncated: &mut tr,
+        };
+        b.step(actions, outputs).unwrap_err()
+    };
+    let err = refused(&mut b, Actions::Discrete(&[3, 9]));
     assert_eq!(err.index, 1);
     assert_eq!(b.env(0).unwrap().arm().steps(), 0);
-    let err = b
-        .step(
-            Actions::Continuous(&[0.0, 0.0, 0.0, 0.0]),
-            Outputs {
-                obs: ObsBuf::Int(&mut obs),
-                reward: &mut r,
-                terminated: &mut te,
-                truncated: &mut tr,
-            },
-        )
-        .unwrap_err();
+    let err = refused(&mut b, Actions::Continuous(&[0.0, 0.0, 0.0, 0.0]));
     assert!(err.to_string().contains("action"));
 }
 
