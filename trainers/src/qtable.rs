@@ -511,6 +511,38 @@ mod tests {
         random_updates_in::<7>(97);
     }
 
+    /// The greedy action drops step after step, so that the maximum passes back and forth
+    /// between the best few; now and then another action is set near the top, to a value
+    /// above, equal to or below them. Values on a coarse grid keep ties common.
+    fn alternating_updates_in<const B: usize>(n: usize, seed: u64) {
+        let mut x = seed;
+        let mut t = QTable::new(1, n);
+        for a in 0..n {
+            t.set_in::<B>(0, a, f64::from((a * 7 % 5) as u32));
+        }
+        for _ in 0..20_000 {
+            x = crate::seeds::splitmix64(x);
+            let (a, v) = if x % 16 == 0 {
+                let a = ((x >> 8) % n as u64) as usize;
+                (a, t.max(0) + f64::from((x >> 20) as u8 % 5) - 2.0)
+            } else {
+                let a = t.tied(0, (x >> 8) as u32 % t.ties(0));
+                (a, t.get(0, a) - 0.5 * f64::from((x >> 32) as u8 % 3))
+            };
+            t.set_in::<B>(0, a, v);
+            check(&t, 0);
+        }
+    }
+
+    #[test]
+    fn a_maximum_passed_back_and_forth_matches_a_scan() {
+        alternating_updates_in::<0>(17, 1);
+        alternating_updates_in::<0>(33, 2);
+        alternating_updates_in::<0>(128, 3);
+        alternating_updates_in::<7>(100, 4);
+        alternating_updates_in::<7>(97, 5);
+    }
+
     #[test]
     fn decaying_maxima_pass_between_actions() {
         // The self-loop pattern: the greedy value shrinks a little at every update. Nine
