@@ -36,6 +36,13 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// A y-axis tick label of every figure: the value to three decimals at most, without trailing zeros, and 0 as
+/// "0" (a tick a rounding error below 0 would read "-0.0").
+fn tick(y: &f64) -> String {
+    let r = (y * 1000.0).round() / 1000.0;
+    format!("{}", if r == 0.0 { 0.0 } else { r })
+}
+
 /// Fig. 4: mean, best and worst fitness per generation.
 pub fn fitness_png(
     path: &Path,
@@ -81,6 +88,7 @@ fn draw_fitness(path: &Path, history: &[GenerationRecord], trials: u32) -> Resul
         .x_desc("generation")
         .x_label_formatter(&|x| format!("{x:.0}"))
         .y_desc(format!("fitness, Σ rewards over {trials} trials{unit}"))
+        .y_label_formatter(&tick)
         .label_style((FONT, 16))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
@@ -125,13 +133,6 @@ fn draw_fitness(path: &Path, history: &[GenerationRecord], trials: u32) -> Resul
         .draw()
         .map_err(|x| e(&x))?;
     root.present().map_err(|x| e(&x))
-}
-
-/// A tick label: the value to three decimals at most, without trailing zeros, and 0 as
-/// "0" (a tick a rounding error below 0 would read "-0.0").
-fn tick(y: &f64) -> String {
-    let r = (y * 1000.0).round() / 1000.0;
-    format!("{}", if r == 0.0 { 0.0 } else { r })
 }
 
 /// Fig. 6 / Fig. 8: angles, rates and (if any) torques of one trial against time, with the
@@ -283,6 +284,7 @@ fn draw_success(path: &Path, rates: &[(usize, f64)], window: usize) -> Result<()
         .x_desc("trials")
         .x_label_formatter(&|x| format!("{x:.0}"))
         .y_desc(format!("success rate per {window} trials"))
+        .y_label_formatter(&tick)
         .label_style((FONT, 16))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
