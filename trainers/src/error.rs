@@ -39,6 +39,12 @@ pub enum TrainError {
         /// The `population` setting.
         expected: usize,
     },
+    /// A generation asked of a run whose every generation is done.
+    #[error("the run is finished: all {generations} generations are done")]
+    RunFinished {
+        /// Generations of the run.
+        generations: usize,
+    },
     /// `tell` got a fitness list that does not fit the population.
     #[error("got {got} fitness values for a population of {expected}")]
     FitnessCount {

@@ -53,6 +53,90 @@ pub struct GenerationRecord {
     pub seconds: f64,
 }
 
+/// One value of a [`GenerationRecord`], as `generations.csv` writes it and Python reads it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Column {
+    /// A count or a generation number.
+    Count(u64),
+    /// A fitness (Σ rewards).
+    Fitness(i64),
+    /// A mean fitness, written as Rust prints an `f64`.
+    Mean(f64),
+    /// A genome, written as its seven digits.
+    Genome(Genome),
+    /// A wall time (s), written to the millisecond.
+    Seconds(f64),
+}
+
+impl std::fmt::Display for Column {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Count(n) => write!(f, "{n}"),
+            Self::Fitness(n) => write!(f, "{n}"),
+            Self::Mean(x) => write!(f, "{x}"),
+            Self::Genome(g) => write!(f, "{g}"),
+            Self::Seconds(s) => write!(f, "{s:.3}"),
+        }
+    }
+}
+
+impl GenerationRecord {
+    /// The columns of `generations.csv`, in order: the one statement of its schema, which
+    /// the CSV writer, the Python rows and the checks of a resumed run all read.
+    pub const COLUMNS: [&'static str; 11] = [
+        "generation",
+        "mean_fitness",
+        "best_fitness",
+        "min_fitness",
+        "best_genome",
+        "learners",
+        "unique_genomes",
+        "evaluations",
+        "learning_runs",
+        "steps",
+        "seconds",
+    ];
+
+    /// What a progress display shows of the generation: mean and best fitness, the best
+    /// genome, learners and learning runs.
+    pub fn summary(&self) -> String {
+        let s = &self.stats;
+        format!(
+            "mean {:.0}  best {} ({})  learners {}  learning runs {}",
+            s.mean_fitness, s.best_fitness, s.best_genome, s.learners, self.learning_runs
+        )
+    }
+
+    /// The generation's log line, of a run of `total` generations.
+    pub fn log_line(&self, total: usize) -> String {
+        format!(
+            "generation {}/{total}: {}  ({:.2} s)",
+            self.stats.generation,
+            self.summary(),
+            self.seconds
+        )
+    }
+
+    /// The row's values, in the order of [`GenerationRecord::COLUMNS`].
+    pub fn values(&self) -> [Column; 11] {
+        let s = &self.stats;
+        let count = |n: usize| Column::Count(n as u64);
+        [
+            count(s.generation),
+            Column::Mean(s.mean_fitness),
+            Column::Fitness(s.best_fitness),
+            Column::Fitness(s.min_fitness),
+            Column::Genome(s.best_genome),
+            count(s.learners),
+            count(s.unique_genomes),
+            count(self.evaluations),
+            count(self.learning_runs),
+            Column::Count(self.steps),
+            Column::Seconds(self.seconds),
+        ]
+    }
+}
+
 /// Everything needed to continue a run exactly where it stopped.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Checkpoint {
@@ -347,6 +431,7 @@ impl Evolution {
 
     /// Evaluates the current generation and breeds the next; returns the generation's row.
     pub fn step(&mut self) -> Result<&GenerationRecord, TrainError> {
+        self.check_not_finished()?;
         let start = Instant::now();
         let population = self.ga.population().to_vec();
         let (fitness, cost) = self.evaluator.evaluate(&population)?;
@@ -360,6 +445,7 @@ impl Evolution {
         known: impl IntoIterator<Item = (Genome, Evaluation)>,
         cost: BatchCost,
     ) -> Result<&GenerationRecord, TrainError> {
+        self.check_not_finished()?;
         let start = Instant::now();
         self.evaluator.preload(known);
         let population = self.ga.population().to_vec();
@@ -388,6 +474,7 @@ impl Evolution {
         evaluations: Vec<(Genome, Evaluation)>,
         seconds: f64,
     ) -> Result<&GenerationRecord, TrainError> {
+        self.check_not_finished()?;
         if !(seconds.is_finite() && seconds >= 0.0) {
             return Err(TrainError::InvalidSetting {
                 name: "seconds",
@@ -457,6 +544,15 @@ impl Evolution {
             if on_generation(self)?.is_break() {
                 break;
             }
+        }
+        Ok(())
+    }
+
+    fn check_not_finished(&self) -> Result<(), TrainError> {
+        if self.finished() {
+            return Err(TrainError::RunFinished {
+                generations: self.settings.ga.generations,
+            });
         }
         Ok(())
     }

@@ -292,28 +292,14 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock, OutputError> {
     Ok(DirLock { _file: file })
 }
 
-/// `generations.csv`: one row per generation.
+/// `generations.csv`: one row per generation, the columns of [`GenerationRecord::COLUMNS`].
 pub fn generations_csv(history: &[GenerationRecord]) -> String {
-    let mut s = String::from(
-        "generation,mean_fitness,best_fitness,min_fitness,best_genome,learners,unique_genomes,evaluations,learning_runs,steps,seconds\n",
-    );
+    let mut s = GenerationRecord::COLUMNS.join(",");
+    s.push('\n');
     for r in history {
-        let g = &r.stats;
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{:.3}",
-            g.generation,
-            g.mean_fitness,
-            g.best_fitness,
-            g.min_fitness,
-            g.best_genome,
-            g.learners,
-            g.unique_genomes,
-            r.evaluations,
-            r.learning_runs,
-            r.steps,
-            r.seconds
-        );
+        let cells: Vec<String> = r.values().iter().map(ToString::to_string).collect();
+        s.push_str(&cells.join(","));
+        s.push('\n');
     }
     s
 }

@@ -387,3 +387,42 @@ fn the_roulette_refuses_fitness_whose_sum_does_not_fit() {
     ga.tell(&[i64::MAX, -1, -1]).unwrap();
     assert_eq!(ga.generation(), 2);
 }
+
+#[test]
+fn a_finished_run_refuses_another_generation_and_changes_nothing() {
+    let mut evo = run(small(), 1);
+    let before = evo.checkpoint();
+    let finished = "the run is finished: all 6 generations are done";
+    assert_eq!(evo.step().unwrap_err().to_string(), finished);
+    assert_eq!(evo.tell(Vec::new(), 0.0).unwrap_err().to_string(), finished);
+    assert_eq!(evo.checkpoint(), before);
+}
+
+#[test]
+fn a_rows_values_are_its_fields_in_the_order_of_the_columns() {
+    let evo = run(small(), 1);
+    let r = &evo.history()[2];
+    let csv = twolink_ve_app::output::generations_csv(evo.history());
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some(GenerationRecord::COLUMNS.join(",").as_str())
+    );
+    let third: Vec<&str> = lines.nth(2).unwrap().split(',').collect();
+    let s = &r.stats;
+    let expected = [
+        s.generation.to_string(),
+        s.mean_fitness.to_string(),
+        s.best_fitness.to_string(),
+        s.min_fitness.to_string(),
+        s.best_genome.to_string(),
+        s.learners.to_string(),
+        s.unique_genomes.to_string(),
+        r.evaluations.to_string(),
+        r.learning_runs.to_string(),
+        r.steps.to_string(),
+        format!("{:.3}", r.seconds),
+    ];
+    assert_eq!(third, expected);
+    assert!(r.log_line(6).starts_with("generation 3/6: mean "));
+}

@@ -30,22 +30,12 @@ impl Progress {
     }
 
     pub fn generation(&self, r: &GenerationRecord, total: usize) {
-        let s = &r.stats;
-        let msg = format!(
-            "mean {:.0}  best {} ({})  learners {}  learning runs {}",
-            s.mean_fitness, s.best_fitness, s.best_genome, s.learners, r.learning_runs
-        );
         match &self.bar {
             Some(bar) => {
-                bar.set_message(msg);
+                bar.set_message(r.summary());
                 bar.inc(1);
             }
-            None if !self.quiet => {
-                eprintln!(
-                    "generation {}/{total}: {msg}  ({:.2} s)",
-                    s.generation, r.seconds
-                );
-            }
+            None if !self.quiet => eprintln!("{}", r.log_line(total)),
             None => {}
         }
     }
