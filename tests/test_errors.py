@@ -46,7 +46,7 @@ def test_hierarchy() -> None:
         ({"start_noise": -0.1}, r"start_noise.*>= 0"),
         ({"max_time": 0.0}, r"max_time"),
         ({"render_mode": "ascii"}, r"render_mode 'ascii'"),
-        ({"render_size": (8, 8)}, r"render_size\[0\].*16"),
+        ({"render_size": (8, 8)}, r"`width` = 8: expected an image size from 16 to 4096"),
         ({"genome": "000784"}, r"6 genes.*expected 7"),
         ({"genome": "0007845", "stiffness": (0.1, 0.1)}, r"genome.*stiffness"),
     ],
@@ -472,7 +472,7 @@ def _messages() -> list[str]:
         lambda: vec(2, threads=1000),
         lambda: twolink_ve.TwoLinkVEEnv(genome="2007845"),
         lambda: twolink_ve.learn(trials=0),
-        lambda: twolink_ve.trainers.genome_array(np.zeros((1, 7)) + 0.5),
+        lambda: twolink_ve.trainers.evaluate_genomes(np.zeros((1, 7)) + 0.5, ""),
     ]
     out = []
     for t in tries:

@@ -199,7 +199,7 @@ def test_run_dir_writes_the_folder_of_the_binary(tmp_path) -> None:
         ({"elitism": 11, "population": 10}, r"`elitism` = 11"),
         ({"trials": 0}, r"`trials` = 0"),
         ({"seed": 2**64}, r"`seed`"),
-        ({"integrator": "leapfrog"}, r"integrator 'leapfrog'"),
+        ({"integrator": "leapfrog"}, r"`integrator` = 'leapfrog'"),
         ({"config": "/nonexistent/paper.toml"}, r"/nonexistent/paper.toml"),
         ({"config": 3}, r"config 3"),
     ],
@@ -283,3 +283,39 @@ def test_bad_ga_arguments_are_named() -> None:
         Evolution(population=0)
     with pytest.raises(InvalidParameterError, match="crossover"):
         Evolution(crossover=2)
+
+
+def test_the_run_classes_are_the_native_ones_and_name_a_bad_argument(tmp_path) -> None:
+    assert Evolution is twolink_ve._core.Evolution and RunDir is twolink_ve._core.RunDir
+    evo = Evolution(**SMALL, trials=TRIALS, threads=1)
+    bad = [
+        (lambda: Evolution(threads=-1), r"`threads` = -1"),
+        (lambda: Evolution(threads=2000), r"`threads` = 2000: expected .*0 to 1024"),
+        (lambda: Evolution(trials=2.5), r"`trials` = 2.5"),
+        (lambda: Evolution(seed=True), r"`seed` = True"),
+        (lambda: Evolution.from_settings(3), r"settings int: expected the TOML text"),
+        (lambda: Evolution.from_checkpoint([1]), r"checkpoint list: expected its JSON text"),
+        (lambda: RunDir.create(tmp_path / "a", "evo"), r"evolution str"),
+        (lambda: RunDir.create(tmp_path / "b", evo, unique=1), r"unique 1: expected True"),
+        (lambda: RunDir.create(3, evo), r"path 3: expected a path"),
+        (lambda: evo.run(run_dir="x"), r"run_dir str"),
+        (lambda: evo.run(log=3), r"log 3: expected a callable"),
+        (lambda: evo.evaluate("0007845", threads="2"), r"`threads` = '2'"),
+    ]
+    for call, match in bad:
+        with pytest.raises(InvalidParameterError, match=match):
+            call()
+    assert evo.generation == 1 and not (tmp_path / "a").exists()
+
+
+def test_evaluations_as_plain_lists_tell_what_arrays_tell() -> None:
+    a, b = (Evolution(**SMALL, trials=TRIALS, threads=1) for _ in range(2))
+    answer = a.evaluate(a.ask())
+    plain = {k: v.tolist() for k, v in answer.items()}
+    plain["genomes"] = as_text(answer["genomes"])
+    assert without_seconds([a.tell(answer)]) == without_seconds([b.tell(plain)])
+    lines: list[str] = []
+    a.run(log=lines.append)
+    assert [line.split(":")[0] for line in lines] == ["generation 2/3", "generation 3/3"]
+    with pytest.raises(InvalidParameterError, match="the run is finished"):
+        a.step()

@@ -138,7 +138,7 @@ fn record_of(index: usize, env: &Env, bodies: &mut Bodies) -> Result<SubEnvRecor
         })?;
     Ok(SubEnvRecord {
         state,
-        rng,
+        rng: SplitMix64::new(rng),
         steps,
         body,
         pending: false,
@@ -298,7 +298,7 @@ impl Batch {
         // The configuration was validated when the batch was made, and the state came from
         // a checked start and the physics: finite, so this cannot fail.
         let mut e = Env::new(self.config_of(h)).ok()?;
-        e.restore(h.state, h.steps, h.rng).ok()?;
+        e.restore(h.state, h.steps, h.rng.state()).ok()?;
         Some(e)
     }
 
@@ -419,10 +419,11 @@ impl Batch {
     }
 
     /// Everything sub-env `index` needs to continue exactly from here: its state, simulation
-    /// steps, noise generator and whether its next step autoresets; `None` past the end.
-    pub fn snapshot(&self, index: usize) -> Option<(ArmState, u32, SplitMix64, bool)> {
+    /// steps, start-noise generator's state and whether its next step autoresets; `None`
+    /// past the end.
+    pub fn snapshot(&self, index: usize) -> Option<(ArmState, u32, u64, bool)> {
         let h = self.records.get(index)?;
-        Some((h.state, h.steps, h.rng, h.pending))
+        Some((h.state, h.steps, h.rng.state(), h.pending))
     }
 
     /// Continues sub-env `index` from a [`Batch::snapshot`] (checked as [`Env::restore`]
@@ -430,7 +431,7 @@ impl Batch {
     pub fn restore(
         &mut self,
         index: usize,
-        (state, steps, rng, pending): (ArmState, u32, SplitMix64, bool),
+        (state, steps, rng, pending): (ArmState, u32, u64, bool),
     ) -> Result<(), BatchError> {
         let Some(h) = self.records.get(index) else {
             return Err(Self::index_err(index, self.len()));
@@ -449,7 +450,7 @@ impl Batch {
         let h = &mut self.records[index];
         *h = SubEnvRecord {
             state,
-            rng,
+            rng: SplitMix64::new(rng),
             steps,
             body: h.body,
             pending,

@@ -186,10 +186,10 @@ impl Env {
         write_float_obs(layout, self.arm.state(), out);
     }
 
-    /// State, step count and noise generator: everything [`Env::restore`] needs to continue
-    /// exactly from here.
-    pub fn snapshot(&self) -> (ArmState, u32, SplitMix64) {
-        (*self.arm.state(), self.arm.steps(), self.rng)
+    /// State, step count and the start-noise generator's state: everything
+    /// [`Env::restore`] needs to continue exactly from here.
+    pub fn snapshot(&self) -> (ArmState, u32, u64) {
+        (*self.arm.state(), self.arm.steps(), self.rng.state())
     }
 
     /// Checks that a snapshot from outside (e.g. a pickle) describes a trial this env can be
@@ -222,9 +222,9 @@ impl Env {
     }
 
     /// Continues from a [`Env::snapshot`].
-    pub fn restore(&mut self, state: ArmState, steps: u32, rng: SplitMix64) -> Result<()> {
+    pub fn restore(&mut self, state: ArmState, steps: u32, rng: u64) -> Result<()> {
         self.arm.restore(state, steps)?;
-        self.rng = rng;
+        self.rng = SplitMix64::new(rng);
         Ok(())
     }
 

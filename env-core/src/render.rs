@@ -103,10 +103,8 @@ fn arc(
         .collect()
 }
 
-/// Draws the arm of `params` in `state` on a `width × height` image (each 16..=4096
-/// pixels). The base sits at the centre; the target pose (q1 = q2 = 0) is shown in green
-/// along the +x axis.
-pub fn render(params: &ArmParams, state: &ArmState, width: usize, height: usize) -> Result<Frame> {
+/// Refuses an image size of [`render`] outside 16 to 4096 pixels a side.
+pub fn check_image_size(width: usize, height: usize) -> Result<()> {
     for (name, v) in [("width", width), ("height", height)] {
         if !(16..=4096).contains(&v) {
             return Err(EnvError::InvalidParameter {
@@ -116,6 +114,14 @@ pub fn render(params: &ArmParams, state: &ArmState, width: usize, height: usize)
             });
         }
     }
+    Ok(())
+}
+
+/// Draws the arm of `params` in `state` on a `width × height` image (each 16..=4096
+/// pixels). The base sits at the centre; the target pose (q1 = q2 = 0) is shown in green
+/// along the +x axis.
+pub fn render(params: &ArmParams, state: &ArmState, width: usize, height: usize) -> Result<Frame> {
+    check_image_size(width, height)?;
     state.validate()?;
     let mut f = Frame::new(width, height);
     let u = width.min(height) as f64 / 500.0;

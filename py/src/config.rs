@@ -13,7 +13,7 @@ use twolink_trainers::{Genome, LearnConfig};
 
 use crate::errors::{IntoPy, Kind, err, guard};
 
-fn repr(v: &Bound<'_, PyAny>) -> String {
+pub fn repr(v: &Bound<'_, PyAny>) -> String {
     v.repr()
         .map(|r| r.to_string())
         .unwrap_or_else(|_| "?".into())
@@ -119,6 +119,79 @@ pub fn integer(name: &str, v: &Bound<'_, PyAny>, lo: u64, hi: u64) -> PyResult<u
     })
 }
 
+/// An integer from 0 to `hi`, the largest the core's type `T` stores (a seed, a size, a
+/// thread count): the core checks its range.
+pub fn whole<T: TryFrom<u64>>(name: &str, v: &Bound<'_, PyAny>, hi: u64) -> PyResult<T> {
+    let n = integer(name, v, 0, hi)?;
+    T::try_from(n).map_err(|_| err(Kind::Internal, format!("`{name}` = {n} does not fit")))
+}
+
+/// `whole` for an argument that may be left out (None: `default`).
+pub fn whole_or<T: TryFrom<u64>>(
+    name: &str,
+    v: Option<&Bound<'_, PyAny>>,
+    hi: u64,
+    default: T,
+) -> PyResult<T> {
+    v.map_or(Ok(default), |v| whole(name, v, hi))
+}
+
+/// A `str` (or, where `bytes` are allowed, UTF-8 bytes) such as a TOML or JSON text.
+pub fn text(name: &str, v: &Bound<'_, PyAny>, bytes: bool, what: &str) -> PyResult<String> {
+    if let Ok(s) = v.cast::<PyString>() {
+        return Ok(s.to_str()?.to_owned());
+    }
+    if bytes && let Ok(b) = v.cast::<pyo3::types::PyBytes>() {
+        return Ok(String::from_utf8_lossy(b.as_bytes()).into_owned());
+    }
+    Err(err(
+        Kind::Parameter,
+        format!("invalid {name} {}: expected {what}", type_name(v)),
+    ))
+}
+
+/// A path: a `str` or an `os.PathLike`.
+pub fn path(name: &str, v: &Bound<'_, PyAny>) -> PyResult<std::path::PathBuf> {
+    if v.is_instance_of::<PyString>() || v.hasattr("__fspath__")? {
+        if let Ok(p) = v.extract::<std::path::PathBuf>() {
+            return Ok(p);
+        }
+    }
+    Err(err(
+        Kind::Parameter,
+        format!("invalid {name} {}: expected a path", repr(v)),
+    ))
+}
+
+/// A strict bool (not 0 or 1).
+pub fn flag(name: &str, v: &Bound<'_, PyAny>) -> PyResult<bool> {
+    v.cast::<PyBool>().map(|b| b.is_true()).map_err(|_| {
+        err(
+            Kind::Parameter,
+            format!("invalid {name} {}: expected True or False", repr(v)),
+        )
+    })
+}
+
+/// A callable, e.g. a callback.
+pub fn callable<'a, 'py>(name: &str, v: &'a Bound<'py, PyAny>) -> PyResult<&'a Bound<'py, PyAny>> {
+    if v.is_callable() {
+        return Ok(v);
+    }
+    Err(err(
+        Kind::Parameter,
+        format!("invalid {name} {}: expected a callable", repr(v)),
+    ))
+}
+
+/// The name of `v`'s type, for a message about a value of the wrong kind.
+pub fn type_name(v: &Bound<'_, PyAny>) -> String {
+    v.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into())
+}
+
 /// A step count, stored by the core as a `u32` (at least 1, which the core also checks).
 pub fn count(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u32> {
     let n = integer(name, v, 1, u64::from(u32::MAX))?;
@@ -204,20 +277,75 @@ impl Args<'_, '_> {
 }
 
 /// Parses a genome given as a string ("0007845", "0,0,0,7,8,4,5") or a sequence of ints.
+/// A `twolink_ve.Genome` (anything with `genes`) is read by its genes.
 pub fn parse_genome(genome: &Bound<'_, PyAny>) -> PyResult<Genome> {
     if let Ok(s) = genome.extract::<String>() {
         return s.parse::<Genome>().py_err();
     }
-    match genome.extract::<Vec<i64>>() {
-        Ok(v) => Genome::from_ints(&v).py_err(),
-        Err(_) => Err(err(
-            Kind::Genome,
-            format!(
-                "invalid genome {}: expected a string such as \"0007845\" or a sequence of 7 integers",
-                genome.repr()?
-            ),
-        )),
+    if let Ok(genes) = genome.getattr("genes") {
+        return parse_genome(&genes);
     }
+    if let Ok(items) = genome.extract::<Vec<Bound<'_, PyAny>>>() {
+        let ints: Option<Vec<i128>> = items
+            .iter()
+            .map(|g| (!g.is_instance_of::<PyBool>()).then(|| g.extract::<i128>().ok())?)
+            .collect();
+        if let Some(ints) = ints {
+            let Ok(genes) = ints
+                .into_iter()
+                .map(i64::try_from)
+                .collect::<Result<Vec<_>, _>>()
+            else {
+                return Err(err(
+                    Kind::Genome,
+                    format!(
+                        "invalid genome {}: a gene does not fit an integer (expected 0 or 1 for \
+                         genes 1 to 3, 0 to 9 for genes 4 to 7)",
+                        genome.repr()?
+                    ),
+                ));
+            };
+            return Genome::from_ints(&genes).py_err();
+        }
+    }
+    Err(err(
+        Kind::Genome,
+        format!(
+            "invalid genome {}: expected a string such as \"0007845\" or a sequence of 7 integers",
+            genome.repr()?
+        ),
+    ))
+}
+
+/// An image size `(width, height)` in pixels, as `render_size` is given; the core checks
+/// its range.
+#[pyfunction]
+pub fn image_size(size: &Bound<'_, PyAny>) -> PyResult<(usize, usize)> {
+    guard(|| {
+        let items: Option<Vec<Bound<'_, PyAny>>> = size
+            .try_iter()
+            .ok()
+            .and_then(|it| it.take(3).collect::<PyResult<Vec<_>>>().ok())
+            .filter(|items| items.len() == 2 && !size.is_instance_of::<PyString>());
+        let Some(items) = items else {
+            return Err(err(
+                Kind::Parameter,
+                format!(
+                    "invalid render_size {}: expected (width, height) in pixels",
+                    repr(size)
+                ),
+            ));
+        };
+        let w = whole::<usize>("render_size[0]", &items[0], u64::MAX)?;
+        let h = whole::<usize>("render_size[1]", &items[1], u64::MAX)?;
+        twolink_env_core::check_image_size(w, h).map_err(|e| {
+            err(
+                Kind::Parameter,
+                format!("{e} (from `render_size` = (width, height))"),
+            )
+        })?;
+        Ok((w, h))
+    })
 }
 
 /// The phenotype of a genome as plain data: `(genes, angles, rates, actions, stiffness,

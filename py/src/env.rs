@@ -9,8 +9,8 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyFloat, PyString, PyTuple};
 use twolink_env_core::{
-    ActionMode, ArmState, Env, EnvConfig, FAILURE_REWARD, ObsMode, Outcome, SUCCESS_REWARD,
-    SplitMix64, Step, clip_torque, render,
+    ActionMode, ArmState, Env, EnvConfig, FAILURE_REWARD, ObsMode, Outcome, SUCCESS_REWARD, Step,
+    clip_torque, render,
 };
 
 use crate::config::Args;
@@ -458,13 +458,7 @@ impl CoreEnv {
     /// last_outcome)`.
     fn snapshot(&self) -> ([f64; 4], u32, u64, bool, &'static str) {
         let (s, n, rng) = self.env.snapshot();
-        (
-            s.to_array(),
-            n,
-            rng.state(),
-            self.has_reset,
-            self.last.name(),
-        )
+        (s.to_array(), n, rng, self.has_reset, self.last.name())
     }
 
     /// Continues from a `snapshot()`, after checking that it describes a trial this env can
@@ -502,7 +496,7 @@ impl CoreEnv {
                 return Err(bad("a trial that never began has no steps or outcome"));
             }
             this.env.check_snapshot(&state, n, last).py_err()?;
-            this.env.restore(state, n, SplitMix64::new(rng)).py_err()?;
+            this.env.restore(state, n, rng).py_err()?;
             this.has_reset = has_reset;
             this.last = last;
             Ok(())

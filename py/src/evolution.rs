@@ -1,25 +1,28 @@
 //! The GA driven from Python: `Evolution` (a whole run: GA, fitness cache, history,
 //! checkpoint, and the generation loop), `RunDir` (the run folder of the `evolve` binary)
-//! and `evaluate_batch` (many genomes on a thread pool, the unit of work a cluster task
-//! runs). Each wraps the trainers' type of the same name; nothing
-//! here decides what the GA or the fitness is.
+//! and `evaluate_genomes` (many genomes on a thread pool, the unit of work a cluster task
+//! runs). Each wraps the trainers' type of the same name and is what the Python package
+//! exports; the binding reads the type of each argument, the trainers check its range.
 
 use std::ops::ControlFlow;
-use std::path::PathBuf;
 
 use numpy::{
-    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+    PyArray1, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyReadonlyArray2, PyUntypedArray,
+    PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyMapping, PyString};
 use twolink_env_core::Integrator;
 use twolink_trainers::{
-    Evaluate, Evaluation, Evaluator, Evolution, EvolveSettings, GENOME_LEN, GenerationRecord,
-    GenerationStats, Genome,
+    Column, Evaluate, Evaluation, Evaluator, Evolution, EvolveSettings, GENOME_LEN,
+    GenerationRecord, Genome,
 };
 use twolink_ve_app::output::{self, OutputError};
 use twolink_ve_app::run_dir::{RunDir, RunError};
 
+use crate::config::{
+    callable, flag, option, parse_genome, path, real, repr, text, type_name, whole, whole_or,
+};
 use crate::errors::{CoreError, IntoPy, Kind, err, guard};
 
 fn param(msg: impl Into<String>) -> PyErr {
@@ -47,67 +50,147 @@ fn genomes_array<'py>(py: Python<'py>, genomes: &[Genome]) -> PyResult<Bound<'py
         .map_err(|e| err(Kind::Internal, e.to_string()))
 }
 
-/// Genomes from a `(n, 7)` integer array; every gene is checked by the genome's parser.
-fn genomes_from(a: &PyReadonlyArray2<'_, i64>) -> PyResult<Vec<Genome>> {
-    if a.shape()[1] != GENOME_LEN {
-        return Err(err(
-            Kind::Genome,
-            format!(
-                "invalid genomes of shape {:?}: expected (n, {GENOME_LEN}), one genome per row",
-                a.shape()
-            ),
-        ));
-    }
-    a.as_array()
-        .rows()
-        .into_iter()
-        .map(|r| Genome::from_ints(&r.to_vec()).py_err())
-        .collect()
+/// The keys of an evaluations dict: `genomes` (n, 7), then one integer per genome each.
+const EVALUATION_KEYS: [&str; 6] = [
+    "genomes",
+    "fitness",
+    "successes",
+    "failures",
+    "timeouts",
+    "steps",
+];
+
+/// An array's shape as Python writes it: `(10, 7)`, `(3,)`.
+fn shape(a: &Bound<'_, PyUntypedArray>) -> String {
+    a.getattr("shape")
+        .map(|s| repr(&s))
+        .unwrap_or_else(|_| format!("{:?}", a.shape()))
 }
 
-fn column<T: TryFrom<i64>>(
+/// Genomes as Python gives them: an `(n, 7)` integer array, or a sequence of genomes
+/// (strings such as "0007845", rows of seven ints, `Genome`s), or one genome string; every
+/// gene checked by the genome's parser.
+fn genomes_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<Genome>> {
+    if v.is_instance_of::<PyString>() {
+        return Ok(vec![parse_genome(v)?]);
+    }
+    if let Ok(a) = v.cast::<PyUntypedArray>() {
+        let kind = a.dtype().kind();
+        if a.ndim() != 2 || a.shape()[1] != GENOME_LEN || !(a.is_empty() || b"iu".contains(&kind)) {
+            return Err(err(
+                Kind::Genome,
+                format!(
+                    "invalid genomes of shape {} and dtype {}: expected an (n, 7) array of \
+                     integer genes, one genome per row",
+                    shape(a),
+                    a.dtype()
+                ),
+            ));
+        }
+        let a = a.call_method1("astype", ("int64",))?;
+        let a = a.extract::<PyReadonlyArray2<'_, i64>>()?;
+        return a
+            .as_array()
+            .rows()
+            .into_iter()
+            .map(|r| Genome::from_ints(&r.to_vec()).py_err())
+            .collect();
+    }
+    let items = v.try_iter().map_err(|_| {
+        err(
+            Kind::Genome,
+            format!(
+                "invalid genomes {}: expected an (n, 7) array of genes or a sequence of genomes",
+                repr(v)
+            ),
+        )
+    })?;
+    items.map(|g| parse_genome(&g?)).collect()
+}
+
+/// One integer per genome, `n` of them, each converted to `T` (`expected` in words).
+fn column<T: TryFrom<i128>>(
     name: &str,
-    a: &PyReadonlyArray1<'_, i64>,
+    v: &Bound<'_, PyAny>,
     n: usize,
     expected: &str,
 ) -> PyResult<Vec<T>> {
-    if a.len() != n {
+    let list = match v.cast::<PyUntypedArray>() {
+        Ok(a) if a.shape() == [n] && (n == 0 || b"iu".contains(&a.dtype().kind())) => {
+            a.call_method0("tolist")?
+        }
+        Ok(a) => {
+            return Err(param(format!(
+                "invalid `{name}` of shape {} and dtype {}: expected {n} integers, one per \
+                 genome",
+                shape(a),
+                a.dtype()
+            )));
+        }
+        Err(_) => v.clone(),
+    };
+    let values: Vec<Bound<'_, PyAny>> =
+        list.try_iter().and_then(|it| it.collect()).map_err(|_| {
+            param(format!(
+                "invalid `{name}` {}: expected {n} integers, one per genome",
+                repr(v)
+            ))
+        })?;
+    if values.len() != n {
         return Err(param(format!(
             "invalid `{name}` of length {}: expected {n}, one value per genome",
-            a.len()
+            values.len()
         )));
     }
-    a.as_array()
+    values
         .iter()
         .enumerate()
-        .map(|(i, &v)| {
-            T::try_from(v)
-                .map_err(|_| param(format!("invalid `{name}[{i}]` = {v}: expected {expected}")))
+        .map(|(i, x)| {
+            let as_int = (!x.is_instance_of::<pyo3::types::PyBool>())
+                .then(|| x.extract::<i128>().ok())
+                .flatten();
+            as_int.and_then(|k| T::try_from(k).ok()).ok_or_else(|| {
+                err(
+                    Kind::Parameter,
+                    format!("invalid `{name}[{i}]` = {}: expected {expected}", repr(x)),
+                )
+            })
         })
         .collect()
 }
 
-/// The evaluations of a batch of genomes as Python hands them over: `genomes` (n, 7), then
-/// `fitness`, `successes`, `failures`, `timeouts` and `steps`, one int64 per genome each.
-type Columns<'py> = (
-    PyReadonlyArray2<'py, i64>,
-    PyReadonlyArray1<'py, i64>,
-    PyReadonlyArray1<'py, i64>,
-    PyReadonlyArray1<'py, i64>,
-    PyReadonlyArray1<'py, i64>,
-    PyReadonlyArray1<'py, i64>,
-);
-
-/// The evaluations of `Columns`, each value checked against its type.
-fn evaluations_from(c: &Columns<'_>) -> PyResult<Vec<(Genome, Evaluation)>> {
-    let g = genomes_from(&c.0)?;
+/// The evaluations dict of a batch of genomes (the keys of [`EVALUATION_KEYS`]), each
+/// value checked against its type.
+fn evaluations_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<(Genome, Evaluation)>> {
+    let keys = EVALUATION_KEYS.join(", ");
+    let m = v.cast::<PyMapping>().map_err(|_| {
+        err(
+            Kind::Parameter,
+            format!(
+                "invalid evaluations {}: expected a dict with keys {keys}",
+                type_name(v)
+            ),
+        )
+    })?;
+    let missing: Vec<&str> = EVALUATION_KEYS
+        .into_iter()
+        .filter(|k| !m.contains(*k).unwrap_or(false))
+        .collect();
+    if !missing.is_empty() {
+        return Err(err(
+            Kind::Parameter,
+            format!("invalid evaluations: missing keys {missing:?} (expected {keys})"),
+        ));
+    }
+    let g = genomes_from(&m.get_item("genomes")?)?;
     let n = g.len();
     let count = "a whole number from 0 to 4294967295";
-    let f = column::<i64>("fitness", &c.1, n, "an integer")?;
-    let s = column::<u32>("successes", &c.2, n, count)?;
-    let fl = column::<u32>("failures", &c.3, n, count)?;
-    let t = column::<u32>("timeouts", &c.4, n, count)?;
-    let st = column::<u64>("steps", &c.5, n, "an integer >= 0")?;
+    let col = |key: &str| m.get_item(key);
+    let f = column::<i64>("fitness", &col("fitness")?, n, "an integer")?;
+    let s = column::<u32>("successes", &col("successes")?, n, count)?;
+    let fl = column::<u32>("failures", &col("failures")?, n, count)?;
+    let t = column::<u32>("timeouts", &col("timeouts")?, n, count)?;
+    let st = column::<u64>("steps", &col("steps")?, n, "an integer >= 0")?;
     Ok((0..n)
         .map(|i| {
             let e = Evaluation {
@@ -122,24 +205,38 @@ fn evaluations_from(c: &Columns<'_>) -> PyResult<Vec<(Genome, Evaluation)>> {
         .collect())
 }
 
-fn stats_into(d: &Bound<'_, PyDict>, s: &GenerationStats) -> PyResult<()> {
-    d.set_item("generation", s.generation)?;
-    d.set_item("mean_fitness", s.mean_fitness)?;
-    d.set_item("best_fitness", s.best_fitness)?;
-    d.set_item("min_fitness", s.min_fitness)?;
-    d.set_item("best_genome", s.best_genome.to_string())?;
-    d.set_item("learners", s.learners)?;
-    d.set_item("unique_genomes", s.unique_genomes)
+/// The evaluations of `genomes` as a dict of arrays (the keys of [`EVALUATION_KEYS`]).
+fn evaluations_dict<'py>(
+    py: Python<'py>,
+    genomes: &[Genome],
+    evals: &[Evaluation],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item(
+        "genomes",
+        genomes_array(py, genomes)?.call_method1("astype", ("int64",))?,
+    )?;
+    let col = |f: fn(&Evaluation) -> i64| PyArray1::from_vec(py, evals.iter().map(f).collect());
+    d.set_item("fitness", col(|e| e.fitness))?;
+    d.set_item("successes", col(|e| i64::from(e.successes)))?;
+    d.set_item("failures", col(|e| i64::from(e.failures)))?;
+    d.set_item("timeouts", col(|e| i64::from(e.timeouts)))?;
+    // Steps of one learning run are far below 2⁶³.
+    d.set_item("steps", col(|e| i64::try_from(e.steps).unwrap_or(i64::MAX)))?;
+    Ok(d)
 }
 
-/// A row of `generations.csv` as a dict with the same keys.
+/// A row of `generations.csv` as a dict with its columns as keys.
 pub fn row_dict<'py>(py: Python<'py>, r: &GenerationRecord) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    stats_into(&d, &r.stats)?;
-    d.set_item("evaluations", r.evaluations)?;
-    d.set_item("learning_runs", r.learning_runs)?;
-    d.set_item("steps", r.steps)?;
-    d.set_item("seconds", r.seconds)?;
+    for (key, value) in GenerationRecord::COLUMNS.iter().zip(r.values()) {
+        match value {
+            Column::Count(n) => d.set_item(key, n)?,
+            Column::Fitness(n) => d.set_item(key, n)?,
+            Column::Mean(x) | Column::Seconds(x) => d.set_item(key, x)?,
+            Column::Genome(g) => d.set_item(key, g.to_string())?,
+        }
+    }
     Ok(d)
 }
 
@@ -159,9 +256,21 @@ pub fn evaluation_dict<'py>(
     Ok(d)
 }
 
-/// A whole evolution run: the GA with the run's fitness cache, its history and its
-/// checkpoint — the trainers' `Evolution`, run by its loop (`run`) as the `evolve` binary
-/// runs it, or one generation at a time (`ask`/`tell`, `step`).
+/// A whole evolution run: the GA of Table 6, the run's fitness cache (a genome is learned
+/// at most once per run), the rows of `generations.csv` and the checkpoint — the run the
+/// `evolve` binary makes, with the binary's loop (`run`).
+///
+/// Settings come from the TOML file `config` (default: the paper's settings), each keyword
+/// given overriding it, exactly as `evolve --config FILE --population N ...`::
+///
+///     evo = Evolution(seed=0, population=100, generations=100, trials=20_000)
+///     evo.run(log=print)             # every generation, learned here
+///     evo.best()                     # the best of the last generation
+///
+/// `run(evaluate)` has the genomes learned elsewhere (`evaluate(genomes, generation)`
+/// returns their evaluations, e.g. from a cluster). One generation at a time: `ask` the
+/// genomes not known yet, learn them (`evaluate`), `tell` their evaluations; or `step`,
+/// which does both here.
 #[pyclass(module = "twolink_ve._core", name = "Evolution")]
 pub struct PyEvolution {
     evo: Evolution,
@@ -173,131 +282,240 @@ fn apply<T>(slot: &mut T, value: Option<T>) {
     }
 }
 
+/// A thread count (0: every core), whose range the trainers check.
+fn threads_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
+    whole_or("threads", v, u64::MAX, 0usize)
+}
+
+fn settings_arg(v: &Bound<'_, PyAny>) -> PyResult<EvolveSettings> {
+    let s = text("settings", v, false, "the TOML text of a run's config.toml")?;
+    output::parse_settings(&s).map_err(|m| param(format!("invalid evolve settings: {m}")))
+}
+
+fn evolution_arg<'py>(v: &Bound<'py, PyAny>) -> PyResult<PyRef<'py, PyEvolution>> {
+    v.cast::<PyEvolution>()
+        .map_err(|_| {
+            param(format!(
+                "invalid evolution {}: expected a twolink_ve.Evolution",
+                type_name(v)
+            ))
+        })?
+        .try_borrow()
+        .map_err(|_| {
+            err(
+                Kind::Root,
+                "this Evolution is running: it is busy until run() returns",
+            )
+        })
+}
+
+/// The fitness of `genomes` under `settings` on `threads` threads, the GIL released.
+fn evaluate_under(
+    py: Python<'_>,
+    genomes: &[Genome],
+    settings: EvolveSettings,
+    threads: usize,
+) -> PyResult<Vec<Evaluation>> {
+    py.detach(|| {
+        let mut ev = Evaluator::new(settings.learning, settings.seed, threads)?;
+        ev.evaluate(genomes)?;
+        Ok::<_, twolink_trainers::TrainError>(
+            genomes
+                .iter()
+                .map(|x| *ev.get(x).expect("just evaluated"))
+                .collect(),
+        )
+    })
+    .py_err()
+}
+
 #[pymethods]
 impl PyEvolution {
-    /// Settings from the TOML file `config` (or the defaults, the paper's), each flag given
-    /// overriding it as in `evolve`; `threads` for [`PyEvolution::step`] (0: every core).
+    /// Settings from the TOML file `config` (or the defaults, the paper's), each keyword
+    /// given overriding it as a flag of `evolve` does; `threads` for `step` and `run` (0:
+    /// every core).
     #[new]
-    #[pyo3(signature = (*, config=None, seed=None, population=None, generations=None,
-        crossover=None, mutation=None, elitism=None, trials=None, integrator=None, threads=0))]
+    #[pyo3(signature = (config=None, *, seed=None, population=None, generations=None,
+        crossover=None, mutation=None, elitism=None, trials=None, integrator=None,
+        threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
-        config: Option<PathBuf>,
-        seed: Option<u64>,
-        population: Option<usize>,
-        generations: Option<usize>,
-        crossover: Option<f64>,
-        mutation: Option<f64>,
-        elitism: Option<usize>,
-        trials: Option<u32>,
-        integrator: Option<&str>,
-        threads: usize,
+        config: Option<&Bound<'_, PyAny>>,
+        seed: Option<&Bound<'_, PyAny>>,
+        population: Option<&Bound<'_, PyAny>>,
+        generations: Option<&Bound<'_, PyAny>>,
+        crossover: Option<&Bound<'_, PyAny>>,
+        mutation: Option<&Bound<'_, PyAny>>,
+        elitism: Option<&Bound<'_, PyAny>>,
+        trials: Option<&Bound<'_, PyAny>>,
+        integrator: Option<&Bound<'_, PyAny>>,
+        threads: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         guard(|| {
-            let mut s = match &config {
-                Some(path) => {
-                    output::read_settings(path).map_err(|e| output_err(e, Kind::Parameter))?
-                }
+            let mut s = match config {
+                Some(v) => output::read_settings(&path("config", v)?)
+                    .map_err(|e| output_err(e, Kind::Parameter))?,
                 None => EvolveSettings::default(),
             };
-            apply(&mut s.seed, seed);
-            apply(&mut s.ga.population, population);
-            apply(&mut s.ga.generations, generations);
-            apply(&mut s.ga.crossover, crossover);
-            apply(&mut s.ga.mutation, mutation);
-            apply(&mut s.ga.elitism, elitism);
-            apply(&mut s.learning.trials, trials);
-            if let Some(name) = integrator {
-                s.learning.integrator = name.parse::<Integrator>().py_err()?;
-            }
+            let size = |name, v: Option<&Bound<'_, PyAny>>| {
+                v.map(|v| whole::<usize>(name, v, u64::MAX)).transpose()
+            };
+            apply(
+                &mut s.seed,
+                seed.map(|v| whole("seed", v, u64::MAX)).transpose()?,
+            );
+            apply(&mut s.ga.population, size("population", population)?);
+            apply(&mut s.ga.generations, size("generations", generations)?);
+            apply(
+                &mut s.ga.crossover,
+                crossover.map(|v| real("crossover", v)).transpose()?,
+            );
+            apply(
+                &mut s.ga.mutation,
+                mutation.map(|v| real("mutation", v)).transpose()?,
+            );
+            apply(&mut s.ga.elitism, size("elitism", elitism)?);
+            let trials = trials.map(|v| whole("trials", v, u64::from(u32::MAX)));
+            apply(&mut s.learning.trials, trials.transpose()?);
+            let integrator = integrator.map(|v| option::<Integrator>("integrator", v));
+            apply(&mut s.learning.integrator, integrator.transpose()?);
+            let threads = threads_arg(threads)?;
             let evo = py.detach(|| Evolution::new(s, threads)).py_err()?;
             Ok(Self { evo })
         })
     }
 
-    /// A new run of the settings in `settings`, the TOML text of a `config.toml`;
-    /// `threads` for [`PyEvolution::step`] (0: every core).
+    /// A new run of the settings in `settings`, the TOML text of a run folder's
+    /// `config.toml` (e.g. `settings_toml`).
     #[staticmethod]
-    #[pyo3(signature = (settings, *, threads=0))]
-    fn from_settings(py: Python<'_>, settings: &str, threads: usize) -> PyResult<Self> {
+    #[pyo3(signature = (settings, *, threads=None))]
+    fn from_settings(
+        py: Python<'_>,
+        settings: &Bound<'_, PyAny>,
+        threads: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         guard(|| {
-            let s = output::parse_settings(settings)
-                .map_err(|m| param(format!("invalid evolve settings: {m}")))?;
+            let (s, threads) = (settings_arg(settings)?, threads_arg(threads)?);
             let evo = py.detach(|| Evolution::new(s, threads)).py_err()?;
             Ok(Self { evo })
         })
     }
 
-    /// Continues a run from the JSON text of its checkpoint (`checkpoint()`,
-    /// `checkpoint.json`); the run goes on exactly as an uninterrupted one.
+    /// Continues a run from the JSON text of its checkpoint (`checkpoint()` or a run
+    /// folder's `checkpoint.json`); it goes on exactly as an uninterrupted run.
     #[staticmethod]
-    #[pyo3(signature = (checkpoint, *, threads=0))]
-    fn from_checkpoint(py: Python<'_>, checkpoint: &str, threads: usize) -> PyResult<Self> {
+    #[pyo3(signature = (checkpoint, *, threads=None))]
+    fn from_checkpoint(
+        py: Python<'_>,
+        checkpoint: &Bound<'_, PyAny>,
+        threads: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         guard(|| {
-            let cp = output::parse_checkpoint(checkpoint.as_bytes())
+            let text = text("checkpoint", checkpoint, true, "its JSON text")?;
+            let cp = output::parse_checkpoint(text.as_bytes())
                 .map_err(|m| param(format!("invalid evolve checkpoint: {m}")))?;
+            let threads = threads_arg(threads)?;
             let evo = py.detach(|| Evolution::resume(cp, threads)).py_err()?;
             Ok(Self { evo })
         })
     }
 
-    /// The genomes of the current generation whose fitness is not known yet: each once,
-    /// learners first, `(n, 7)` uint8 (n = 0 when all are known).
+    /// The genomes of the current generation whose fitness is not known yet, each once,
+    /// learners first: `(n, 7)` uint8 (n = 0 when every genome is already known).
     fn ask<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u8>>> {
         guard(|| genomes_array(py, &self.evo.ask()))
     }
 
-    /// Takes the evaluations of exactly the genomes of `ask()`, in any order, breeds the
-    /// next generation and returns the generation's row; `seconds` is its wall time.
-    #[pyo3(signature = (genomes, fitness, successes, failures, timeouts, steps, seconds))]
-    #[allow(clippy::too_many_arguments)]
+    /// The fitness of `genomes` under this run's settings (`evaluate_genomes`): the
+    /// evaluations dict that `tell` takes.
+    #[pyo3(signature = (genomes, *, threads=None))]
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        genomes: &Bound<'py, PyAny>,
+        threads: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        guard(|| {
+            let (g, threads) = (genomes_from(genomes)?, threads_arg(threads)?);
+            let evals = evaluate_under(py, &g, *self.evo.settings(), threads)?;
+            evaluations_dict(py, &g, &evals)
+        })
+    }
+
+    /// Takes the evaluations (the dict of `genomes`, `fitness`, `successes`, `failures`,
+    /// `timeouts` and `steps` that `evaluate_genomes` returns, or several merged) of exactly
+    /// the genomes of `ask()`, in any order; breeds the next generation and returns this
+    /// one's row of `generations.csv` as a dict. `seconds` is the generation's wall time.
+    #[pyo3(signature = (evaluations, *, seconds=None))]
     fn tell<'py>(
         &mut self,
         py: Python<'py>,
-        genomes: PyReadonlyArray2<'py, i64>,
-        fitness: PyReadonlyArray1<'py, i64>,
-        successes: PyReadonlyArray1<'py, i64>,
-        failures: PyReadonlyArray1<'py, i64>,
-        timeouts: PyReadonlyArray1<'py, i64>,
-        steps: PyReadonlyArray1<'py, i64>,
-        seconds: f64,
+        evaluations: &Bound<'py, PyAny>,
+        seconds: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
-            let columns = (genomes, fitness, successes, failures, timeouts, steps);
-            let evaluations = evaluations_from(&columns)?;
+            let evaluations = evaluations_from(evaluations)?;
+            let seconds = seconds.map_or(Ok(0.0), |v| real("seconds", v))?;
             let row = self.evo.tell(evaluations, seconds).py_err()?.clone();
             row_dict(py, &row)
         })
     }
 
-    /// Runs the generations left (the trainers' `Evolution::run`, the `evolve` binary's
-    /// loop), with the GIL released but while a callback runs. Each generation's genomes
-    /// not known yet are evaluated here, on this run's threads, or by
-    /// `evaluate(genomes, generation)`, which returns their `Columns`; after each
-    /// generation the run folder `run_dir` (if any) is saved, pending signals are acted on
-    /// (Ctrl-C raises `KeyboardInterrupt` there) and `on_generation(row)` is called, an
-    /// explicit `False` stopping the run. An exception of either callback propagates as it
-    /// is, the run and its folder left as after the last generation done.
-    #[pyo3(signature = (evaluate=None, *, run_dir=None, on_generation=None))]
+    /// Runs every generation left: the loop of the `evolve` binary, with the GIL released
+    /// while the native code works.
+    ///
+    /// Each generation's genomes not known yet are learned here, on `threads` threads, or,
+    /// with `evaluate`, by `evaluate(genomes, generation)`: it gets them as `ask()` gives
+    /// them and returns their evaluations dict (any order; e.g. `evaluate_genomes`, or
+    /// several batches merged by `merge_evaluations`). After each generation the run folder
+    /// `run_dir` (if any) is saved, as `RunDir.save_generation` saves it, pending signals
+    /// are acted on (Ctrl-C raises `KeyboardInterrupt` there), `log` (if any) gets the
+    /// generation's log line as `evolve` prints it, and `on_generation(row)` gets its row
+    /// of `generations.csv`; returning `False` stops the run. The run is busy meanwhile:
+    /// the callbacks get what they need as arguments. An exception of a callback propagates
+    /// unchanged, the run and its folder as after the last generation done.
+    #[pyo3(signature = (evaluate=None, *, run_dir=None, on_generation=None, log=None))]
     fn run(
         &mut self,
         py: Python<'_>,
-        evaluate: Option<Py<PyAny>>,
-        run_dir: Option<PyRef<'_, PyRunDir>>,
-        on_generation: Option<Py<PyAny>>,
+        evaluate: Option<&Bound<'_, PyAny>>,
+        run_dir: Option<&Bound<'_, PyAny>>,
+        on_generation: Option<&Bound<'_, PyAny>>,
+        log: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         guard(|| {
-            let run = run_dir.as_ref().map(|r| r.run().cloned()).transpose()?;
+            let evaluate = evaluate.map(|f| callable("evaluate", f)).transpose()?;
+            let on_generation = on_generation
+                .map(|f| callable("on_generation", f))
+                .transpose()?;
+            let log = log.map(|f| callable("log", f)).transpose()?;
+            let (evaluate, on_generation, log) = (
+                evaluate.map(|f| f.clone().unbind()),
+                on_generation.map(|f| f.clone().unbind()),
+                log.map(|f| f.clone().unbind()),
+            );
+            let run = match run_dir {
+                None => None,
+                Some(v) => {
+                    let r = v.cast::<PyRunDir>().map_err(|_| {
+                        param(format!(
+                            "invalid run_dir {}: expected a twolink_ve.RunDir",
+                            type_name(v)
+                        ))
+                    })?;
+                    Some(r.borrow().run()?.clone())
+                }
+            };
+            let total = self.evo.settings().ga.generations;
             let evo = &mut self.evo;
             let mut elsewhere = |generation: usize, genomes: &[Genome]| {
                 Python::attach(|py| {
                     let f = evaluate.as_ref().expect("called only when given");
-                    let columns = f
+                    let found = f
                         .bind(py)
-                        .call1((genomes_array(py, genomes)?, generation))?
-                        .extract::<Columns<'_>>()?;
-                    evaluations_from(&columns)
+                        .call1((genomes_array(py, genomes)?, generation))?;
+                    evaluations_from(&found)
                 })
                 .map_err(CoreError)
             };
@@ -308,15 +526,20 @@ impl PyEvolution {
                 }
                 Python::attach(|py| {
                     py.check_signals()?;
+                    let last = evo.history().last().expect("a generation is done");
+                    if let Some(f) = &log {
+                        f.bind(py).call1((last.log_line(total),))?;
+                    }
                     let Some(f) = &on_generation else {
                         return Ok(ControlFlow::Continue(()));
                     };
-                    let row = row_dict(py, evo.history().last().expect("a generation is done"))?;
                     // Only an explicit False stops; None (no return value) goes on.
-                    Ok(match f.bind(py).call1((row,))?.extract::<bool>() {
-                        Ok(false) => ControlFlow::Break(()),
-                        _ => ControlFlow::Continue(()),
-                    })
+                    Ok(
+                        match f.bind(py).call1((row_dict(py, last)?,))?.extract::<bool>() {
+                            Ok(false) => ControlFlow::Break(()),
+                            _ => ControlFlow::Continue(()),
+                        },
+                    )
                 })
                 .map_err(CoreError)
             };
@@ -330,8 +553,8 @@ impl PyEvolution {
         })
     }
 
-    /// Evaluates the current generation here, on this run's threads with the GIL released,
-    /// and breeds the next; returns the generation's row (the `evolve` binary's step).
+    /// Evaluates the current generation here (GIL released, `threads` threads) and breeds
+    /// the next; returns the generation's row, as the `evolve` binary's step.
     fn step<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
             let evo = &mut self.evo;
@@ -340,18 +563,18 @@ impl PyEvolution {
         })
     }
 
-    /// The state to continue from, as the JSON text of `checkpoint.json`.
+    /// The state to continue from: the JSON text of `checkpoint.json`.
     fn checkpoint(&self) -> PyResult<String> {
         guard(|| Ok(output::checkpoint_json(&self.evo.checkpoint())))
     }
 
-    /// The run's settings as the text of its `config.toml` (what `evaluate_batch` takes).
+    /// The run's settings as the text of its `config.toml` (what `evaluate_genomes` takes).
     #[getter]
     fn settings_toml(&self) -> String {
         output::settings_toml(self.evo.settings())
     }
 
-    /// The current generation, from 1.
+    /// The generation to evaluate next, from 1.
     #[getter]
     fn generation(&self) -> usize {
         self.evo.ga().generation()
@@ -387,7 +610,7 @@ impl PyEvolution {
         self.evo.finished()
     }
 
-    /// Worker threads of `step()`.
+    /// Worker threads of `step` and `run`.
     #[getter]
     fn threads(&self) -> usize {
         self.evo.threads()
@@ -404,12 +627,13 @@ impl PyEvolution {
         guard(|| genomes_array(py, self.evo.ga().population()))
     }
 
-    /// The rows of the generations done, as dicts with the keys of `generations.csv`.
+    /// The rows of the generations done, as dicts with the columns of `generations.csv`.
     fn history<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         guard(|| self.evo.history().iter().map(|r| row_dict(py, r)).collect())
     }
 
-    /// The best individual of the last generation done and its figures, or None.
+    /// The best individual of the last generation done (`genome`, `fitness`, `successes`,
+    /// `failures`, `timeouts`, `steps`), or None before the first.
     fn best<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         guard(|| {
             self.evo
@@ -420,13 +644,19 @@ impl PyEvolution {
     }
 }
 
-/// A run folder of `evolve`: `config.toml` and the first checkpoint at creation,
-/// `checkpoint.json` and `generations.csv` after every generation, the best individual's
-/// files at the end. It holds the folder's lock (one writer at a time) until `close()`.
+/// The run folder of `evolve` (see the README): `config.toml` and the first
+/// `checkpoint.json` when created, `checkpoint.json` and `generations.csv` after every
+/// generation, and `best.json`, `response.csv`, `response.png` and `fitness.png` at the end
+/// — written by the binary's own code, so the files are the same byte for byte (but for the
+/// wall-time column), each replaced atomically.
+///
+/// A `RunDir` holds the folder's lock: no other process (and no other `RunDir`) can create,
+/// open or write the folder until `close()` (or the end of a `with` block, or of the
+/// process).
 #[pyclass(module = "twolink_ve._core", name = "RunDir")]
 pub struct PyRunDir {
     run: Option<RunDir>,
-    path: PathBuf,
+    path: std::path::PathBuf,
 }
 
 impl PyRunDir {
@@ -452,32 +682,44 @@ impl PyRunDir {
 
 #[pymethods]
 impl PyRunDir {
-    /// Creates the folder `path` (it must not exist, or be empty) for `evolution`'s run;
-    /// with `unique`, `path` is a base name and the folder the first of `path`, `path-2`,
-    /// `path-3`, … not taken yet.
+    /// Creates the folder (it must not exist, or be empty), its `config.toml` and its first
+    /// checkpoint, for `evolution`'s run. With `unique`, `path` is a base name: the folder
+    /// is the first of `path`, `path-2`, `path-3`, … that no other run has taken.
     #[staticmethod]
-    #[pyo3(signature = (path, evolution, *, unique=false))]
-    fn create(path: PathBuf, evolution: PyRef<'_, PyEvolution>, unique: bool) -> PyResult<Self> {
+    #[pyo3(signature = (path, evolution, *, unique=None))]
+    fn create(
+        path: &Bound<'_, PyAny>,
+        evolution: &Bound<'_, PyAny>,
+        unique: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         guard(|| {
+            let dir = crate::config::path("path", path)?;
+            let evolution = evolution_arg(evolution)?;
             let settings = evolution.evo.settings();
-            let run = if unique {
-                RunDir::create_unique(&path, settings)
+            let run = if unique.map(|v| flag("unique", v)).transpose()? == Some(true) {
+                RunDir::create_unique(&dir, settings)
             } else {
-                RunDir::create(&path, settings)
+                RunDir::create(&dir, settings)
             }
             .map_err(|e| run_err(e, Kind::Parameter))?;
             Ok(Self::of(run))
         })
     }
 
-    /// Opens the run folder `path` and continues its run from the checkpoint, every file
-    /// the checkpoint determines made to agree with it.
+    /// Opens a run folder and continues its run from `checkpoint.json`, after checking it
+    /// against the folder's `config.toml` and making `generations.csv` agree with it
+    /// (whatever point a kill hit). Returns the folder and the run.
     #[staticmethod]
-    #[pyo3(signature = (path, *, threads=0))]
-    fn open(py: Python<'_>, path: PathBuf, threads: usize) -> PyResult<(Self, PyEvolution)> {
+    #[pyo3(signature = (path, *, threads=None))]
+    fn open(
+        py: Python<'_>,
+        path: &Bound<'_, PyAny>,
+        threads: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<(Self, PyEvolution)> {
         guard(|| {
+            let (dir, threads) = (crate::config::path("path", path)?, threads_arg(threads)?);
             let (run, evo) = py
-                .detach(|| RunDir::resume(&path, threads))
+                .detach(|| RunDir::resume(&dir, threads))
                 .map_err(|e| run_err(e, Kind::Parameter))?;
             Ok((Self::of(run), PyEvolution { evo }))
         })
@@ -485,7 +727,7 @@ impl PyRunDir {
 
     /// The folder.
     #[getter]
-    fn path(&self) -> PathBuf {
+    fn path(&self) -> std::path::PathBuf {
         self.path.clone()
     }
 
@@ -495,30 +737,40 @@ impl PyRunDir {
         self.run.is_none()
     }
 
-    /// Releases the folder's lock; the object writes nothing more.
+    /// Releases the folder's lock; this object writes nothing more.
     fn close(&mut self) {
         self.run = None;
     }
 
+    fn __enter__(slf: Bound<'_, Self>) -> Bound<'_, Self> {
+        slf
+    }
+
+    #[pyo3(signature = (*_exc))]
+    fn __exit__(&mut self, _exc: &Bound<'_, pyo3::types::PyTuple>) {
+        self.close();
+    }
+
     /// Writes the checkpoint and `generations.csv` of `evolution`, each atomically.
-    fn save_generation(&self, py: Python<'_>, evolution: PyRef<'_, PyEvolution>) -> PyResult<()> {
+    fn save_generation(&self, py: Python<'_>, evolution: &Bound<'_, PyAny>) -> PyResult<()> {
         guard(|| {
-            let (run, evo) = (self.run()?, &evolution.evo);
+            let (run, evolution) = (self.run()?, evolution_arg(evolution)?);
+            let evo = &evolution.evo;
             py.detach(|| run.save_generation(evo))
                 .map_err(|e| run_err(e, Kind::Root))
         })
     }
 
-    /// The final files (`best.json`, `response.csv`/`.png`, `fitness.png`); the best
-    /// genome is learned once more, recording its last trial. Returns `best.json`'s
-    /// figures.
+    /// Writes the final files (the best genome is learned once more, keeping its last
+    /// trial) and returns the figures of `best.json`.
     fn finish<'py>(
         &self,
         py: Python<'py>,
-        evolution: PyRef<'py, PyEvolution>,
+        evolution: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
-            let (run, evo) = (self.run()?, &evolution.evo);
+            let (run, evolution) = (self.run()?, evolution_arg(evolution)?);
+            let evo = &evolution.evo;
             let best = py
                 .detach(|| run.finish(evo))
                 .map_err(|e| run_err(e, Kind::Root))?;
@@ -538,53 +790,25 @@ impl PyRunDir {
     }
 }
 
-/// The fitness of many genomes under a run's settings (the TOML text of its `config.toml`):
-/// each genome learned once on `threads` threads (0: every core) with the GIL released,
-/// exactly as the `evolve` binary computes it. Returns int64 arrays in the order of
-/// `genomes`.
+/// The GA's fitness of many genomes under a run's settings (`settings` is the TOML text of
+/// its `config.toml`, e.g. `Evolution.settings_toml`): each genome learned once, on
+/// `threads` threads (0: every core) with the GIL released, exactly as `evolve` computes
+/// it. Returns the evaluations dict (`genomes` (n, 7), then `fitness`, `successes`,
+/// `failures`, `timeouts`, `steps`, one int64 per genome each), in the order of `genomes`:
+/// what `Evolution.tell` takes.
 #[pyfunction]
-#[pyo3(signature = (genomes, settings, *, threads=0))]
-pub fn evaluate_batch<'py>(
+#[pyo3(signature = (genomes, settings, *, threads=None))]
+pub fn evaluate_genomes<'py>(
     py: Python<'py>,
-    genomes: PyReadonlyArray2<'py, i64>,
-    settings: &str,
-    threads: usize,
+    genomes: &Bound<'py, PyAny>,
+    settings: &Bound<'py, PyAny>,
+    threads: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let g = genomes_from(&genomes)?;
-        let s = output::parse_settings(settings)
-            .map_err(|m| param(format!("invalid evolve settings: {m}")))?;
-        let evals: Vec<Evaluation> = py
-            .detach(|| {
-                let mut ev = Evaluator::new(s.learning, s.seed, threads)?;
-                ev.evaluate(&g)?;
-                Ok::<_, twolink_trainers::TrainError>(
-                    g.iter()
-                        .map(|x| *ev.get(x).expect("just evaluated"))
-                        .collect(),
-                )
-            })
-            .py_err()?;
-        let d = PyDict::new(py);
-        d.set_item("genomes", genomes_array(py, &g)?)?;
-        let col = |f: fn(&Evaluation) -> i64| -> Vec<i64> { evals.iter().map(f).collect() };
-        d.set_item("fitness", PyArray1::from_vec(py, col(|e| e.fitness)))?;
-        d.set_item(
-            "successes",
-            PyArray1::from_vec(py, col(|e| i64::from(e.successes))),
-        )?;
-        d.set_item(
-            "failures",
-            PyArray1::from_vec(py, col(|e| i64::from(e.failures))),
-        )?;
-        d.set_item(
-            "timeouts",
-            PyArray1::from_vec(py, col(|e| i64::from(e.timeouts))),
-        )?;
-        // Steps of one learning run are far below 2⁶³.
-        let steps = col(|e| i64::try_from(e.steps).unwrap_or(i64::MAX));
-        d.set_item("steps", PyArray1::from_vec(py, steps))?;
-        Ok(d)
+        let g = genomes_from(genomes)?;
+        let (s, threads) = (settings_arg(settings)?, threads_arg(threads)?);
+        let evals = evaluate_under(py, &g, s, threads)?;
+        evaluations_dict(py, &g, &evals)
     })
 }
 
@@ -592,6 +816,7 @@ pub fn evaluate_batch<'py>(
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyEvolution>()?;
     m.add_class::<PyRunDir>()?;
-    m.add_function(wrap_pyfunction!(evaluate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate_genomes, m)?)?;
+    m.add("EVALUATION_KEYS", EVALUATION_KEYS.to_vec())?;
     Ok(())
 }

@@ -29,6 +29,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(config::genome_phenotype, m)?)?;
     m.add_function(wrap_pyfunction!(config::max_steps, m)?)?;
     m.add_function(wrap_pyfunction!(config::defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(config::image_size, m)?)?;
     trainers::register(m)?;
     evolution::register(m)?;
     m.add_function(wrap_pyfunction!(flags::parse_run_flags, m)?)?;

@@ -5,12 +5,12 @@
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use twolink_env_core::{ActionSet, ArmParams, ArmState, Integrator, Observed, Outcome, TaskParams};
+use twolink_env_core::{ActionSet, Observed, Outcome, TaskParams};
 use twolink_trainers::{
     Budget, LearnConfig, LearnReport, Learner, evaluate_genome, learn, learn_for,
 };
 
-use crate::config::parse_genome;
+use crate::config::{count, flag, option, pair, parse_genome, real, whole, whole_or};
 use crate::errors::{IntoPy, Kind, err, guard};
 
 /// Outcome codes of `outcomes` arrays: 0 timeout, 1 success, 2 failure.
@@ -65,41 +65,83 @@ pub fn report_dict<'py>(py: Python<'py>, r: &LearnReport) -> PyResult<Bound<'py,
     Ok(d)
 }
 
-/// One Q-learning run (equation 3) from an empty table: the trainers' `learn`.
+type Arg<'a, 'py> = Option<&'a Bound<'py, PyAny>>;
+
+/// The learner's settings of Table 2, each left out (None) the trainers' default.
+#[allow(clippy::too_many_arguments)]
+fn learn_config(
+    alpha: Arg<'_, '_>,
+    gamma: Arg<'_, '_>,
+    epsilon: Arg<'_, '_>,
+    trials: Arg<'_, '_>,
+    dt: Arg<'_, '_>,
+    max_steps: Arg<'_, '_>,
+    integrator: Arg<'_, '_>,
+) -> PyResult<LearnConfig> {
+    let d = LearnConfig::default();
+    let number = |v: Arg<'_, '_>, name, default| v.map_or(Ok(default), |v| real(name, v));
+    Ok(LearnConfig {
+        alpha: number(alpha, "alpha", d.alpha)?,
+        gamma: number(gamma, "gamma", d.gamma)?,
+        epsilon: number(epsilon, "epsilon", d.epsilon)?,
+        trials: whole_or("trials", trials, u64::from(u32::MAX), d.trials)?,
+        task: TaskParams {
+            dt: number(dt, "dt", d.task.dt)?,
+            max_steps: max_steps.map_or(Ok(d.task.max_steps), |v| count("max_steps", v))?,
+            start: d.task.start,
+        },
+        integrator: integrator.map_or(Ok(d.integrator), |v| option("integrator", v))?,
+    })
+}
+
+/// One Q-learning run (equation 3) from an empty table: the trainers' `learn`. Every
+/// argument left out is the trainers' default (the bare arm, both variables observed,
+/// Table 8's actions, the learner of Table 2).
 #[pyfunction]
-#[pyo3(name = "learn", signature = (*, stiffness=(0.0, 0.0), damping=(0.0, 0.0), angles=true,
-    rates=true, actions="table8", alpha=0.5, gamma=0.9999, epsilon=0.01, trials=20_000,
-    dt=0.001, max_steps=10_000, integrator="semi-implicit-euler", seed=0, record=false,
-    budget=None, greedy_every=None))]
+#[pyo3(name = "learn", signature = (*, stiffness=None, damping=None, angles=None,
+    rates=None, actions=None, alpha=None, gamma=None, epsilon=None, trials=None, dt=None,
+    max_steps=None, integrator=None, seed=None, record=None, budget=None,
+    greedy_every=None))]
 #[allow(clippy::too_many_arguments)]
 fn learn_py<'py>(
     py: Python<'py>,
-    stiffness: (f64, f64),
-    damping: (f64, f64),
-    angles: bool,
-    rates: bool,
-    actions: &str,
-    alpha: f64,
-    gamma: f64,
-    epsilon: f64,
-    trials: u32,
-    dt: f64,
-    max_steps: u32,
-    integrator: &str,
-    seed: u64,
-    record: bool,
-    budget: Option<u64>,
-    greedy_every: Option<u64>,
+    stiffness: Arg<'_, 'py>,
+    damping: Arg<'_, 'py>,
+    angles: Option<bool>,
+    rates: Option<bool>,
+    actions: Arg<'_, 'py>,
+    alpha: Arg<'_, 'py>,
+    gamma: Arg<'_, 'py>,
+    epsilon: Arg<'_, 'py>,
+    trials: Arg<'_, 'py>,
+    dt: Arg<'_, 'py>,
+    max_steps: Arg<'_, 'py>,
+    integrator: Arg<'_, 'py>,
+    seed: Arg<'_, 'py>,
+    record: Arg<'_, 'py>,
+    budget: Arg<'_, 'py>,
+    greedy_every: Arg<'_, 'py>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
+        let d = Learner::paper_comparison();
+        let [k1, k2] = stiffness.map_or(Ok([d.body.k1, d.body.k2]), |v| pair("stiffness", v))?;
+        let [c1, c2] = damping.map_or(Ok([d.body.c1, d.body.c2]), |v| pair("damping", v))?;
         let learner = Learner {
-            body: ArmParams::default()
-                .with_springs(stiffness.0, stiffness.1)
-                .with_dampers(damping.0, damping.1),
-            observed: Observed { angles, rates },
-            actions: actions.parse::<ActionSet>().py_err()?,
+            body: d.body.with_springs(k1, k2).with_dampers(c1, c2),
+            observed: Observed {
+                angles: angles.unwrap_or(d.observed.angles),
+                rates: rates.unwrap_or(d.observed.rates),
+            },
+            actions: actions.map_or(Ok(d.actions), |v| option::<ActionSet>("actions", v))?,
         };
         let cfg = learn_config(alpha, gamma, epsilon, trials, dt, max_steps, integrator)?;
+        let seed = whole_or("seed", seed, u64::MAX, 0u64)?;
+        let record = record.map_or(Ok(false), |v| flag("record", v))?;
+        let steps = |name, v: Arg<'_, '_>| v.map(|v| whole::<u64>(name, v, u64::MAX)).transpose();
+        let (budget, greedy_every) = (
+            steps("budget", budget)?,
+            steps("greedy_every", greedy_every)?,
+        );
         let report = match budget {
             None if greedy_every.is_some() => {
                 return Err(err(
@@ -127,53 +169,31 @@ fn learn_py<'py>(
     })
 }
 
-#[allow(clippy::too_many_arguments)]
-fn learn_config(
-    alpha: f64,
-    gamma: f64,
-    epsilon: f64,
-    trials: u32,
-    dt: f64,
-    max_steps: u32,
-    integrator: &str,
-) -> PyResult<LearnConfig> {
-    Ok(LearnConfig {
-        alpha,
-        gamma,
-        epsilon,
-        trials,
-        task: TaskParams {
-            dt,
-            max_steps,
-            start: ArmState::PAPER_START,
-        },
-        integrator: integrator.parse::<Integrator>().py_err()?,
-    })
-}
-
 /// The GA's fitness of one genome: the trainers' `evaluate_genome` (one learning run seeded
 /// from `run_seed` and the genome, or the exact one-trial short-cut when it cannot act).
 #[pyfunction]
-#[pyo3(name = "evaluate_genome", signature = (genome, *, run_seed=0, alpha=0.5, gamma=0.9999,
-    epsilon=0.01, trials=20_000, dt=0.001, max_steps=10_000, integrator="semi-implicit-euler",
-    record=false))]
+#[pyo3(name = "evaluate_genome", signature = (genome, *, run_seed=None, alpha=None,
+    gamma=None, epsilon=None, trials=None, dt=None, max_steps=None, integrator=None,
+    record=None))]
 #[allow(clippy::too_many_arguments)]
 fn evaluate_genome_py<'py>(
     py: Python<'py>,
     genome: &Bound<'py, PyAny>,
-    run_seed: u64,
-    alpha: f64,
-    gamma: f64,
-    epsilon: f64,
-    trials: u32,
-    dt: f64,
-    max_steps: u32,
-    integrator: &str,
-    record: bool,
+    run_seed: Arg<'_, 'py>,
+    alpha: Arg<'_, 'py>,
+    gamma: Arg<'_, 'py>,
+    epsilon: Arg<'_, 'py>,
+    trials: Arg<'_, 'py>,
+    dt: Arg<'_, 'py>,
+    max_steps: Arg<'_, 'py>,
+    integrator: Arg<'_, 'py>,
+    record: Arg<'_, 'py>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
         let g = parse_genome(genome)?;
         let cfg = learn_config(alpha, gamma, epsilon, trials, dt, max_steps, integrator)?;
+        let run_seed = whole_or("run_seed", run_seed, u64::MAX, 0u64)?;
+        let record = record.map_or(Ok(false), |v| flag("record", v))?;
         let report = py
             .detach(|| evaluate_genome(&g, &cfg, run_seed, record))
             .py_err()?;

@@ -11,10 +11,10 @@ use std::borrow::Cow;
 
 use twolink_env_core::{
     ActionMode, Actions, ArmParams, ArmState, Batch, BatchError, Env, EnvConfig, ObsBuf, Outcome,
-    Outputs, SplitMix64, render,
+    Outputs, render,
 };
 
-use crate::config::{Args, count, integer, pair};
+use crate::config::{Args, count, integer, pair, whole};
 use crate::env::{outcome_code, state_of};
 use crate::errors::{IntoPy, Kind, err, exclusive, guard, shared};
 
@@ -161,6 +161,17 @@ impl CoreBatch {
             self.batch.observe(ObsBuf::Float(o)).py_err()
         }
     }
+}
+
+/// A sub-env index as Python gives it: a whole number, whose range the batch checks (the
+/// message of a negative one or of another type says the same range).
+fn index_arg(v: &Bound<'_, PyAny>, len: usize) -> PyResult<usize> {
+    whole("index", v, u64::MAX).map_err(|_| {
+        param_err(format!(
+            "invalid parameter `index` = {}: expected a sub-env index below num_envs = {len}",
+            crate::config::repr(v)
+        ))
+    })
 }
 
 #[pymethods]
@@ -402,9 +413,14 @@ impl CoreBatch {
     }
 
     /// Starts sub-env `index` from `[q1, q2, dq1, dq2]`; the next `step` moves it from there.
-    fn reset_to(slf: &Bound<'_, Self>, index: usize, state: &Bound<'_, PyAny>) -> PyResult<()> {
+    fn reset_to(
+        slf: &Bound<'_, Self>,
+        index: &Bound<'_, PyAny>,
+        state: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
         guard(|| {
             let mut this = exclusive(slf)?;
+            let index = index_arg(index, this.batch.len())?;
             let s = state_of(state)?;
             this.batch.reset_to(index, s).py_err()
         })
@@ -413,13 +429,14 @@ impl CoreBatch {
     /// Replaces the springs and dampers of sub-env `index`, keeping its state.
     fn set_body(
         slf: &Bound<'_, Self>,
-        index: usize,
+        index: &Bound<'_, PyAny>,
         stiffness: &Bound<'_, PyAny>,
         damping: &Bound<'_, PyAny>,
     ) -> PyResult<()> {
         guard(|| {
-            let ([k1, k2], [c1, c2]) = (pair("stiffness", stiffness)?, pair("damping", damping)?);
             let mut this = exclusive(slf)?;
+            let index = index_arg(index, this.batch.len())?;
+            let ([k1, k2], [c1, c2]) = (pair("stiffness", stiffness)?, pair("damping", damping)?);
             let p = ArmParams::default()
                 .with_springs(k1, k2)
                 .with_dampers(c1, c2);
@@ -517,7 +534,7 @@ impl CoreBatch {
                 if let Some(seeds) = seeds {
                     let (s, steps, _, pending) = this.batch.snapshot(i).unwrap_or_default();
                     this.batch
-                        .restore(i, (s, steps, SplitMix64::new(seeds[i]), pending))
+                        .restore(i, (s, steps, seeds[i], pending))
                         .py_err()?;
                 }
                 this.batch.reset_one(i).py_err()?;
@@ -610,7 +627,7 @@ impl CoreBatch {
             let (s, k, r, p) = this.batch.snapshot(i).unwrap_or_default();
             st.extend(s.to_array());
             steps.push(k);
-            rngs.push(r.state());
+            rngs.push(r);
             pending.push(p);
         }
         let states = PyArray1::from_vec(py, st)
@@ -651,7 +668,7 @@ impl CoreBatch {
             let old: Vec<_> = (0..n).filter_map(|i| this.batch.snapshot(i)).collect();
             for i in 0..n {
                 let state = ArmState::from_array([s[[i, 0]], s[[i, 1]], s[[i, 2]], s[[i, 3]]]);
-                let snap = (state, k[i], SplitMix64::new(r[i]), p[i]);
+                let snap = (state, k[i], r[i], p[i]);
                 if let Err(e) = this.batch.restore(i, snap) {
                     for (j, o) in old.into_iter().enumerate().take(i) {
                         let _ = this.batch.restore(j, o);

@@ -3,8 +3,7 @@
 
 The native constructors read the type of every other argument and the core checks its
 range, with messages that name the value and the allowed range; an argument left out takes
-the core's default (:data:`DEFAULTS`). ``real``, ``integer``, ``choice``, ``pair`` and
-``resolve`` serve :mod:`twolink_ve.trainers`, whose native functions do not read types yet.
+the core's default (:data:`DEFAULTS`).
 """
 
 from __future__ import annotations
@@ -13,7 +12,7 @@ from collections.abc import Sequence
 from numbers import Integral, Real
 from typing import Any
 
-from twolink_ve._core import InvalidParameterError, defaults, genome_phenotype
+from twolink_ve._core import InvalidParameterError, defaults, genome_phenotype, image_size
 from twolink_ve._core import max_steps as _max_steps
 
 DEFAULTS = defaults()
@@ -25,9 +24,6 @@ OBSERVE = {
     "rates": (False, True),
     "none": (False, False),
 }
-# For `trainers`: the names the core accepts.
-ACTIONS = ("table8", "table5", "none", "continuous")
-INTEGRATORS = ("semi-implicit-euler", "euler", "rk4")
 
 
 def choice(name: str, value: Any, allowed: Sequence[str]) -> str:
@@ -51,15 +47,6 @@ def real(name: str, value: Any) -> float:
         ) from None
 
 
-def integer(name: str, value: Any, lo: int = 1, hi: int = 2**32 - 1) -> int:
-    """An integer from ``lo`` to ``hi`` (both included)."""
-    if isinstance(value, bool) or not isinstance(value, Integral) or not lo <= value <= hi:
-        raise InvalidParameterError(
-            f"invalid parameter `{name}` = {value!r}: expected an integer from {lo} to {hi}"
-        )
-    return int(value)
-
-
 def seed(value: Any) -> Any:
     """A NumPy integer seed as a Python ``int`` (Gymnasium's seeding takes only those);
     anything else unchanged, for Gymnasium to accept or refuse."""
@@ -68,26 +55,8 @@ def seed(value: Any) -> Any:
     return value
 
 
-def pair(name: str, value: Any) -> tuple[float, float]:
-    """Two numbers, e.g. ``stiffness=(k1, k2)``."""
-    try:
-        a, b = value
-    except (TypeError, ValueError):
-        raise InvalidParameterError(
-            f"invalid parameter `{name}` = {value!r}: expected two numbers ({name}1, {name}2)"
-        ) from None
-    return real(f"{name}[0]", a), real(f"{name}[1]", b)
-
-
-def size(value: Any) -> tuple[int, int]:
-    """An image size ``(width, height)`` in pixels, each from 16 to 4096."""
-    try:
-        w, h = value
-    except (TypeError, ValueError):
-        raise InvalidParameterError(
-            f"invalid render_size {value!r}: expected (width, height) in pixels"
-        ) from None
-    return integer("render_size[0]", w, 16, 4096), integer("render_size[1]", h, 16, 4096)
+size = image_size
+"""An image size ``(width, height)`` in pixels, its range checked by the core."""
 
 
 def max_steps(max_time: Any, dt: Any) -> int:
@@ -123,37 +92,3 @@ def learner(
     g, angles, rates, act, stiffness, damping = genome_phenotype(genome)
     kwargs = {"angles": angles, "rates": rates, "actions": act}
     return {**kwargs, "stiffness": stiffness, "damping": damping}, tuple(g)
-
-
-def resolve(
-    *,
-    stiffness: Any,
-    damping: Any,
-    genome: Any,
-    observe: str | None,
-    obs_mode: str,
-    actions: str | None,
-    integrator: str,
-    dt: float,
-    max_time: float,
-    frame_skip: int,
-    start_noise: float,
-) -> tuple[dict[str, Any], tuple[int, ...] | None]:
-    """For :mod:`twolink_ve.trainers`: :func:`learner` and the rest of the native
-    constructor's keyword arguments, each of its type."""
-    kwargs, genes = learner(
-        stiffness=stiffness, damping=damping, genome=genome, observe=observe, actions=actions
-    )
-    if kwargs["actions"] is None:
-        kwargs["actions"] = DEFAULTS["actions"]
-    dt = real("dt", dt)
-    kwargs.update(
-        obs_mode=obs_mode,
-        actions=choice("actions", kwargs["actions"], ACTIONS),
-        integrator=choice("integrator", integrator, INTEGRATORS),
-        dt=dt,
-        max_steps=max_steps(max_time, dt),
-        frame_skip=integer("frame_skip", frame_skip),
-        start_noise=real("start_noise", start_noise),
-    )
-    return kwargs, genes

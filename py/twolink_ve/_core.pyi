@@ -206,53 +206,133 @@ class CoreBatch:
     def obs_bounds(self) -> list[tuple[float, float]]: ...
 
 def max_steps(max_time: float, dt: float) -> int: ...
+def image_size(size: tuple[int, int]) -> tuple[int, int]:
+    """An image size ``(width, height)`` in pixels, each checked by the core (16 to 4096)."""
+
 def genome_phenotype(
     genome: str | Sequence[int],
 ) -> tuple[
     list[int], bool, bool, Literal["table5", "none"], tuple[float, float], tuple[float, float]
 ]: ...
+
+_LearnActions = Literal["table8", "table5", "none"]
+
+class _Report(TypedDict, total=False):
+    """What a learning run returns (``learn``, ``evaluate_genome``)."""
+
+    fitness: int
+    """Σ rewards over the trials (equation 4)."""
+    successes: int
+    failures: int
+    timeouts: int
+    steps: int
+    """Env steps simulated."""
+    outcomes: npt.NDArray[np.uint8]
+    """Per trial: 0 timeout, 1 success, 2 failure."""
+    lengths: npt.NDArray[np.uint32]
+    """Per trial, in env steps."""
+    greedy: dict[str, npt.NDArray[Any]]
+    """With ``greedy_every``: ``env_steps``, ``outcomes`` and ``lengths`` of the greedy trials."""
+    last_trial: dict[str, npt.NDArray[np.float64]] | None
+    """With ``record=True``: ``t`` (s), ``state`` (n, 4), ``tau`` (n, 2) in N·m."""
+    genome: str
+    """``evaluate_genome`` only: the genome's seven digits."""
+
 def learn(
     *,
-    stiffness: tuple[float, float] = ...,
-    damping: tuple[float, float] = ...,
-    angles: bool = ...,
-    rates: bool = ...,
-    actions: str = ...,
-    alpha: float = ...,
-    gamma: float = ...,
-    epsilon: float = ...,
-    trials: int = ...,
-    dt: float = ...,
-    max_steps: int = ...,
-    integrator: str = ...,
-    seed: int = ...,
-    record: bool = ...,
+    stiffness: tuple[float, float] | None = None,
+    damping: tuple[float, float] | None = None,
+    angles: bool | None = None,
+    rates: bool | None = None,
+    actions: _LearnActions | None = None,
+    alpha: float | None = None,
+    gamma: float | None = None,
+    epsilon: float | None = None,
+    trials: int | None = None,
+    dt: float | None = None,
+    max_steps: int | None = None,
+    integrator: _Integrator | None = None,
+    seed: int | None = None,
+    record: bool | None = None,
     budget: int | None = None,
     greedy_every: int | None = None,
-) -> dict[str, Any]: ...
+) -> _Report:
+    """One Q-learning run from an empty table; every argument left out is the trainers'
+    default (the paper's comparison learner, Table 2)."""
+
 def evaluate_genome(
     genome: str | Sequence[int],
     *,
-    run_seed: int = ...,
-    alpha: float = ...,
-    gamma: float = ...,
-    epsilon: float = ...,
-    trials: int = ...,
-    dt: float = ...,
-    max_steps: int = ...,
-    integrator: str = ...,
-    record: bool = ...,
-) -> dict[str, Any]: ...
+    run_seed: int | None = None,
+    alpha: float | None = None,
+    gamma: float | None = None,
+    epsilon: float | None = None,
+    trials: int | None = None,
+    dt: float | None = None,
+    max_steps: int | None = None,
+    integrator: _Integrator | None = None,
+    record: bool | None = None,
+) -> _Report:
+    """The GA's fitness of one genome, exactly as ``evolve`` computes it."""
+
 def parse_run_flags(
     args: list[str], *, prog: str, about: str, after_help: str
 ) -> dict[str, Any]: ...
 
+EVALUATION_KEYS: list[str]
+"""The keys of an evaluations dict: ``genomes`` (n, 7) and one integer per genome each."""
+
+class _Evaluations(TypedDict):
+    """The fitness of a batch of genomes, one row or value per genome."""
+
+    genomes: npt.NDArray[np.int64]
+    fitness: npt.NDArray[np.int64]
+    successes: npt.NDArray[np.int64]
+    failures: npt.NDArray[np.int64]
+    timeouts: npt.NDArray[np.int64]
+    steps: npt.NDArray[np.int64]
+
+class _GenerationRow(TypedDict):
+    """A row of ``generations.csv``."""
+
+    generation: int
+    mean_fitness: float
+    best_fitness: int
+    min_fitness: int
+    best_genome: str
+    learners: int
+    """Individuals that learn (gene 3 = 1)."""
+    unique_genomes: int
+    evaluations: int
+    """Genomes evaluated in the generation (not already known)."""
+    learning_runs: int
+    steps: int
+    """Env steps simulated in the generation."""
+    seconds: float
+    """Wall time (s); the only column that varies between identical runs."""
+
+class _Figures(TypedDict):
+    """One genome's figures (``Evolution.best``; ``RunDir.finish`` adds ``generation`` and
+    ``seed``)."""
+
+    genome: str
+    fitness: int
+    successes: int
+    failures: int
+    timeouts: int
+    steps: int
+
+_Genomes = npt.NDArray[np.integer[Any]] | Sequence[str | Sequence[int]] | str
+
 @final
 class Evolution:
+    """A whole evolution run: the GA of Table 6, the run's fitness cache, the rows of
+    ``generations.csv`` and the checkpoint, with the ``evolve`` binary's loop (``run``)."""
+
     def __new__(
         cls,
-        *,
         config: str | os.PathLike[str] | None = None,
+        *,
         seed: int | None = None,
         population: int | None = None,
         generations: int | None = None,
@@ -260,82 +340,107 @@ class Evolution:
         mutation: float | None = None,
         elitism: int | None = None,
         trials: int | None = None,
-        integrator: str | None = None,
-        threads: int = ...,
-    ) -> Evolution: ...
+        integrator: _Integrator | None = None,
+        threads: int | None = None,
+    ) -> Evolution:
+        """Settings from the TOML file ``config`` (default: the paper's), each keyword given
+        overriding it; ``threads`` for ``step`` and ``run`` (0: every core)."""
     @staticmethod
-    def from_settings(settings: str, *, threads: int = 0) -> Evolution: ...
+    def from_settings(settings: str, *, threads: int | None = None) -> Evolution:
+        """A new run of the TOML text of a run folder's ``config.toml``."""
     @staticmethod
-    def from_checkpoint(checkpoint: str, *, threads: int = 0) -> Evolution: ...
-    def ask(self) -> npt.NDArray[np.uint8]: ...
+    def from_checkpoint(checkpoint: str | bytes, *, threads: int | None = None) -> Evolution:
+        """Continues a run from the JSON text of its checkpoint."""
+    def ask(self) -> npt.NDArray[np.uint8]:
+        """The genomes of the current generation not known yet, ``(n, 7)``, learners first."""
+    def evaluate(self, genomes: _Genomes, *, threads: int | None = None) -> _Evaluations:
+        """``evaluate_genomes`` under this run's settings."""
     def tell(
-        self,
-        genomes: npt.NDArray[np.int64],
-        fitness: npt.NDArray[np.int64],
-        successes: npt.NDArray[np.int64],
-        failures: npt.NDArray[np.int64],
-        timeouts: npt.NDArray[np.int64],
-        steps: npt.NDArray[np.int64],
-        seconds: float,
-    ) -> dict[str, Any]: ...
-    def step(self) -> dict[str, Any]: ...
+        self, evaluations: _Evaluations | dict[str, Any], *, seconds: float | None = None
+    ) -> _GenerationRow:
+        """Takes the evaluations of exactly the genomes of ``ask()`` and breeds the next
+        generation; ``seconds`` is its wall time."""
+    def step(self) -> _GenerationRow:
+        """Evaluates the current generation here and breeds the next."""
     def run(
         self,
-        evaluate: Callable[
-            [npt.NDArray[np.uint8], int],
-            tuple[
-                npt.NDArray[np.int64],
-                npt.NDArray[np.int64],
-                npt.NDArray[np.int64],
-                npt.NDArray[np.int64],
-                npt.NDArray[np.int64],
-                npt.NDArray[np.int64],
-            ],
-        ]
+        evaluate: Callable[[npt.NDArray[np.uint8], int], _Evaluations | dict[str, Any]]
         | None = None,
         *,
         run_dir: RunDir | None = None,
-        on_generation: Callable[[dict[str, Any]], bool | None] | None = None,
-    ) -> None: ...
-    def checkpoint(self) -> str: ...
-    def population(self) -> npt.NDArray[np.uint8]: ...
-    def history(self) -> list[dict[str, Any]]: ...
-    def best(self) -> dict[str, Any] | None: ...
+        on_generation: Callable[[_GenerationRow], bool | None] | None = None,
+        log: Callable[[str], object] | None = None,
+    ) -> None:
+        """Runs every generation left, the genomes learned here or by ``evaluate``; the run
+        folder saved, ``log`` given the log line and ``on_generation`` the row after each
+        (``False`` stops)."""
+    def checkpoint(self) -> str:
+        """The JSON text of ``checkpoint.json``."""
+    def population(self) -> npt.NDArray[np.uint8]:
+        """The current generation's genomes, ``(population, 7)``."""
+    def history(self) -> list[_GenerationRow]:
+        """The rows of the generations done."""
+    def best(self) -> _Figures | None:
+        """The best individual of the last generation done, or None before the first."""
     @property
-    def settings_toml(self) -> str: ...
+    def settings_toml(self) -> str:
+        """The run's settings as the text of its ``config.toml``."""
     @property
-    def generation(self) -> int: ...
+    def generation(self) -> int:
+        """The generation to evaluate next, from 1."""
     @property
-    def generations(self) -> int: ...
+    def generations(self) -> int:
+        """Generations of the run in all."""
     @property
-    def population_size(self) -> int: ...
+    def population_size(self) -> int:
+        """Individuals per generation."""
     @property
-    def trials(self) -> int: ...
+    def trials(self) -> int:
+        """Trials per learning run."""
     @property
-    def seed(self) -> int: ...
+    def seed(self) -> int:
+        """The run's seed."""
     @property
-    def finished(self) -> bool: ...
+    def finished(self) -> bool:
+        """Whether every generation is done."""
     @property
-    def threads(self) -> int: ...
+    def threads(self) -> int:
+        """Worker threads of ``step`` and ``run``."""
     @property
-    def known(self) -> int: ...
+    def known(self) -> int:
+        """Genomes evaluated so far in the run."""
 
 @final
 class RunDir:
+    """The run folder of ``evolve``, holding its lock until ``close()``."""
+
     @staticmethod
     def create(
-        path: str | os.PathLike[str], evolution: Evolution, *, unique: bool = False
-    ) -> RunDir: ...
+        path: str | os.PathLike[str], evolution: Evolution, *, unique: bool | None = None
+    ) -> RunDir:
+        """Creates the folder, its ``config.toml`` and first checkpoint."""
     @staticmethod
-    def open(path: str | os.PathLike[str], *, threads: int = 0) -> tuple[RunDir, Evolution]: ...
+    def open(
+        path: str | os.PathLike[str], *, threads: int | None = None
+    ) -> tuple[RunDir, Evolution]:
+        """Opens a run folder and continues its run from the checkpoint."""
     @property
-    def path(self) -> pathlib.Path: ...
+    def path(self) -> pathlib.Path:
+        """The folder."""
     @property
-    def closed(self) -> bool: ...
-    def close(self) -> None: ...
-    def save_generation(self, evolution: Evolution) -> None: ...
-    def finish(self, evolution: Evolution) -> dict[str, Any]: ...
+    def closed(self) -> bool:
+        """Whether ``close()`` was called."""
+    def close(self) -> None:
+        """Releases the folder's lock."""
+    def __enter__(self) -> RunDir: ...
+    def __exit__(self, *_exc: object) -> None: ...
+    def save_generation(self, evolution: Evolution) -> None:
+        """Writes the checkpoint and ``generations.csv``, each atomically."""
+    def finish(self, evolution: Evolution) -> dict[str, Any]:
+        """Writes the final files and returns the figures of ``best.json``."""
 
-def evaluate_batch(
-    genomes: npt.NDArray[np.int64], settings: str, *, threads: int = 0
-) -> dict[str, npt.NDArray[np.int64]]: ...
+def evaluate_genomes(
+    genomes: _Genomes, settings: str, *, threads: int | None = None
+) -> _Evaluations:
+    """The GA's fitness of many genomes under a run's settings (the TOML text of its
+    ``config.toml``), in the order of ``genomes``."""

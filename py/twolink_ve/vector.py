@@ -463,12 +463,10 @@ class TwoLinkVEVectorEnv(VectorEnv):
         """Starts sub-env ``index`` afresh from ``state`` = [q1, q2, q̇1, q̇2] (rad, rad/s) at
         once, at step 0; a pending next-step autoreset of that sub-env is dropped. For
         wrappers that reset a finished sub-env in the same step (SB3's convention)."""
-        self._core.reset_to(_args.integer("index", index, 0, self.num_envs - 1), state)
+        self._core.reset_to(index, state)
 
     def set_body(
         self, index: int, stiffness: tuple[float, float], damping: tuple[float, float]
     ) -> None:
         """Gives sub-env ``index`` new springs and dampers, keeping its state."""
-        self._core.set_body(
-            _args.integer("index", index, 0, self.num_envs - 1), stiffness, damping
-        )
+        self._core.set_body(index, stiffness, damping)

@@ -23,7 +23,7 @@ In Python: :func:`main` (the command line), :func:`drive` (the run, through the 
 from __future__ import annotations
 
 from twolink_ve.evolve._cli import main, parser
-from twolink_ve.evolve._driver import drive, progress_line
+from twolink_ve.evolve._driver import drive
 from twolink_ve.evolve._executors import (
     INSTALL_HINT,
     BatchLostError,
@@ -46,6 +46,5 @@ __all__ = [
     "drive",
     "main",
     "parser",
-    "progress_line",
     "split",
 ]

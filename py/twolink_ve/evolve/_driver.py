@@ -24,15 +24,6 @@ class Executor(Protocol):
     def close(self) -> None: ...
 
 
-def progress_line(row: dict[str, Any], total: int) -> str:
-    """The log line of a generation, as the native ``evolve`` prints it off a terminal."""
-    return (
-        f"generation {row['generation']}/{total}: mean {row['mean_fitness']:.0f}  "
-        f"best {row['best_fitness']} ({row['best_genome']})  learners {row['learners']}  "
-        f"learning runs {row['learning_runs']}  ({row['seconds']:.2f} s)"
-    )
-
-
 def drive(
     evolution: Evolution,
     run: RunDir,
@@ -44,11 +35,10 @@ def drive(
     genomes and the folder saved after each; then writes the final files and returns the
     figures of ``best.json``. A failure stops the run with the folder as it was after the
     last generation done."""
-    total = evolution.generations
     settings = evolution.settings_toml
 
     def evaluate(genomes: np.ndarray, generation: int) -> dict[str, np.ndarray]:
         return merge_evaluations(executor.evaluate(genomes, settings, generation))
 
-    evolution.run(evaluate, run_dir=run, on_generation=lambda row: log(progress_line(row, total)))
+    evolution.run(evaluate, run_dir=run, log=log)
     return run.finish(evolution)
