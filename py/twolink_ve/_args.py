@@ -59,11 +59,19 @@ size = image_size
 """An image size ``(width, height)`` in pixels, its range checked by the core."""
 
 
-def max_steps(max_time: Any, dt: Any) -> int:
-    """The step count of a time limit of ``max_time`` seconds at time step ``dt`` (s), both
-    checked by the core (finite, ``dt`` > 0, ``max_time`` >= ``dt``, at most 4294967295
-    steps)."""
-    return _max_steps(max_time, dt)
+max_steps = _max_steps
+"""The step count of a time limit of ``max_time`` seconds at time step ``dt`` (s), both
+checked by the core."""
+
+
+def init_state(options: dict[str, Any] | None) -> Any:
+    """The ``init_state`` of ``reset(options=...)``, or None; any other option is refused."""
+    unknown = set(options or ()) - {"init_state"}
+    if unknown:
+        raise InvalidParameterError(
+            f"unknown reset options {sorted(unknown)}: expected only 'init_state'"
+        )
+    return (options or {}).get("init_state")
 
 
 def learner(

@@ -295,14 +295,7 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
         if seed is not None or not self._seeded:
             self._core.seed(int(self.np_random.integers(0, 2**63)))
             self._seeded = True
-        init = None
-        if options:
-            unknown = set(options) - {"init_state"}
-            if unknown:
-                raise InvalidParameterError(
-                    f"unknown reset options {sorted(unknown)}: expected only 'init_state'"
-                )
-            init = options.get("init_state")
+        init = _args.init_state(options)
         obs, info = self._core.reset() if init is None else self._core.reset_to(init)
         self._since_frame = 0
         self._frame = None

@@ -194,14 +194,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         n = self.num_envs
         # Everything is checked before anything changes: a bad seed or start row leaves the
         # env as it was.
-        init = None
-        if options:
-            unknown = set(options) - {"init_state"}
-            if unknown:
-                raise InvalidParameterError(
-                    f"unknown reset options {sorted(unknown)}: expected only 'init_state'"
-                )
-            init = options.get("init_state")
+        init = _args.init_state(options)
         states = None
         if init is not None:
             try:
