@@ -79,25 +79,35 @@ pub fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
 
 /// Two numbers, as `stiffness=(k1, k2)` is given.
 pub fn pair(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
-    let items: Option<Vec<Bound<'_, PyAny>>> = v
-        .try_iter()
-        .ok()
-        // A third item is enough to refuse (an endless iterator is never drained).
-        .and_then(|it| it.take(3).collect::<PyResult<Vec<_>>>().ok())
-        .filter(|items| items.len() == 2 && !v.is_instance_of::<PyString>());
-    let Some(items) = items else {
-        return Err(err(
+    let [a, b] = two(v).ok_or_else(|| {
+        err(
             Kind::Parameter,
             format!(
                 "invalid parameter `{name}` = {}: expected two numbers ({name}1, {name}2)",
                 repr(v)
             ),
-        ));
-    };
+        )
+    })?;
     Ok([
-        real(&format!("{name}[0]"), &items[0])?,
-        real(&format!("{name}[1]"), &items[1])?,
+        real(&format!("{name}[0]"), &a)?,
+        real(&format!("{name}[1]"), &b)?,
     ])
+}
+
+/// The two items of `v` (a pair, a list of two, an array of two…), or None when it is a
+/// string or does not hold exactly two. A third item is enough to refuse: an endless
+/// iterator is never drained.
+fn two<'py>(v: &Bound<'py, PyAny>) -> Option<[Bound<'py, PyAny>; 2]> {
+    if v.is_instance_of::<PyString>() {
+        return None;
+    }
+    let items = v
+        .try_iter()
+        .ok()?
+        .take(3)
+        .collect::<PyResult<Vec<_>>>()
+        .ok()?;
+    items.try_into().ok()
 }
 
 /// An integer from `lo` to `hi`: a count the core stores in a fixed width, or a size the
@@ -322,22 +332,17 @@ pub fn parse_genome(genome: &Bound<'_, PyAny>) -> PyResult<Genome> {
 #[pyfunction]
 pub fn image_size(size: &Bound<'_, PyAny>) -> PyResult<(usize, usize)> {
     guard(|| {
-        let items: Option<Vec<Bound<'_, PyAny>>> = size
-            .try_iter()
-            .ok()
-            .and_then(|it| it.take(3).collect::<PyResult<Vec<_>>>().ok())
-            .filter(|items| items.len() == 2 && !size.is_instance_of::<PyString>());
-        let Some(items) = items else {
-            return Err(err(
+        let [w, h] = two(size).ok_or_else(|| {
+            err(
                 Kind::Parameter,
                 format!(
                     "invalid render_size {}: expected (width, height) in pixels",
                     repr(size)
                 ),
-            ));
-        };
-        let w = whole::<usize>("render_size[0]", &items[0], u64::MAX)?;
-        let h = whole::<usize>("render_size[1]", &items[1], u64::MAX)?;
+            )
+        })?;
+        let w = whole::<usize>("render_size[0]", &w, u64::MAX)?;
+        let h = whole::<usize>("render_size[1]", &h, u64::MAX)?;
         twolink_env_core::check_image_size(w, h).map_err(|e| {
             err(
                 Kind::Parameter,
