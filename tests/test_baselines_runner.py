@@ -332,3 +332,59 @@ def test_hyperparams_folder_overrides_the_packaged_files(hyperparams: str, tmp_p
     assert hp.load("ppo", ENV_ID)["n_steps"] != 64
     with pytest.raises(ValueError, match=r"must hold ppo\.yml"):
         hp.load("ppo", ENV_ID, directory=tmp_path)
+
+
+def test_a_finished_compare_takes_more_seeds_and_runs_only_the_new_cells(
+    hyperparams: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def plan(out: Path, seeds: int, seeds_for: dict[str, int]) -> compare.Plan:
+        return compare.prepare(
+            compare.CompareConfig(
+                budget=1500,
+                seeds=seeds,
+                seeds_for=seeds_for,
+                out=str(out),
+                learners=("qlearning", "ppo", "passive"),
+                hyperparams=hyperparams,
+                points=5,
+                eval_freq=0,
+                max_time=0.3,
+            )
+        )
+
+    grown = tmp_path / "grown"
+    compare.run(plan(grown, 1, {}))
+    assert len(_cells(grown)) == 6
+    more = {"bare:ppo": 3, "qlearning": 2}
+    compare.run(plan(grown, 1, more))
+    # Two more seeds of bare × PPO, one more of Q-learning on each of the two bodies.
+    assert "resuming: 6 of 10 cells already done" in capsys.readouterr().err
+    saved = json.loads((grown / "compare.json").read_text())["settings"]
+    assert saved["seeds_for"] == {"bare:ppo": 3, "qlearning": 2}
+    assert compare.seeds_of(saved, "bare", "ppo") == 3
+    assert compare.seeds_of(saved, "paper-evolved", "ppo") == 1
+    assert compare.seeds_of(saved, "paper-evolved", "passive") == 1
+
+    fresh = tmp_path / "fresh"
+    compare.run(plan(fresh, 1, more))
+    assert _cells(grown) == _cells(fresh)
+    report = (grown / "report.md").read_text()
+    assert "Cells finished: 10 of 10" in report
+    assert "3 for `bare` × PPO" in report
+    assert "2 for Q-learning (paper, native) on every body" in report
+    # No cell may lose a seed it has; other settings stay fixed.
+    with pytest.raises(ValueError, match=r"fewer seeds \(bare × ppo: 3 → 2\)"):
+        plan(grown, 1, {"bare:ppo": 2, "qlearning": 2})
+    with pytest.raises(ValueError, match="fewer seeds"):
+        plan(grown, 1, {})
+    with pytest.raises(ValueError, match="seeds_for key 'bare:trpo'"):
+        plan(tmp_path / "new", 1, {"bare:trpo": 2})
+    with pytest.raises(ValueError, match="seeds_for key 'arm:ppo'"):
+        plan(tmp_path / "new", 1, {"arm:ppo": 2})
+    with pytest.raises(ValueError, match=r"seeds_for\[ppo\] 0"):
+        plan(tmp_path / "new", 1, {"ppo": 0})
+    assert not (tmp_path / "new").exists()
+    # The CLI takes them as ROW=N and BODY:ROW=N, and refuses anything else with exit 2.
+    with pytest.raises(SystemExit) as e:
+        main(["compare", "--budget", "10", "--out", str(tmp_path / "cli"), "--seeds-for", "ppo"])
+    assert e.value.code == 2 and not (tmp_path / "cli").exists()

@@ -58,6 +58,19 @@ def learner_seconds(text: str) -> tuple[str, float]:
         ) from None
 
 
+def cell_seeds(text: str) -> tuple[str, int]:
+    key, sep, value = text.partition("=")
+    try:
+        if not sep:
+            raise ValueError
+        return key, positive(value)
+    except (ValueError, argparse.ArgumentTypeError):
+        raise argparse.ArgumentTypeError(
+            f"invalid {text!r}: expected ROW=SEEDS or BODY:ROW=SEEDS with SEEDS >= 1, "
+            "e.g. ppo=10 or bare:ppo=10"
+        ) from None
+
+
 def parser() -> argparse.ArgumentParser:
     from twolink_ve.baselines.compare import LEARNERS
 
@@ -116,7 +129,16 @@ def parser() -> argparse.ArgumentParser:
         metavar="K",
         help="the deep learners' control steps in 1 ms steps, e.g. 1 10 (default: 1)",
     )
-    c.add_argument("--seeds", type=positive, default=3)
+    c.add_argument("--seeds", type=positive, default=3, help="seeds per cell (default 3)")
+    c.add_argument(
+        "--seeds-for",
+        nargs="*",
+        type=cell_seeds,
+        default=[],
+        metavar="[BODY:]ROW=N",
+        help="more seeds where the intervals ask for them, e.g. bare:ppo=10 qlearning=20; "
+        "a finished folder resumed with more seeds runs only the new ones",
+    )
     c.add_argument(
         "--jobs", type=positive, default=1, help="cells run at once, one process each (default 1)"
     )
@@ -179,6 +201,7 @@ def main(argv: list[str] | None = None) -> int:
                     evolved_arm_time=args.evolved_arm_time,
                     frame_skips=tuple(args.frame_skips),
                     seeds=args.seeds,
+                    seeds_for=dict(args.seeds_for),
                     out=args.out,
                     evolve_run=args.evolve_run,
                     learners=tuple(args.learners),

@@ -23,8 +23,10 @@ control steps (``frame_skips``: 1 is the paper's 1 ms, 10 a 10 ms step). A deep 
 frame skip k is its own row, ``<learner>-fs<k>``, with budget arm_time / (k · 1 ms) env steps;
 the tabular learner and the passive body act every 1 ms as in the paper.
 
+Seeds: ``seeds`` per cell, seeds 0, 1, …; ``seeds_for`` gives some cells more (or fewer).
 Files in the output folder: ``compare.json`` (the settings; a resumed compare must match
-them), ``cells/<body>__<learner>__<seed>.json`` (one finished cell each, written
+them, except that it may add seeds: cells are keyed by their seed, so the ones done stay
+valid), ``cells/<body>__<learner>__<seed>.json`` (one finished cell each, written
 atomically), ``runs/<body>/<env_id>__<algo>__<seed>__<timestamp>/`` (SB3 run folders, see
 ``train.py``), ``command.txt`` (every invocation), then ``report.md``,
 ``learning_curves.png`` and ``cells.csv`` (``report.py``). A killed compare resumes where it
@@ -90,6 +92,9 @@ class CompareConfig:
     """Seconds of arm time per run on the evolved bodies (default: ``arm_time``)."""
     frame_skips: tuple[int, ...] = (1,)
     """Control steps of the deep learners, in 1 ms simulation steps."""
+    seeds_for: dict[str, int] = field(default_factory=dict)
+    """Seeds of some cells instead of ``seeds``, where the intervals ask for more: keyed by
+    row (``ppo``, ``a2c-fs10``: on every body) or by body and row (``bare:ppo``)."""
 
 
 DT = DEFAULTS["dt"]
@@ -135,6 +140,8 @@ class Plan:
     settings: dict[str, Any] = field(default_factory=dict)
     budgets: dict[tuple[str, str], int] = field(default_factory=dict)
     """Env steps per run of each (body, row)."""
+    grown: bool = False
+    """Resumes a folder with more seeds than it was started with."""
 
     def budget(self, body: str, row: str) -> int:
         return self.budgets[body, row]
@@ -203,6 +210,35 @@ def _budgets(cfg: CompareConfig, plan: Plan, rows: list[str]) -> None:
             if b.name != "bare" and cfg.evolved_arm_time is not None:
                 seconds = cfg.evolved_arm_time
             plan.budgets[b.name, row] = max(1, round(seconds / (DT * fs)))
+
+
+def seeds_of(settings: dict[str, Any], body: str, row: str) -> int:
+    """How many seeds the cell (body, row) runs: one for the passive body (deterministic),
+    else its ``seeds_for`` entry (by body and row, then by row), else ``seeds``."""
+    if row == "passive":
+        return 1
+    more = settings.get("seeds_for", {})
+    return int(more.get(f"{body}:{row}", more.get(row, settings["seeds"])))
+
+
+def _seeds_for(cfg: CompareConfig, plan: Plan, rows: list[str]) -> dict[str, int]:
+    names = [b.name for b in plan.bodies]
+    known = [r for r in rows if r != "passive"]
+    example = f", e.g. bare:{known[0]}" if known else ""
+    out = {}
+    for key, n in dict(cfg.seeds_for).items():
+        body, _, row = str(key).rpartition(":")
+        if row not in known or (body and body not in names):
+            raise InvalidParameterError(
+                f"invalid seeds_for key {key!r}: expected a row ({', '.join(known)}), or a "
+                f"body ({', '.join(names)}), a colon and a row{example}"
+            )
+        out[str(key)] = _int(f"seeds_for[{key}]", n, 1)
+    return dict(sorted(out.items()))
+
+
+GROWABLE = ("seeds", "seeds_for")
+"""Settings a resumed compare may change, as long as no cell loses a seed."""
 
 
 def _rows(cfg: CompareConfig) -> list[str]:
@@ -281,12 +317,7 @@ def prepare(cfg: CompareConfig) -> Plan:
                     run_name="check",
                 )
             )
-    for seed in range(cfg.seeds):
-        for b in plan.bodies:
-            for row in rows:
-                if row == "passive" and seed > 0:
-                    continue  # deterministic: nothing to vary
-                plan.cells.append((b.name, row, seed))
+    seeds_for = _seeds_for(cfg, plan, rows)
     plan.settings = {
         "budget": cfg.budget,
         "seeds": cfg.seeds,
@@ -318,16 +349,32 @@ def prepare(cfg: CompareConfig) -> Plan:
             dt=DT,
             budgets={f"{b}:{r}": n for (b, r), n in plan.budgets.items()},
         )
+    if seeds_for:
+        plan.settings["seeds_for"] = seeds_for  # only then: older folders resume as they were
+    for seed in range(max(seeds_of(plan.settings, b.name, r) for b in plan.bodies for r in rows)):
+        for b in plan.bodies:
+            for row in rows:
+                if seed < seeds_of(plan.settings, b.name, row):
+                    plan.cells.append((b.name, row, seed))
     saved = plan.out / "compare.json"
     if saved.exists():
         old = json.loads(saved.read_text())["settings"]
         old.setdefault("max_time", 10.0)  # folders from before the option: the paper's 10 s
-        if old != json.loads(json.dumps(plan.settings)):
-            diff = sorted(k for k in plan.settings if old.get(k) != plan.settings[k])
+        new = json.loads(json.dumps(plan.settings))
+        diff = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
+        fewer = [
+            f"{b.name} × {r}: {seeds_of(old, b.name, r)} → {seeds_of(new, b.name, r)}"
+            for b in plan.bodies
+            for r in rows
+            if seeds_of(new, b.name, r) < seeds_of(old, b.name, r)
+        ]
+        if diff and (not set(diff) <= set(GROWABLE) or fewer):
+            why = f"fewer seeds ({'; '.join(fewer)})" if fewer else ", ".join(diff)
             raise InvalidParameterError(
-                f"{plan.out} holds a compare with other settings ({', '.join(diff)}); "
-                "resume with the same arguments or choose another --out"
+                f"{plan.out} holds a compare with other settings ({why}); resume with the "
+                "same arguments (more seeds may be added) or choose another --out"
             )
+        plan.grown = bool(diff)
     elif plan.out.exists() and any(plan.out.iterdir()):
         raise InvalidParameterError(f"{plan.out} exists, is not empty and holds no compare.json")
     return plan
@@ -470,8 +517,11 @@ def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = 
     out = plan.out
     with _Lock(out):
         (out / "cells").mkdir(parents=True, exist_ok=True)
-        if not (out / "compare.json").exists():
-            _write_json(out / "compare.json", {"settings": plan.settings, **provenance()})
+        saved = out / "compare.json"
+        if not saved.exists():
+            _write_json(saved, {"settings": plan.settings, **provenance()})
+        elif plan.grown:
+            _write_json(saved, {**json.loads(saved.read_text()), "settings": plan.settings})
         with (out / "command.txt").open("a") as f:
             f.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S%z')}  {command()}\n")
         todo = [c for c in plan.cells if not cell_path(out, *c).exists()]

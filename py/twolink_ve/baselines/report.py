@@ -437,14 +437,12 @@ def plot(agg: dict, settings: dict[str, Any], path: Path) -> None:
         ax.set_ylim(-0.03, 1.03)
         ax.grid(alpha=0.3)
     panels[0][0].set_ylabel(f"success rate (last {settings['success_window']} episodes)")
-    seeds = settings.get("seeds")
     _finish(
         plt,
         fig,
         handles,
         rows(settings),
-        "TwoLinkVE-v0: training success, IQM over "
-        + (f"{seeds} seeds" if seeds else "seeds")
+        f"TwoLinkVE-v0: training success, IQM over {_seed_counts(settings)} seeds"
         + " with 95 % bootstrap band (grey line: 90 %); "
         + _budget(settings),
         path,
@@ -483,17 +481,37 @@ def plot_profiles(agg: dict, settings: dict[str, Any], path: Path) -> None:
     )
 
 
+def _seed_counts(settings: dict[str, Any]) -> str:
+    """The seeds per cell in words: ``5``, or ``5–10`` where some cells have more."""
+    counts = [settings["seeds"], *settings.get("seeds_for", {}).values()]
+    lo, hi = min(counts), max(counts)
+    return f"{lo}" if lo == hi else f"{lo}–{hi}"
+
+
+def _more_seeds(settings: dict[str, Any]) -> str:
+    """The cells given their own number of seeds, in words (empty if none)."""
+    more = settings.get("seeds_for", {})
+    if not more:
+        return ""
+
+    def cell(key: str) -> str:
+        body, _, row = key.rpartition(":")
+        return f"`{body}` × {label(row)}" if body else f"{label(row)} on every body"
+
+    return "; " + ", ".join(f"{n} for {cell(k)}" for k, n in more.items())
+
+
 def write(out: Path) -> Path:
-    from twolink_ve.baselines.compare import load_cells
+    from twolink_ve.baselines.compare import load_cells, seeds_of
 
     out = Path(out)
     meta = json.loads((out / "compare.json").read_text())
     settings = meta["settings"]
     cells = load_cells(out)
     agg = aggregate(cells)
-    expected = settings["seeds"] * len(settings["bodies"]) * len(
-        [x for x in rows(settings) if x != "passive"]
-    ) + len(settings["bodies"]) * ("passive" in rows(settings))
+    expected = sum(
+        seeds_of(settings, b["name"], r) for b in settings["bodies"] for r in rows(settings)
+    )
     with (out / "cells.csv").open("w", newline="") as f:
         keys = [
             "body", "learner", "seed", "success_rate", "eval_success_rate",
@@ -529,9 +547,9 @@ def write(out: Path) -> Path:
         "## How this was made",
         "",
         f"- Budget: **{_budget(settings)}** per run (all sub-envs together; a learner at a "
-        "10 ms control step takes a tenth of the env steps for the same arm time), seeds "
-        f"0..{settings['seeds'] - 1} ({settings['seeds']} per cell; the passive body is "
-        f"deterministic: one run). Cells finished: {len(cells)} of {expected}.",
+        "10 ms control step takes a tenth of the env steps for the same arm time). Seeds "
+        f"0, 1, …: {settings['seeds']} per cell{_more_seeds(settings)} (the passive body "
+        f"is deterministic: one run). Cells finished: {len(cells)} of {expected}.",
         f"- Success rate: the fraction of the last {settings['success_window']} *training* "
         "episodes (trials) that ended in success, on the env-step axis; env steps to 90 % "
         f"success: the first point with at least {settings['success_window']} episodes "
