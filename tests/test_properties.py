@@ -107,7 +107,7 @@ def kwargs_with_hostile_values(draw: st.DrawFn) -> dict[str, Any]:
     """Valid arguments with one to three of them replaced by hostile values."""
     kw = draw(VALID_KWARGS)
     for key in draw(st.lists(st.sampled_from(sorted(HOSTILE)), min_size=1, max_size=3)):
-        kw[key] = draw(HOSTILE[key], label=key)
+        kw[key] = draw(HOSTILE[key])
     return kw
 
 
