@@ -13,7 +13,7 @@ use twolink_env_core::{
     clip_torque, render,
 };
 
-use crate::config::Args;
+use crate::config::{Args, repr};
 use crate::errors::{IntoPy, Kind, err, exclusive, guard};
 
 /// One simulated arm with the task, as the Gymnasium env drives it.
@@ -33,13 +33,12 @@ pub struct CoreEnv {
 /// shape (2,): a float32/float64 array (any strides), a sequence, a torch tensor…
 pub fn torque_pair(action: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
     let bad = || {
-        let repr = action
-            .repr()
-            .map(|r| r.to_string())
-            .unwrap_or_else(|_| "?".into());
         err(
             Kind::Action,
-            format!("invalid action {repr}: expected two finite torques (N·m), shape (2,)"),
+            format!(
+                "invalid action {}: expected two finite torques (N·m), shape (2,)",
+                repr(action)
+            ),
         )
     };
     // The common cases first, without a call into NumPy; views honour the strides.
@@ -88,14 +87,11 @@ pub fn torque_pair(action: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
 /// A discrete action: a Python or NumPy integer (or a 0-d integer array).
 pub fn action_index(action: &Bound<'_, PyAny>, n: usize) -> PyResult<i64> {
     action.extract::<i64>().map_err(|_| {
-        let repr = action
-            .repr()
-            .map(|r| r.to_string())
-            .unwrap_or_else(|_| "?".into());
         err(
             Kind::Action,
             format!(
-                "invalid action {repr}: expected an integer from 0 to {}",
+                "invalid action {}: expected an integer from 0 to {}",
+                repr(action),
                 n.saturating_sub(1)
             ),
         )
@@ -359,21 +355,7 @@ impl CoreEnv {
     ) -> PyResult<Bound<'py, PyArray3<u8>>> {
         guard(|| {
             let size = |v: i64| usize::try_from(v).unwrap_or(0);
-            let env = &self.env;
-            let frame = py
-                .detach(|| {
-                    render(
-                        env.arm().params(),
-                        env.arm().state(),
-                        size(width),
-                        size(height),
-                    )
-                })
-                .py_err()?;
-            let (h, w) = (frame.height, frame.width);
-            PyArray1::from_vec(py, frame.rgb)
-                .reshape([h, w, 3])
-                .map_err(|e| err(Kind::Internal, e.to_string()))
+            image(py, &self.env, size(width), size(height))
         })
     }
 
@@ -467,17 +449,14 @@ impl CoreEnv {
     fn restore(slf: &Bound<'_, Self>, snapshot: &Bound<'_, PyAny>) -> PyResult<()> {
         guard(|| {
             let bad = |why: &str| {
-                let repr = snapshot
-                    .repr()
-                    .map(|r| r.to_string())
-                    .unwrap_or_else(|_| "?".into());
                 err(
                     Kind::State,
                     format!(
-                        "invalid env snapshot {repr}: {why}; expected (state: four finite \
+                        "invalid env snapshot {}: {why}; expected (state: four finite \
                          numbers, steps: an integer, rng: an integer from 0 to \
                          18446744073709551615, has_reset: a bool, last outcome: \
-                         \"running\", \"success\" or \"failure\")"
+                         \"running\", \"success\" or \"failure\")",
+                        repr(snapshot)
                     ),
                 )
             };
@@ -510,6 +489,23 @@ impl CoreEnv {
     fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
         self.clone()
     }
+}
+
+/// An RGB image of `env`'s arm, shape `(height, width, 3)`, drawn with the GIL released.
+pub fn image<'py>(
+    py: Python<'py>,
+    env: &Env,
+    width: usize,
+    height: usize,
+) -> PyResult<Bound<'py, PyArray3<u8>>> {
+    let (params, state) = (env.arm().params(), env.arm().state());
+    let frame = py
+        .detach(|| render(params, state, width, height))
+        .py_err()?;
+    let (h, w) = (frame.height, frame.width);
+    PyArray1::from_vec(py, frame.rgb)
+        .reshape([h, w, 3])
+        .map_err(|e| err(Kind::Internal, e.to_string()))
 }
 
 /// A state from a length-4 sequence or array of numbers.

@@ -7,7 +7,7 @@
 use std::ops::ControlFlow;
 
 use numpy::{
-    PyArray1, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyReadonlyArray2, PyUntypedArray,
+    PyArray1, PyArray2, PyArrayDescrMethods, PyReadonlyArray2, PyUntypedArray,
     PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
@@ -24,6 +24,7 @@ use crate::config::{
     callable, flag, option, parse_genome, path, real, repr, text, type_name, whole, whole_or,
 };
 use crate::errors::{CoreError, IntoPy, Kind, err, guard};
+use crate::vector::matrix;
 
 fn param(msg: impl Into<String>) -> PyErr {
     err(Kind::Parameter, msg)
@@ -45,9 +46,7 @@ fn run_err(e: RunError, kind: Kind) -> PyErr {
 /// Genomes as a `(n, 7)` uint8 array, one row per genome.
 fn genomes_array<'py>(py: Python<'py>, genomes: &[Genome]) -> PyResult<Bound<'py, PyArray2<u8>>> {
     let flat: Vec<u8> = genomes.iter().flat_map(Genome::genes).collect();
-    PyArray1::from_vec(py, flat)
-        .reshape([genomes.len(), GENOME_LEN])
-        .map_err(|e| err(Kind::Internal, e.to_string()))
+    matrix(py, flat, [genomes.len(), GENOME_LEN])
 }
 
 /// The keys of an evaluations dict: `genomes` (n, 7), then one integer per genome each.
@@ -361,20 +360,13 @@ impl PyEvolution {
             let size = |name, v: Option<&Bound<'_, PyAny>>| {
                 v.map(|v| whole::<usize>(name, v, u64::MAX)).transpose()
             };
-            apply(
-                &mut s.seed,
-                seed.map(|v| whole("seed", v, u64::MAX)).transpose()?,
-            );
+            let rate = |name, v: Option<&Bound<'_, PyAny>>| v.map(|v| real(name, v)).transpose();
+            let seed = seed.map(|v| whole("seed", v, u64::MAX));
+            apply(&mut s.seed, seed.transpose()?);
             apply(&mut s.ga.population, size("population", population)?);
             apply(&mut s.ga.generations, size("generations", generations)?);
-            apply(
-                &mut s.ga.crossover,
-                crossover.map(|v| real("crossover", v)).transpose()?,
-            );
-            apply(
-                &mut s.ga.mutation,
-                mutation.map(|v| real("mutation", v)).transpose()?,
-            );
+            apply(&mut s.ga.crossover, rate("crossover", crossover)?);
+            apply(&mut s.ga.mutation, rate("mutation", mutation)?);
             apply(&mut s.ga.elitism, size("elitism", elitism)?);
             let trials = trials.map(|v| whole("trials", v, u64::from(u32::MAX)));
             apply(&mut s.learning.trials, trials.transpose()?);
@@ -485,15 +477,14 @@ impl PyEvolution {
         log: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         guard(|| {
-            let evaluate = evaluate.map(|f| callable("evaluate", f)).transpose()?;
-            let on_generation = on_generation
-                .map(|f| callable("on_generation", f))
-                .transpose()?;
-            let log = log.map(|f| callable("log", f)).transpose()?;
+            let own = |name, f: Option<&Bound<'_, PyAny>>| {
+                f.map(|f| callable(name, f).map(|f| f.clone().unbind()))
+                    .transpose()
+            };
             let (evaluate, on_generation, log) = (
-                evaluate.map(|f| f.clone().unbind()),
-                on_generation.map(|f| f.clone().unbind()),
-                log.map(|f| f.clone().unbind()),
+                own("evaluate", evaluate)?,
+                own("on_generation", on_generation)?,
+                own("log", log)?,
             );
             let run = match run_dir {
                 None => None,

@@ -2,7 +2,7 @@
 //! genome, the functions the `evolve` binary calls, with the GIL released, returning plain
 //! data.
 
-use numpy::{PyArray1, PyArrayMethods};
+use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use twolink_env_core::{ActionSet, Observed, Outcome, TaskParams};
@@ -12,6 +12,7 @@ use twolink_trainers::{
 
 use crate::config::{count, flag, option, pair, parse_genome, real, whole, whole_or};
 use crate::errors::{IntoPy, Kind, err, guard};
+use crate::vector::matrix;
 
 /// Outcome codes of `outcomes` arrays: 0 timeout, 1 success, 2 failure.
 fn outcome_code(o: Outcome) -> u8 {
@@ -51,13 +52,8 @@ pub fn report_dict<'py>(py: Python<'py>, r: &LearnReport) -> PyResult<Bound<'py,
             let tau: Vec<f64> = samples.iter().flat_map(|s| s.tau).collect();
             let trial = PyDict::new(py);
             trial.set_item("t", PyArray1::from_vec(py, t))?;
-            let reshape = |v: Vec<f64>, w: usize| {
-                PyArray1::from_vec(py, v)
-                    .reshape([n, w])
-                    .map_err(|e| err(Kind::Internal, e.to_string()))
-            };
-            trial.set_item("state", reshape(st, 4)?)?;
-            trial.set_item("tau", reshape(tau, 2)?)?;
+            trial.set_item("state", matrix(py, st, [n, 4])?)?;
+            trial.set_item("tau", matrix(py, tau, [n, 2])?)?;
             d.set_item("last_trial", trial)?;
         }
         None => d.set_item("last_trial", py.None())?,

@@ -11,11 +11,12 @@ use std::borrow::Cow;
 
 use twolink_env_core::{
     ActionMode, Actions, ArmParams, ArmState, Batch, BatchError, Env, EnvConfig, ObsBuf, Outcome,
-    Outputs, render,
+    Outputs,
 };
 
+use crate::config::repr;
 use crate::config::{Args, count, integer, pair, whole};
-use crate::env::{outcome_code, state_of};
+use crate::env::{image, outcome_code, state_of};
 use crate::errors::{IntoPy, Kind, err, exclusive, guard, shared};
 
 /// Many arms stepped together with next-step autoreset; the Python vector env builds the
@@ -46,9 +47,7 @@ fn per_env(
     let bad = || {
         param_err(format!(
             "invalid parameter `{name}` = {}: expected a pair or an array of shape ({n}, 2)",
-            v.repr()
-                .map(|r| r.to_string())
-                .unwrap_or_else(|_| "?".into())
+            repr(v)
         ))
     };
     let asarray = py
@@ -148,18 +147,52 @@ fn contiguous<'a, T>(
     s.map_err(|_| param_err(format!("{what} must be C-contiguous")))
 }
 
+/// Runs `f` on `obs` as an observation buffer: int64 for the integer modes, else float32;
+/// C-contiguous either way.
+fn with_obs<R>(
+    integer: bool,
+    obs: &Bound<'_, PyAny>,
+    f: impl FnOnce(ObsBuf<'_>) -> PyResult<R>,
+) -> PyResult<R> {
+    if integer {
+        slice_mut!(obs, i64, "obs", g);
+        f(ObsBuf::Int(contiguous(g.as_slice_mut(), "obs")?))
+    } else {
+        slice_mut!(obs, f32, "obs", g);
+        f(ObsBuf::Float(contiguous(g.as_slice_mut(), "obs")?))
+    }
+}
+
+/// An optional 1-d array argument as a slice, or an error naming `what`.
+fn opt_slice<'a, T: numpy::Element>(
+    a: &'a Option<PyReadonlyArray1<'_, T>>,
+    what: &str,
+) -> PyResult<Option<&'a [T]>> {
+    a.as_ref()
+        .map(|a| {
+            a.as_slice()
+                .map_err(|_| param_err(format!("{what} must be C-contiguous")))
+        })
+        .transpose()
+}
+
+/// A new 2-d array of `shape` from `flat`, in C order.
+pub fn matrix<T: numpy::Element>(
+    py: Python<'_>,
+    flat: Vec<T>,
+    shape: [usize; 2],
+) -> PyResult<Bound<'_, PyArray2<T>>> {
+    PyArray1::from_vec(py, flat)
+        .reshape(shape)
+        .map_err(|e| err(Kind::Internal, e.to_string()))
+}
+
 impl CoreBatch {
     /// Writes every sub-env's current observation into `obs`.
     fn write_obs(&self, obs: &Bound<'_, PyAny>) -> PyResult<()> {
-        if self.cfg.obs_mode.is_integer() {
-            slice_mut!(obs, i64, "obs", g);
-            let o = contiguous(g.as_slice_mut(), "obs")?;
-            self.batch.observe(ObsBuf::Int(o)).py_err()
-        } else {
-            slice_mut!(obs, f32, "obs", g);
-            let o = contiguous(g.as_slice_mut(), "obs")?;
-            self.batch.observe(ObsBuf::Float(o)).py_err()
-        }
+        with_obs(self.cfg.obs_mode.is_integer(), obs, |o| {
+            self.batch.observe(o).py_err()
+        })
     }
 }
 
@@ -258,25 +291,13 @@ impl CoreBatch {
         obs: &Bound<'_, PyAny>,
     ) -> PyResult<()> {
         guard(|| {
-            let seeds = match &seeds {
-                Some(s) => Some(
-                    s.as_slice()
-                        .map_err(|_| param_err("seeds must be C-contiguous".into()))?,
-                ),
-                None => None,
-            };
+            let seeds = opt_slice(&seeds, "seeds")?;
             let mut this = exclusive(slf)?;
             let this = &mut *this;
             let batch = &mut this.batch;
-            if this.cfg.obs_mode.is_integer() {
-                slice_mut!(obs, i64, "obs", g);
-                let o = contiguous(g.as_slice_mut(), "obs")?;
-                py.detach(|| batch.reset(seeds, ObsBuf::Int(o))).py_err()
-            } else {
-                slice_mut!(obs, f32, "obs", g);
-                let o = contiguous(g.as_slice_mut(), "obs")?;
-                py.detach(|| batch.reset(seeds, ObsBuf::Float(o))).py_err()
-            }
+            with_obs(this.cfg.obs_mode.is_integer(), obs, |o| {
+                py.detach(|| batch.reset(seeds, o)).py_err()
+            })
         })
     }
 
@@ -296,13 +317,7 @@ impl CoreBatch {
             let bad_actions = |what: &str| {
                 err(
                     Kind::Action,
-                    format!(
-                        "invalid actions: expected {what} (got {})",
-                        actions
-                            .repr()
-                            .map(|r| r.to_string())
-                            .unwrap_or_else(|_| "?".into())
-                    ),
+                    format!("invalid actions: expected {what} (got {})", repr(actions)),
                 )
             };
             // Keep the borrow guards alive for the duration of the step. An array in C order
@@ -356,27 +371,15 @@ impl CoreBatch {
             let terminated = contiguous(teg.as_slice_mut(), "terminated")?;
             let truncated = contiguous(trg.as_slice_mut(), "truncated")?;
             let batch = &mut this.batch;
-            if this.cfg.obs_mode.is_integer() {
-                slice_mut!(obs, i64, "obs", og);
-                let o = contiguous(og.as_slice_mut(), "obs")?;
+            with_obs(this.cfg.obs_mode.is_integer(), obs, |obs| {
                 let out = Outputs {
-                    obs: ObsBuf::Int(o),
+                    obs,
                     reward,
                     terminated,
                     truncated,
                 };
                 py.detach(|| batch.step(acts, out)).py_err()
-            } else {
-                slice_mut!(obs, f32, "obs", og);
-                let o = contiguous(og.as_slice_mut(), "obs")?;
-                let out = Outputs {
-                    obs: ObsBuf::Float(o),
-                    reward,
-                    terminated,
-                    truncated,
-                };
-                py.detach(|| batch.step(acts, out)).py_err()
-            }
+            })
         })
     }
 
@@ -394,15 +397,7 @@ impl CoreBatch {
             for (i, s) in start_states(&states, n)?.into_iter().enumerate() {
                 this.batch.reset_to(i, s).py_err()?;
             }
-            if this.cfg.obs_mode.is_integer() {
-                slice_mut!(obs, i64, "obs", g);
-                let o = contiguous(g.as_slice_mut(), "obs")?;
-                this.batch.observe(ObsBuf::Int(o)).py_err()
-            } else {
-                slice_mut!(obs, f32, "obs", g);
-                let o = contiguous(g.as_slice_mut(), "obs")?;
-                this.batch.observe(ObsBuf::Float(o)).py_err()
-            }
+            this.write_obs(obs)
         })
     }
 
@@ -448,9 +443,7 @@ impl CoreBatch {
     fn states<'py>(slf: &Bound<'py, Self>, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let this = shared(slf)?;
         let flat: Vec<f64> = this.batch.states().flat_map(|s| s.to_array()).collect();
-        PyArray1::from_vec(py, flat)
-            .reshape([this.batch.len(), 4])
-            .map_err(|e| err(Kind::Internal, e.to_string()))
+        matrix(py, flat, [this.batch.len(), 4])
     }
 
     /// Simulated time of every sub-env since its last reset (s).
@@ -467,9 +460,7 @@ impl CoreBatch {
             .configs()
             .flat_map(|c| [c.params.k1, c.params.k2, c.params.c1, c.params.c2])
             .collect();
-        PyArray1::from_vec(py, flat)
-            .reshape([this.batch.len(), 4])
-            .map_err(|e| err(Kind::Internal, e.to_string()))
+        matrix(py, flat, [this.batch.len(), 4])
     }
 
     /// An RGB image of sub-env `index`, shape `(height, width, 3)`.
@@ -489,11 +480,7 @@ impl CoreBatch {
                     this.batch.len() - 1
                 ))
             })?;
-            let f = render(e.arm().params(), e.arm().state(), width, height).py_err()?;
-            let (h, w) = (f.height, f.width);
-            PyArray1::from_vec(py, f.rgb)
-                .reshape([h, w, 3])
-                .map_err(|e| err(Kind::Internal, e.to_string()))
+            image(py, &e, width, height)
         })
     }
 
@@ -515,16 +502,9 @@ impl CoreBatch {
         guard(|| {
             let mut this = exclusive(slf)?;
             let n = this.batch.len();
-            let mask = mask
-                .as_slice()
-                .map_err(|_| param_err("reset_mask must be C-contiguous".into()))?;
-            let seeds = match &seeds {
-                Some(s) => Some(
-                    s.as_slice()
-                        .map_err(|_| param_err("seeds must be C-contiguous".into()))?,
-                ),
-                None => None,
-            };
+            let mask = Some(mask);
+            let mask = opt_slice(&mask, "reset_mask")?.unwrap_or_default();
+            let seeds = opt_slice(&seeds, "seeds")?;
             if mask.len() != n || seeds.is_some_and(|s| s.len() != n) {
                 return Err(param_err(format!(
                     "invalid reset_mask or seeds: expected one entry per sub-env, {n} in all"
@@ -564,13 +544,7 @@ impl CoreBatch {
             let st = contiguous(sg.as_slice_mut(), "state")?;
             let ti = contiguous(tg.as_slice_mut(), "time")?;
             let oc = contiguous(og.as_slice_mut(), "outcome")?;
-            let term = match &terminated {
-                Some(t) => Some(
-                    t.as_slice()
-                        .map_err(|_| param_err("terminated must be C-contiguous".into()))?,
-                ),
-                None => None,
-            };
+            let term = opt_slice(&terminated, "terminated")?;
             if st.len() != 4 * n
                 || ti.len() != n
                 || oc.len() != n
@@ -630,11 +604,8 @@ impl CoreBatch {
             rngs.push(r);
             pending.push(p);
         }
-        let states = PyArray1::from_vec(py, st)
-            .reshape([n, 4])
-            .map_err(|e| err(Kind::Internal, e.to_string()))?;
         Ok((
-            states,
+            matrix(py, st, [n, 4])?,
             PyArray1::from_vec(py, steps),
             PyArray1::from_vec(py, rngs),
             PyArray1::from_vec(py, pending),
@@ -683,15 +654,13 @@ impl CoreBatch {
     /// Number of sub-envs.
     #[getter]
     fn num_envs(slf: &Bound<'_, Self>) -> PyResult<usize> {
-        let this = shared(slf)?;
-        Ok(this.batch.len())
+        Ok(shared(slf)?.batch.len())
     }
 
     /// Worker threads for large batches.
     #[getter]
     fn threads(slf: &Bound<'_, Self>) -> PyResult<usize> {
-        let this = shared(slf)?;
-        Ok(this.batch.threads())
+        Ok(shared(slf)?.batch.threads())
     }
 
     /// The observation mode's name: "discrete", "index" or "continuous".
@@ -710,22 +679,19 @@ impl CoreBatch {
     /// Values per observation.
     #[getter]
     fn obs_width(slf: &Bound<'_, Self>) -> PyResult<usize> {
-        let this = shared(slf)?;
-        Ok(this.batch.obs_width())
+        Ok(shared(slf)?.batch.obs_width())
     }
 
     /// Exclusive upper bounds of integer observations.
     #[getter]
     fn obs_nvec(slf: &Bound<'_, Self>) -> PyResult<Vec<u64>> {
-        let this = shared(slf)?;
-        Ok(this.cfg.obs_nvec())
+        Ok(shared(slf)?.cfg.obs_nvec())
     }
 
     /// Number of discrete actions, or None for continuous torques.
     #[getter]
     fn n_actions(slf: &Bound<'_, Self>) -> PyResult<Option<usize>> {
-        let this = shared(slf)?;
-        Ok(this.cfg.action_mode.n_actions())
+        Ok(shared(slf)?.cfg.action_mode.n_actions())
     }
 
     /// Bounds `(low, high)` of each continuous observation value over all sub-envs (their

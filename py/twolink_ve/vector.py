@@ -29,6 +29,22 @@ _D = _args.DEFAULTS
 __all__ = ["TwoLinkVEVectorEnv"]
 
 
+def _per_env(seed: Any, n: int) -> list[int | None]:
+    """The seeds of the sub-envs: ``seed + i`` from one seed (Gymnasium's rule), each its
+    own from a list of ``n``, or None for all."""
+    if seed is None or isinstance(seed, int):
+        return [None if seed is None else seed + i for i in range(n)]
+    per = [_args.seed(s) for s in seed]
+    if len(per) != n:
+        raise InvalidParameterError(f"invalid seed list of length {len(per)}: expected {n} seeds")
+    return per
+
+
+def _native_seed(seed: int | None) -> int:
+    """The core's generator seed drawn from Gymnasium's generator for ``seed``."""
+    return int(seeding.np_random(seed)[0].integers(0, 2**63))
+
+
 def _autoreset_mode(value: Any) -> AutoresetMode:
     """An :class:`AutoresetMode` from itself or its value (``"NextStep"``, …)."""
     if isinstance(value, AutoresetMode):
@@ -211,17 +227,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         if seed is None and self._seeded:
             native = None
         else:
-            if seed is None or isinstance(seed, int):
-                per = [None if seed is None else seed + i for i in range(n)]
-            else:
-                per = [_args.seed(s) for s in seed]
-                if len(per) != n:
-                    raise InvalidParameterError(
-                        f"invalid seed list of length {len(per)}: expected {n} seeds"
-                    )
-            native = np.array(
-                [int(seeding.np_random(s)[0].integers(0, 2**63)) for s in per], dtype=np.uint64
-            )
+            native = np.array([_native_seed(s) for s in _per_env(seed, n)], dtype=np.uint64)
         super().reset(seed=seed if isinstance(seed, int) else None)
         if native is not None:
             self._seeded = True
@@ -357,20 +363,12 @@ class TwoLinkVEVectorEnv(VectorEnv):
         if not self._has_reset:
             raise ResetNeeded("Call `reset()` once without a reset_mask first.")
         # Everything is checked before anything changes, as in a full reset.
-        seed = _args.seed(seed)
-        if seed is None or isinstance(seed, int):
-            per = [None if seed is None else seed + i for i in range(n)]
-        else:
-            per = [_args.seed(s) for s in seed]
-            if len(per) != n:
-                raise InvalidParameterError(
-                    f"invalid seed list of length {len(per)}: expected {n} seeds"
-                )
+        per = _per_env(_args.seed(seed), n)
         mask = np.ascontiguousarray(mask)
         seeds = self._core.snapshot()[2]  # unchanged where no new seed is given
         for i in np.flatnonzero(mask):
             if per[i] is not None:
-                seeds[i] = int(seeding.np_random(per[i])[0].integers(0, 2**63))
+                seeds[i] = _native_seed(per[i])
         init = options.get("init_state")
         states = None
         if init is not None:
