@@ -104,3 +104,34 @@ def test_the_headline_states_both_at_equal_arm_time() -> None:
     assert f"IQM success rate of {at[best]:.2f}: no learner on the bare arm matches them" in text
     assert "PPO, 10 ms control step not within its 1,000 s" in text
     assert "The `evolved` body alone, with no torque and no learning, succeeds in 1.00" in text
+
+
+def _duel_cells(q: list[float], ppo: list[float]) -> list[dict]:
+    cells = [_cell("bare", "qlearning", s, [v] * 10, 0.001, 2_000_000) for s, v in enumerate(q)]
+    cells += [_cell("bare", "ppo-fs10", s, [v] * 10, 0.01, 100_000) for s, v in enumerate(ppo)]
+    return cells
+
+
+def test_the_headline_pair_is_decided_by_its_interval_of_improvement() -> None:
+    # Every tabular run above every deep run: P = 1, the interval above 0.5.
+    agg = report.aggregate(_duel_cells([0.9, 0.8, 1.0, 0.95, 0.85], [0.1, 0.0, 0.2, 0.05, 0.3]))
+    deep, q, d, poi = report.tabular_against_deep(agg, SETTINGS)
+    assert deep == "ppo-fs10" and (q["n"], d["n"]) == (5, 5)
+    assert poi == (1.0, 1.0, 1.0)
+    assert "the tabular learner is ahead" in "\n".join(report.headline(agg, SETTINGS))
+    assert report._duel_seeds(agg, SETTINGS)[1].endswith("(the interval lies above 0.5).")
+
+    # Overlapping runs: P is the share of pairs won (ties count half), and undecided.
+    qs, ps = [0.2, 0.9, 0.5, 0.7, 0.1, 0.6], [0.3, 0.8, 0.4, 0.6, 0.0]
+    agg = report.aggregate(_duel_cells(qs, ps))
+    _, _, _, poi = report.tabular_against_deep(agg, SETTINGS)
+    direct = np.mean([(x > y) + 0.5 * (x == y) for x in qs for y in ps])
+    assert poi[0] == pytest.approx(direct) and poi[1] < 0.5 < poi[2]
+    text = report._duel_seeds(agg, SETTINGS)[1]
+    assert "over 6 and 5 seeds" in text and "not decided (the interval holds 0.5)" in text
+    need = report.seeds_to_decide(poi, 5)
+    assert f"about {need:,.0f} seeds per learner" in text
+    # The 1/√n extrapolation: at `need` seeds the half-width equals the gap to 0.5.
+    half = poi[0] - poi[1] if poi[0] > 0.5 else poi[2] - poi[0]
+    assert half * (5 / need) ** 0.5 == pytest.approx(abs(poi[0] - 0.5))
+    assert report.seeds_to_decide((0.5, 0.2, 0.8), 5) == float("inf")

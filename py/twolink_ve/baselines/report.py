@@ -230,6 +230,65 @@ def wide_cells(agg: dict) -> list[str]:
     return out
 
 
+def tabular_against_deep(agg: dict, settings: dict[str, Any]) -> tuple | None:
+    """The headline's pair on the bare arm: the tabular learner and the deep learner with
+    the highest IQM final success, their aggregates and P(tabular beats deep), as in the
+    table of probabilities of improvement; None if either is missing."""
+    deep = [
+        (x, agg["bare", x])
+        for x in rows(settings)
+        if x not in ("passive", "qlearning") and ("bare", x) in agg and agg["bare", x]["scores"]
+    ]
+    q = agg.get(("bare", "qlearning"))
+    if not deep or q is None or not q["scores"]:
+        return None
+    x, d = max(deep, key=lambda t: (t[1]["success_rate"]["iqm"][0], t[0]))
+    poi = stats.probability_of_improvement(
+        {"bare": q["scores"]}, {"bare": d["scores"]}, rng=rng_for("bare", "qlearning", x, "poi")
+    )
+    return x, q, d, poi
+
+
+def _decided(poi: stats.Interval, other: str) -> str:
+    """Whether an interval of P(tabular beats ``other``) decides which is ahead."""
+    _, lo, hi = poi
+    if lo > 0.5:
+        return "the tabular learner is ahead (the interval lies above 0.5)"
+    if hi < 0.5:
+        return f"{other} is ahead (the interval lies below 0.5)"
+    return "not decided (the interval holds 0.5)"
+
+
+def seeds_to_decide(poi: stats.Interval, n: int) -> float:
+    """Seeds per learner at which the interval of ``poi``, narrowing as 1/√n from its
+    width at ``n`` seeds, would no longer hold 0.5: an extrapolation at today's spread
+    (infinite for a point estimate of exactly 0.5)."""
+    point, lo, hi = poi
+    gap = abs(point - 0.5)
+    half = (point - lo) if point > 0.5 else (hi - point)
+    return math.inf if gap == 0 else max(float(n), n * (half / gap) ** 2)
+
+
+def _duel_seeds(agg: dict, settings: dict[str, Any]) -> list[str]:
+    duel = tabular_against_deep(agg, settings)
+    if duel is None:
+        return []
+    deep, q, d, poi = duel
+    text = (
+        f"The headline's comparison on the bare arm, Q-learning (paper, native) against "
+        f"{label(deep)} over {q['n']} and {d['n']} seeds: P(Q-learning beats it) "
+        f"{_fmt_interval(poi)}, {_decided(poi, label(deep))}."
+    )
+    if poi[1] <= 0.5 <= poi[2]:
+        need = seeds_to_decide(poi, min(q["n"], d["n"]))
+        text += (
+            " At today's spread a difference this small would take "
+            + ("more than any number of" if math.isinf(need) else f"about {need:,.0f}")
+            + " seeds per learner to show (the interval narrows as 1/√n)."
+        )
+    return ["", text]
+
+
 def headline(agg: dict, settings: dict[str, Any]) -> list[str]:
     """What the numbers say to the paper's question, read off the aggregates."""
     lines = []
@@ -252,19 +311,14 @@ def headline(agg: dict, settings: dict[str, Any]) -> list[str]:
                 f"training success IQM {_fmt_interval(best['success_rate']['iqm'])} over "
                 f"{best['n']} seeds."
             )
-        if "qlearning" in dict(bare) and best_x != "qlearning":
-            q = dict(bare)["qlearning"]
+        duel = tabular_against_deep(agg, settings)
+        if duel is not None:
+            deep, q, d, poi = duel
             lines.append(
-                f"- The paper's tabular learner on the bare arm: IQM "
-                f"{_fmt_interval(q['success_rate']['iqm'])}; P(best deep learner beats it) "
-                + _fmt_interval(
-                    stats.probability_of_improvement(
-                        {"bare": best["scores"]},
-                        {"bare": q["scores"]},
-                        rng=rng_for("bare", best_x, "qlearning", "poi"),
-                    )
-                )
-                + "."
+                f"- The paper's tabular learner against the best deep learner on the bare arm, "
+                f"{label(deep)}: IQM {_fmt_interval(q['success_rate']['iqm'])} against "
+                f"{_fmt_interval(d['success_rate']['iqm'])} over {q['n']} and {d['n']} seeds; "
+                f"P(Q-learning beats it) {_fmt_interval(poi)}: {_decided(poi, label(deep))}."
             )
     for name, p in evolved:
         lines.append(
@@ -610,6 +664,7 @@ def write(out: Path) -> Path:
             else f"These cells' IQM intervals are wider than {WIDE:g} and call for more "
             "seeds before a difference between them is read: " + "; ".join(wide) + "."
         ),
+        *_duel_seeds(agg, settings),
         "",
         *figure,
         "",
