@@ -81,8 +81,14 @@ def test_same_seed_same_result(hyperparams: str, tmp_path: Path) -> None:
     ("argv", "message"),
     [
         (["train", "--algo", "qlearning"], "invalid choice"),
-        (["train", "--algo", "ppo", "--timesteps", "-5"], "negative"),
-        (["compare", "--budget", "-1", "--out", "X"], "negative"),
+        (
+            ["train", "--algo", "ppo", "--timesteps", "-5"],
+            "invalid value '-5': expected an integer >= 1",
+        ),
+        (
+            ["compare", "--budget", "-1", "--out", "X"],
+            "invalid value '-1': expected an integer >= 1",
+        ),
         (["compare", "--budget", "100", "--out", "X", "--learners", "trpo"], "invalid choice"),
         (["train", "--algo", "ppo", "--env-kwargs", "genome"], "key:value"),
     ],

@@ -26,6 +26,25 @@ OBSERVE = {
 }
 
 
+def cli_integer(text: str, lo: int = 0) -> int:
+    """A command-line integer of at least ``lo`` (argparse's ``type=``): the two CLIs'
+    rule, with the value in the message."""
+    import argparse
+
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: expected an integer") from None
+    if v < lo:
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: expected an integer >= {lo}")
+    return v
+
+
+def cli_positive(text: str) -> int:
+    """A command-line integer of at least 1."""
+    return cli_integer(text, 1)
+
+
 def choice(name: str, value: Any, allowed: Sequence[str]) -> str:
     """``value`` if it is one of ``allowed``, else an error naming both."""
     if not isinstance(value, str) or value not in allowed:

@@ -8,7 +8,7 @@ import sys
 from typing import Any
 
 from twolink_ve import TwoLinkError
-from twolink_ve._args import DEFAULTS
+from twolink_ve._args import DEFAULTS, cli_integer, cli_positive
 from twolink_ve.baselines.hyperparams import ALGOS
 
 #: Env kwargs kept as text even when they look like numbers (a genome's leading zeros).
@@ -29,23 +29,6 @@ def env_kwarg(text: str) -> tuple[str, Any]:
         return key, value
 
 
-def nonnegative(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid integer {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{v} is negative: expected an integer >= 0")
-    return v
-
-
-def positive(text: str) -> int:
-    v = nonnegative(text)
-    if v == 0:
-        raise argparse.ArgumentTypeError("expected an integer >= 1, got 0")
-    return v
-
-
 def learner_seconds(text: str) -> tuple[str, float]:
     name, sep, value = text.partition("=")
     try:
@@ -63,7 +46,7 @@ def cell_seeds(text: str) -> tuple[str, int]:
     try:
         if not sep:
             raise ValueError
-        return key, positive(value)
+        return key, cli_positive(value)
     except (ValueError, argparse.ArgumentTypeError):
         raise argparse.ArgumentTypeError(
             f"invalid {text!r}: expected ROW=SEEDS or BODY:ROW=SEEDS with SEEDS >= 1, "
@@ -92,21 +75,21 @@ def parser() -> argparse.ArgumentParser:
         help="TwoLinkVE-v0 arguments, e.g. genome:0017845 or stiffness:(0.4,0.5) "
         "damping:(0.7,0.8) (the hyperparameter file's env_kwargs are the defaults)",
     )
-    t.add_argument("--timesteps", type=positive, help="env-step budget (default: the file's)")
-    t.add_argument("--seed", type=nonnegative, default=0)
+    t.add_argument("--timesteps", type=cli_positive, help="env-step budget (default: the file's)")
+    t.add_argument("--seed", type=cli_integer, default=0)
     t.add_argument("--out", default="runs", help="parent of the run folder (default: runs)")
     t.add_argument("--body", help="body name: selects a TwoLinkVE-v0:<body> section")
     t.add_argument("--hyperparams", metavar="DIR", help="folder of <algo>.yml files")
-    t.add_argument("--n-envs", type=positive, help="sub-envs (default: the file's n_envs)")
-    t.add_argument("--eval-freq", type=nonnegative, default=50_000, help="env steps")
-    t.add_argument("--eval-episodes", type=positive, default=1)
+    t.add_argument("--n-envs", type=cli_positive, help="sub-envs (default: the file's n_envs)")
+    t.add_argument("--eval-freq", type=cli_integer, default=50_000, help="env steps")
+    t.add_argument("--eval-episodes", type=cli_positive, default=1)
     t.add_argument("--tensorboard", action="store_true", help="TensorBoard logs in RUN/tb")
     t.add_argument("--vec-env", choices=("native", "dummy"), default="native")
-    t.add_argument("--torch-threads", type=positive, default=1)
+    t.add_argument("--torch-threads", type=cli_positive, default=1)
 
     c = sub.add_parser("compare", help="learners x bodies x seeds on one budget")
     budget = c.add_mutually_exclusive_group(required=True)
-    budget.add_argument("--budget", type=positive, help="env steps (of 1 ms) per run")
+    budget.add_argument("--budget", type=cli_positive, help="env steps (of 1 ms) per run")
     budget.add_argument(
         "--arm-time", type=float, metavar="S", help="seconds of arm time per run on the bare arm"
     )
@@ -124,12 +107,12 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument(
         "--frame-skips",
         nargs="+",
-        type=positive,
+        type=cli_positive,
         default=[1],
         metavar="K",
         help="the deep learners' control steps in 1 ms steps, e.g. 1 10 (default: 1)",
     )
-    c.add_argument("--seeds", type=positive, default=3, help="seeds per cell (default 3)")
+    c.add_argument("--seeds", type=cli_positive, default=3, help="seeds per cell (default 3)")
     c.add_argument(
         "--seeds-for",
         nargs="*",
@@ -140,7 +123,10 @@ def parser() -> argparse.ArgumentParser:
         "a finished folder resumed with more seeds runs only the new ones",
     )
     c.add_argument(
-        "--jobs", type=positive, default=1, help="cells run at once, one process each (default 1)"
+        "--jobs",
+        type=cli_positive,
+        default=1,
+        help="cells run at once, one process each (default 1)",
     )
     c.add_argument("--out", required=True, help="compare folder (resumed if it exists)")
     c.add_argument(
@@ -151,8 +137,8 @@ def parser() -> argparse.ArgumentParser:
     )
     c.add_argument("--learners", nargs="+", choices=LEARNERS, default=list(LEARNERS))
     c.add_argument("--hyperparams", metavar="DIR", help="folder of <algo>.yml files")
-    c.add_argument("--eval-freq", type=nonnegative, help="env steps (default: budget/5)")
-    c.add_argument("--points", type=positive, default=50, help="points per learning curve")
+    c.add_argument("--eval-freq", type=cli_integer, help="env steps (default: budget/5)")
+    c.add_argument("--points", type=cli_positive, default=50, help="points per learning curve")
     c.add_argument(
         "--max-time",
         type=float,

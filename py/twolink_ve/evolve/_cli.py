@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from twolink_ve._args import cli_integer, cli_positive
 from twolink_ve._core import TwoLinkError, parse_run_flags
 from twolink_ve.evolve._driver import drive
 from twolink_ve.evolve._executors import (
@@ -33,23 +34,6 @@ ABOUT = (
 RAY_ONLY = ("address", "task_cpus", "batches")
 
 
-def _count(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid value {text!r}: expected an integer") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"invalid value {text!r}: expected an integer >= 0")
-    return v
-
-
-def _positive(text: str) -> int:
-    v = _count(text)
-    if v == 0:
-        raise argparse.ArgumentTypeError(f"invalid value {text!r}: expected an integer >= 1")
-    return v
-
-
 def parser() -> argparse.ArgumentParser:
     """The parser of the executors' flags alone; every other flag is the native ``evolve``'s,
     parsed by the binding (:func:`twolink_ve._core.parse_run_flags`)."""
@@ -71,19 +55,19 @@ def parser() -> argparse.ArgumentParser:
     a(
         "--task-cpus",
         metavar="N",
-        type=_positive,
+        type=cli_positive,
         help="CPUs (and threads) of each Ray task [default: those of the smallest node]",
     )
     a(
         "--batches",
         metavar="N",
-        type=_positive,
+        type=cli_positive,
         help="Ray tasks per generation [default: as many as fit on the cluster at once]",
     )
     a(
         "--max-retries",
         metavar="N",
-        type=_count,
+        type=cli_integer,
         default=3,
         help="Times a Ray task whose worker died is sent again before the run stops [default: 3]",
     )
