@@ -334,62 +334,21 @@ fn by_layout<const PLAIN: bool, S: Isa, A: Torques>(
         truncated,
     };
     let (observed, layout, w) = (shared.observed, shared.layout, shared.width);
+    // One call site per arm: the writer's type (and the width, where constant) is what
+    // differs, and each arm is compiled for it.
+    macro_rules! run {
+        ($o:expr, $width:expr, $writer:expr) => {
+            step_loop::<PLAIN, S, _, _, _>(
+                isa, records, bodies, out, $o, $width, shared, tau, $writer,
+            )
+        };
+    }
     match (obs, layout) {
-        (ObsChunk::Int(o), ObsLayout::Bins) => step_loop::<PLAIN, S, _, _, _>(
-            isa,
-            records,
-            bodies,
-            out,
-            o,
-            4,
-            shared,
-            tau,
-            Ints(ObsLayout::Bins, observed),
-        ),
-        (ObsChunk::Int(o), ObsLayout::Index) => step_loop::<PLAIN, S, _, _, _>(
-            isa,
-            records,
-            bodies,
-            out,
-            o,
-            1,
-            shared,
-            tau,
-            Ints(ObsLayout::Index, observed),
-        ),
-        (ObsChunk::Float(o), ObsLayout::Raw) => step_loop::<PLAIN, S, _, _, _>(
-            isa,
-            records,
-            bodies,
-            out,
-            o,
-            4,
-            shared,
-            tau,
-            Floats(ObsLayout::Raw),
-        ),
-        (ObsChunk::Int(o), _) => step_loop::<PLAIN, S, _, _, _>(
-            isa,
-            records,
-            bodies,
-            out,
-            o,
-            w,
-            shared,
-            tau,
-            Ints(layout, observed),
-        ),
-        (ObsChunk::Float(o), _) => step_loop::<PLAIN, S, _, _, _>(
-            isa,
-            records,
-            bodies,
-            out,
-            o,
-            w,
-            shared,
-            tau,
-            Floats(layout),
-        ),
+        (ObsChunk::Int(o), ObsLayout::Bins) => run!(o, 4, Ints(ObsLayout::Bins, observed)),
+        (ObsChunk::Int(o), ObsLayout::Index) => run!(o, 1, Ints(ObsLayout::Index, observed)),
+        (ObsChunk::Float(o), ObsLayout::Raw) => run!(o, 4, Floats(ObsLayout::Raw)),
+        (ObsChunk::Int(o), _) => run!(o, w, Ints(layout, observed)),
+        (ObsChunk::Float(o), _) => run!(o, w, Floats(layout)),
     }
 }
 
