@@ -134,6 +134,22 @@ def test_set_body_and_init_state() -> None:
     assert envs.unwrapped.bodies()[1].tolist() == pytest.approx([0.4, 0.5, 0.7, 0.8])
 
 
+@pytest.mark.parametrize("init", [np.zeros((2, 4)), [[0.0] * 4] * 5, "up", [0.0, 0.0, 0.0]])
+def test_start_rows_of_a_wrong_shape_are_refused_by_either_reset(init) -> None:
+    envs = twolink_ve.TwoLinkVEVectorEnv(num_envs=3, autoreset_mode="Disabled")
+    envs.reset(seed=1)
+    before = envs.states()
+    mask = np.array([True, False, True])
+    for options in ({"init_state": init}, {"init_state": init, "reset_mask": mask}):
+        with pytest.raises(twolink_ve.InvalidStateError, match="init_state"):
+            envs.reset(options=options)
+        np.testing.assert_array_equal(envs.states(), before)
+    # One row for all, or a row each: the masked sub-envs start there, the others stay.
+    envs.reset(options={"init_state": [[0.1, 0.0, 0.0, 0.0]] * 3, "reset_mask": mask})
+    envs.reset(options={"init_state": [0.2, 0.0, 0.0, 0.0], "reset_mask": ~mask})
+    assert envs.states()[:, 0].tolist() == pytest.approx([0.1, 0.2, 0.1])
+
+
 def test_render_rgb_array() -> None:
     envs = make_vec(2, render_mode="rgb_array", render_size=(64, 48))
     envs.reset(seed=0)

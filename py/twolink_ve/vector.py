@@ -45,6 +45,19 @@ def _native_seed(seed: int | None) -> int:
     return int(seeding.np_random(seed)[0].integers(0, 2**63))
 
 
+def _start_rows(init: Any, n: int) -> np.ndarray | None:
+    """``init_state`` as ``n`` start rows, a C-contiguous float64 ``(n, 4)`` array: one
+    row for every sub-env or each its own (None: none given). The core checks the values."""
+    if init is None:
+        return None
+    try:
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(init, dtype=np.float64), (n, 4)))
+    except (TypeError, ValueError):
+        raise InvalidStateError(
+            f"invalid init_state {init!r}: expected numbers of shape (4,) or ({n}, 4)"
+        ) from None
+
+
 def _autoreset_mode(value: Any) -> AutoresetMode:
     """An :class:`AutoresetMode` from itself or its value (``"NextStep"``, …)."""
     if isinstance(value, AutoresetMode):
@@ -210,18 +223,8 @@ class TwoLinkVEVectorEnv(VectorEnv):
         n = self.num_envs
         # Everything is checked before anything changes: a bad seed or start row leaves the
         # env as it was.
-        init = _args.init_state(options)
-        states = None
-        if init is not None:
-            try:
-                states = np.asarray(init, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise InvalidStateError(
-                    f"invalid init_state {init!r}: expected numbers of shape (4,) or ({n}, 4)"
-                ) from None
-            if states.shape == (4,):
-                states = np.broadcast_to(states, (n, 4))
-            states = np.ascontiguousarray(states)
+        states = _start_rows(_args.init_state(options), n)
+        if states is not None:
             self._core.check_states(states)
         seed = _args.seed(seed)
         if seed is None and self._seeded:
@@ -369,15 +372,8 @@ class TwoLinkVEVectorEnv(VectorEnv):
         for i in np.flatnonzero(mask):
             if per[i] is not None:
                 seeds[i] = _native_seed(per[i])
-        init = options.get("init_state")
-        states = None
-        if init is not None:
-            try:
-                states = np.array(np.broadcast_to(np.asarray(init, dtype=np.float64), (n, 4)))
-            except (TypeError, ValueError):
-                raise InvalidStateError(
-                    f"invalid init_state {init!r}: expected numbers of shape (4,) or ({n}, 4)"
-                ) from None
+        states = _start_rows(options.get("init_state"), n)
+        if states is not None:
             # Only the masked rows start a trial: check those (the others are not used).
             probe = states.copy()
             probe[~mask] = states[np.flatnonzero(mask)[0]]
