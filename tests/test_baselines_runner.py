@@ -365,8 +365,12 @@ def test_a_finished_compare_takes_more_seeds_and_runs_only_the_new_cells(
     compare.run(plan(grown, 1, more))
     # Two more seeds of bare × PPO, one more of Q-learning on each of the two bodies.
     assert "resuming: 6 of 10 cells already done" in capsys.readouterr().err
-    saved = json.loads((grown / "compare.json").read_text())["settings"]
+    meta = json.loads((grown / "compare.json").read_text())
+    saved = meta["settings"]
     assert saved["seeds_for"] == {"bare:ppo": 3, "qlearning": 2}
+    # The sitting that added them is on record with its versions.
+    (added,) = meta["added"]
+    assert added["seeds_for"] == saved["seeds_for"] and added["versions"] == meta["versions"]
     assert compare.seeds_of(saved, "bare", "ppo") == 3
     assert compare.seeds_of(saved, "paper-evolved", "ppo") == 1
     assert compare.seeds_of(saved, "paper-evolved", "passive") == 1
@@ -377,6 +381,7 @@ def test_a_finished_compare_takes_more_seeds_and_runs_only_the_new_cells(
     report = (grown / "report.md").read_text()
     assert "Cells finished: 10 of 10" in report
     assert "3 for `bare` × PPO" in report
+    assert "- Seeds added later (bare:ppo 3, qlearning 2; 1 per other cell): twolink-ve" in report
     assert "2 for Q-learning (paper, native) on every body" in report
     # No cell may lose a seed it has; other settings stay fixed.
     with pytest.raises(ValueError, match=r"fewer seeds \(bare × ppo: 3 → 2\)"):

@@ -521,7 +521,11 @@ def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = 
         if not saved.exists():
             _write_json(saved, {"settings": plan.settings, **provenance()})
         elif plan.grown:
-            _write_json(saved, {**json.loads(saved.read_text()), "settings": plan.settings})
+            # The new cells may run at another commit or with other versions: say which.
+            meta = json.loads(saved.read_text())
+            grown = {k: plan.settings.get(k, {}) for k in GROWABLE}
+            meta["added"] = [*meta.get("added", []), {**grown, **provenance()}]
+            _write_json(saved, {**meta, "settings": plan.settings})
         with (out / "command.txt").open("a") as f:
             f.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S%z')}  {command()}\n")
         todo = [c for c in plan.cells if not cell_path(out, *c).exists()]

@@ -555,6 +555,16 @@ def _more_seeds(settings: dict[str, Any]) -> str:
     return "; " + ", ".join(f"{n} for {cell(k)}" for k, n in more.items())
 
 
+def _versions(meta: dict[str, Any]) -> str:
+    """The package versions and the git commit a sitting ran with, in words."""
+    v = meta["versions"]
+    return (
+        f"twolink-ve {v.get('twolink-ve')}, stable-baselines3 {v.get('stable-baselines3')}, "
+        f"torch {v.get('torch')}, gymnasium {v.get('gymnasium')}, numpy {v.get('numpy')}, "
+        f"Python {v.get('python')}; git commit {meta.get('git_commit')}"
+    )
+
+
 def write(out: Path) -> Path:
     from twolink_ve.baselines.compare import load_cells, seeds_of
 
@@ -586,7 +596,6 @@ def write(out: Path) -> Path:
     except ImportError:
         figure = ['(No plot: matplotlib is not installed; `pip install -e ".[baselines]"`.)']
     notes = out / "notes.md"
-    v = meta["versions"]
     m = meta["machine"]
     commands = [line.split("  ", 1)[-1] for line in (out / "command.txt").read_text().splitlines()]
     wide = wide_cells(agg)
@@ -637,10 +646,12 @@ def write(out: Path) -> Path:
         "native SB3 VecEnv, torch on 1 thread; env steps/s exclude the periodic evaluation. "
         "SB3 may overshoot the budget by part of a rollout: every measure is taken at the "
         "budget exactly.",
-        f"- Versions: twolink-ve {v.get('twolink-ve')}, stable-baselines3 "
-        f"{v.get('stable-baselines3')}, torch {v.get('torch')}, gymnasium "
-        f"{v.get('gymnasium')}, numpy {v.get('numpy')}, Python {v.get('python')}; git "
-        f"commit {meta.get('git_commit')}.",
+        f"- Versions: {_versions(meta)}.",
+        *(
+            f"- Seeds added later ({', '.join(f'{k} {n}' for k, n in x['seeds_for'].items())}"
+            f"; {x['seeds']} per other cell): {_versions(x)}."
+            for x in meta.get("added", [])
+        ),
         f"- Machine: {m['cpu']}, {m['cores']} cores (shared with other jobs while this ran: "
         f"wall times are indicative), {m['platform']}.",
         "- Command(s) (a resumed run appends its line):",
