@@ -130,7 +130,7 @@ def test_the_headline_pair_is_decided_by_its_interval_of_improvement() -> None:
     text = report._duel_seeds(agg, SETTINGS)[1]
     assert "over 6 and 5 seeds" in text and "not decided (the interval holds 0.5)" in text
     need = report.seeds_to_decide(poi, 5)
-    assert f"about {need:,.0f} seeds per learner" in text
+    assert f"at about {need:,.0f} seeds per learner" in text
     # The 1/√n extrapolation: at `need` seeds the half-width equals the gap to 0.5.
     half = poi[0] - poi[1] if poi[0] > 0.5 else poi[2] - poi[0]
     assert half * (5 / need) ** 0.5 == pytest.approx(abs(poi[0] - 0.5))

@@ -282,9 +282,9 @@ def _duel_seeds(agg: dict, settings: dict[str, Any]) -> list[str]:
     if poi[1] <= 0.5 <= poi[2]:
         need = seeds_to_decide(poi, min(q["n"], d["n"]))
         text += (
-            " At today's spread a difference this small would take "
-            + ("more than any number of" if math.isinf(need) else f"about {need:,.0f}")
-            + " seeds per learner to show (the interval narrows as 1/√n)."
+            " At today's spread the interval would leave 0.5 "
+            + ("at no number of seeds" if math.isinf(need) else f"at about {need:,.0f} seeds")
+            + " per learner (it narrows as 1/√n)."
         )
     return ["", text]
 
