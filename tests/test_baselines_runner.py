@@ -343,26 +343,11 @@ def test_hyperparams_folder_overrides_the_packaged_files(hyperparams: str, tmp_p
 def test_a_finished_compare_takes_more_seeds_and_runs_only_the_new_cells(
     hyperparams: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    def plan(out: Path, seeds: int, seeds_for: dict[str, int]) -> compare.Plan:
-        return compare.prepare(
-            compare.CompareConfig(
-                budget=1500,
-                seeds=seeds,
-                seeds_for=seeds_for,
-                out=str(out),
-                learners=("qlearning", "ppo", "passive"),
-                hyperparams=hyperparams,
-                points=5,
-                eval_freq=0,
-                max_time=0.3,
-            )
-        )
-
     grown = tmp_path / "grown"
-    compare.run(plan(grown, 1, {}))
+    compare.run(_compare(grown, hyperparams, seeds_for={}))
     assert len(_cells(grown)) == 6
     more = {"bare:ppo": 3, "qlearning": 2}
-    compare.run(plan(grown, 1, more))
+    compare.run(_compare(grown, hyperparams, seeds_for=more))
     # Two more seeds of bare × PPO, one more of Q-learning on each of the two bodies.
     assert "resuming: 6 of 10 cells already done" in capsys.readouterr().err
     meta = json.loads((grown / "compare.json").read_text())
@@ -376,7 +361,7 @@ def test_a_finished_compare_takes_more_seeds_and_runs_only_the_new_cells(
     assert compare.seeds_of(saved, "paper-evolved", "passive") == 1
 
     fresh = tmp_path / "fresh"
-    compare.run(plan(fresh, 1, more))
+    compare.run(_compare(fresh, hyperparams, seeds_for=more))
     assert _cells(grown) == _cells(fresh)
     report = (grown / "report.md").read_text()
     assert "Cells finished: 10 of 10" in report
@@ -385,15 +370,15 @@ def test_a_finished_compare_takes_more_seeds_and_runs_only_the_new_cells(
     assert "2 for Q-learning (paper, native) on every body" in report
     # No cell may lose a seed it has; other settings stay fixed.
     with pytest.raises(ValueError, match=r"fewer seeds \(bare × ppo: 3 → 2\)"):
-        plan(grown, 1, {"bare:ppo": 2, "qlearning": 2})
+        _compare(grown, hyperparams, seeds_for={"bare:ppo": 2, "qlearning": 2})
     with pytest.raises(ValueError, match="fewer seeds"):
-        plan(grown, 1, {})
+        _compare(grown, hyperparams, seeds_for={})
     with pytest.raises(ValueError, match="seeds_for key 'bare:trpo'"):
-        plan(tmp_path / "new", 1, {"bare:trpo": 2})
+        _compare(tmp_path / "new", hyperparams, seeds_for={"bare:trpo": 2})
     with pytest.raises(ValueError, match="seeds_for key 'arm:ppo'"):
-        plan(tmp_path / "new", 1, {"arm:ppo": 2})
+        _compare(tmp_path / "new", hyperparams, seeds_for={"arm:ppo": 2})
     with pytest.raises(ValueError, match=r"seeds_for\[ppo\] 0"):
-        plan(tmp_path / "new", 1, {"ppo": 0})
+        _compare(tmp_path / "new", hyperparams, seeds_for={"ppo": 0})
     assert not (tmp_path / "new").exists()
     # The CLI takes them as ROW=N and BODY:ROW=N, and refuses anything else with exit 2.
     with pytest.raises(SystemExit) as e:

@@ -29,29 +29,26 @@ def env_kwarg(text: str) -> tuple[str, Any]:
         return key, value
 
 
-def learner_seconds(text: str) -> tuple[str, float]:
-    name, sep, value = text.partition("=")
-    try:
-        if not sep:
-            raise ValueError
-        return name, float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"invalid {text!r}: expected LEARNER=SECONDS, e.g. dqn=1000"
-        ) from None
+def key_value(convert: Any, form: str) -> Any:
+    """An argparse type for ``KEY=VALUE`` with ``convert(VALUE)``; ``form`` is the message's
+    expected form."""
+
+    def parse(text: str) -> tuple[str, Any]:
+        key, sep, value = text.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            return key, convert(value)
+        except (ValueError, argparse.ArgumentTypeError):
+            raise argparse.ArgumentTypeError(f"invalid {text!r}: expected {form}") from None
+
+    return parse
 
 
-def cell_seeds(text: str) -> tuple[str, int]:
-    key, sep, value = text.partition("=")
-    try:
-        if not sep:
-            raise ValueError
-        return key, cli_positive(value)
-    except (ValueError, argparse.ArgumentTypeError):
-        raise argparse.ArgumentTypeError(
-            f"invalid {text!r}: expected ROW=SEEDS or BODY:ROW=SEEDS with SEEDS >= 1, "
-            "e.g. ppo=10 or bare:ppo=10"
-        ) from None
+learner_seconds = key_value(float, "LEARNER=SECONDS, e.g. dqn=1000")
+cell_seeds = key_value(
+    cli_positive, "ROW=SEEDS or BODY:ROW=SEEDS with SEEDS >= 1, e.g. ppo=10 or bare:ppo=10"
+)
 
 
 def parser() -> argparse.ArgumentParser:
