@@ -502,8 +502,9 @@ impl CoreBatch {
         guard(|| {
             let mut this = exclusive(slf)?;
             let n = this.batch.len();
-            let mask = Some(mask);
-            let mask = opt_slice(&mask, "reset_mask")?.unwrap_or_default();
+            let mask = mask
+                .as_slice()
+                .map_err(|_| param_err("reset_mask must be C-contiguous".into()))?;
             let seeds = opt_slice(&seeds, "seeds")?;
             if mask.len() != n || seeds.is_some_and(|s| s.len() != n) {
                 return Err(param_err(format!(
