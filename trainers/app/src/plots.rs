@@ -28,10 +28,14 @@ const GREEN_: RGBColor = RGBColor(44, 160, 44);
 const RED_: RGBColor = RGBColor(214, 39, 40);
 const GREY_: RGBColor = RGBColor(150, 150, 150);
 
-fn plot_err(path: &Path) -> impl Fn(String) -> OutputError + '_ {
-    move |message| OutputError::Plot {
+/// What drawing a figure gives: any error of the drawing backend, or of the figure's own
+/// data, to be reported with the file's path by [`plot_err`].
+pub(crate) type Drawn<T = ()> = Result<T, Box<dyn std::error::Error>>;
+
+pub(crate) fn plot_err(path: &Path) -> impl Fn(Box<dyn std::error::Error>) -> OutputError + '_ {
+    move |e| OutputError::Plot {
         path: path.to_owned(),
-        message,
+        message: e.to_string(),
     }
 }
 
@@ -44,6 +48,30 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
     let pad = ((hi - lo) * 0.08).max(1e-9 + hi.abs() * 0.05);
     (lo - pad, hi + pad)
+}
+
+/// A legend's key for a line of `colour`, `width` px thick.
+fn line_key(colour: RGBColor, width: u32) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(width))
+}
+
+/// Draws the legend of `chart` at `position`, in `size`-point type on a pale box.
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    size: u32,
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font((FONT, size))
+        .background_style(WHITE.mix(0.9))
+        .border_style(GREY_)
+        .draw()?;
+    Ok(())
 }
 
 /// A y-axis tick label of every figure: the value to three decimals at most, without trailing zeros, and 0 as
@@ -64,10 +92,9 @@ pub fn fitness_png(
     })
 }
 
-fn draw_fitness(path: &Path, history: &[GenerationRecord], trials: u32) -> Result<(), String> {
-    let e = |x: &dyn std::fmt::Display| x.to_string();
+fn draw_fitness(path: &Path, history: &[GenerationRecord], trials: u32) -> Drawn {
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
+    root.fill(&WHITE)?;
     let biggest = history
         .iter()
         .map(|r| r.stats.best_fitness.abs().max(r.stats.min_fitness.abs()))
@@ -93,8 +120,7 @@ fn draw_fitness(path: &Path, history: &[GenerationRecord], trials: u32) -> Resul
         .margin(18)
         .x_label_area_size(50)
         .y_label_area_size(80)
-        .build_cartesian_2d(0.5..n + 0.5, y0..y1)
-        .map_err(|x| e(&x))?;
+        .build_cartesian_2d(0.5..n + 0.5, y0..y1)?;
     chart
         .configure_mesh()
         .x_desc("generation")
@@ -103,8 +129,7 @@ fn draw_fitness(path: &Path, history: &[GenerationRecord], trials: u32) -> Resul
         .y_label_formatter(&tick)
         .label_style((FONT, 16))
         .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|x| e(&x))?;
+        .draw()?;
     let series = |f: &dyn Fn(&GenerationRecord) -> f64| -> Vec<(f64, f64)> {
         history
             .iter()
@@ -116,35 +141,25 @@ fn draw_fitness(path: &Path, history: &[GenerationRecord], trials: u32) -> Resul
         .chain(series(&|r| r.stats.min_fitness as f64).into_iter().rev())
         .collect();
     chart
-        .draw_series(std::iter::once(Polygon::new(band, BLUE_.mix(0.12))))
-        .map_err(|x| e(&x))?
+        .draw_series(std::iter::once(Polygon::new(band, BLUE_.mix(0.12))))?
         .label("range (worst to best)")
         .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], BLUE_.mix(0.2).filled()));
     chart
         .draw_series(LineSeries::new(
             series(&|r| r.stats.best_fitness as f64),
             ORANGE_.stroke_width(2),
-        ))
-        .map_err(|x| e(&x))?
+        ))?
         .label("best")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], ORANGE_.stroke_width(2)));
+        .legend(line_key(ORANGE_, 2));
     chart
         .draw_series(LineSeries::new(
             series(&|r| r.stats.mean_fitness),
             BLUE_.stroke_width(3),
-        ))
-        .map_err(|x| e(&x))?
+        ))?
         .label("mean")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLUE_.stroke_width(3)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .label_font((FONT, 18))
-        .background_style(WHITE.mix(0.9))
-        .border_style(GREY_)
-        .draw()
-        .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))
+        .legend(line_key(BLUE_, 3));
+    legend(&mut chart, SeriesLabelPosition::LowerRight, 18)?;
+    Ok(root.present()?)
 }
 
 /// Fig. 6 / Fig. 8: angles, rates and (if any) torques of one trial against time, with the
@@ -160,17 +175,11 @@ pub fn response_png(
     })
 }
 
-fn draw_response(
-    path: &Path,
-    title: &str,
-    start: [f64; 4],
-    samples: &[Sample],
-) -> Result<(), String> {
-    let e = |x: &dyn std::fmt::Display| x.to_string();
+fn draw_response(path: &Path, title: &str, start: [f64; 4], samples: &[Sample]) -> Drawn {
     let acts = samples.iter().any(|s| s.tau != [0.0, 0.0]);
     let root = BitMapBackend::new(path, (SIZE.0, if acts { 900 } else { 700 })).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let root = root.titled(title, (FONT, 26)).map_err(|x| e(&x))?;
+    root.fill(&WHITE)?;
+    let root = root.titled(title, (FONT, 26))?;
     let panels = root.split_evenly((if acts { 3 } else { 2 }, 1));
     let mut rows: Vec<(f64, [f64; 4], [f64; 2])> = vec![(0.0, start, [0.0, 0.0])];
     rows.extend(samples.iter().map(|s| (s.t, s.state.to_array(), s.tau)));
@@ -188,8 +197,7 @@ fn draw_response(
             .margin(14)
             .x_label_area_size(40)
             .y_label_area_size(70)
-            .build_cartesian_2d(0.0..t_end, y0..y1)
-            .map_err(|x| e(&x))?;
+            .build_cartesian_2d(0.0..t_end, y0..y1)?;
         chart
             .configure_mesh()
             .x_desc("time (s)")
@@ -197,14 +205,12 @@ fn draw_response(
             .y_label_formatter(&tick)
             .label_style((FONT, 15))
             .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(|x| e(&x))?;
+            .draw()?;
         chart
             .draw_series(std::iter::once(Rectangle::new(
                 [(0.0, -0.1), (t_end, 0.1)],
                 GREEN_.mix(0.15).filled(),
-            )))
-            .map_err(|x| e(&x))?
+            )))?
             .label("target band [−0.1, 0.1)")
             .legend(|(x, y)| {
                 Rectangle::new([(x, y - 6), (x + 24, y + 6)], GREEN_.mix(0.3).filled())
@@ -214,29 +220,18 @@ fn draw_response(
                 .draw_series(LineSeries::new(
                     rows.iter().map(|r| (r.0, r.1[i])),
                     color.stroke_width(2),
-                ))
-                .map_err(|x| e(&x))?
+                ))?
                 .label(names[k])
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
-                });
+                .legend(line_key(color, 2));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FONT, 16))
-            .background_style(WHITE.mix(0.9))
-            .border_style(GREY_)
-            .draw()
-            .map_err(|x| e(&x))?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 16)?;
     }
     if acts {
         let mut chart = ChartBuilder::on(&panels[2])
             .margin(14)
             .x_label_area_size(40)
             .y_label_area_size(70)
-            .build_cartesian_2d(0.0..t_end, -0.55..0.55)
-            .map_err(|x| e(&x))?;
+            .build_cartesian_2d(0.0..t_end, -0.55..0.55)?;
         chart
             .configure_mesh()
             .x_desc("time (s)")
@@ -244,29 +239,19 @@ fn draw_response(
             .y_label_formatter(&tick)
             .label_style((FONT, 15))
             .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(|x| e(&x))?;
+            .draw()?;
         for (j, color, name) in [(0, BLUE_, "τ1"), (1, RED_, "τ2")] {
             chart
                 .draw_series(LineSeries::new(
                     rows.iter().skip(1).map(|r| (r.0, r.2[j])),
                     color.stroke_width(1),
-                ))
-                .map_err(|x| e(&x))?
+                ))?
                 .label(name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
-                });
+                .legend(line_key(color, 2));
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 16))
-            .background_style(WHITE.mix(0.9))
-            .border_style(GREY_)
-            .draw()
-            .map_err(|x| e(&x))?;
+        legend(&mut chart, SeriesLabelPosition::MiddleRight, 16)?;
     }
-    root.present().map_err(|x| e(&x))
+    Ok(root.present()?)
 }
 
 /// Fig. 7: success rate per window of trials.
@@ -280,10 +265,9 @@ pub fn success_rate_png(
     })
 }
 
-fn draw_success(path: &Path, rates: &[(usize, f64)], window: usize) -> Result<(), String> {
-    let e = |x: &dyn std::fmt::Display| x.to_string();
+fn draw_success(path: &Path, rates: &[(usize, f64)], window: usize) -> Drawn {
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
+    root.fill(&WHITE)?;
     let n = rates.last().map_or(1, |r| r.0) as f64;
     let mut chart = ChartBuilder::on(&root)
         .caption(
@@ -293,8 +277,7 @@ fn draw_success(path: &Path, rates: &[(usize, f64)], window: usize) -> Result<()
         .margin(18)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..n, 0.0..1.02)
-        .map_err(|x| e(&x))?;
+        .build_cartesian_2d(0.0..n, 0.0..1.02)?;
     chart
         .configure_mesh()
         .x_desc("trials")
@@ -303,16 +286,11 @@ fn draw_success(path: &Path, rates: &[(usize, f64)], window: usize) -> Result<()
         .y_label_formatter(&tick)
         .label_style((FONT, 16))
         .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|x| e(&x))?;
+        .draw()?;
     let pts: Vec<(f64, f64)> = rates.iter().map(|&(t, r)| (t as f64, r)).collect();
-    chart
-        .draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(3)))
-        .map_err(|x| e(&x))?;
-    chart
-        .draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE_.filled())))
-        .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))
+    chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(3)))?;
+    chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE_.filled())))?;
+    Ok(root.present()?)
 }
 
 #[cfg(test)]

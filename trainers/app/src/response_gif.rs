@@ -13,6 +13,7 @@ use plotters::prelude::*;
 use twolink_env_core::{ArmParams, ArmState, Outcome, render};
 
 use crate::output::{self, OutputError};
+use crate::plots::{Drawn, plot_err};
 use twolink_trainers::Sample;
 
 /// Frames per second of arm time; the GIF plays in real time.
@@ -23,13 +24,6 @@ const GREYS: u32 = 16;
 /// Hold of the first frame and of the last one (centiseconds).
 const HOLD_START: u16 = 60;
 const HOLD_END: u16 = 200;
-
-fn plot_err(path: &Path) -> impl Fn(String) -> OutputError + '_ {
-    move |message| OutputError::Plot {
-        path: path.to_owned(),
-        message,
-    }
-}
 
 /// Writes `response.gif`-style animation of a trial to `path` (atomically): the arm of
 /// `params` from `start` through `samples` (one per step of `dt` seconds), with `caption`
@@ -115,7 +109,7 @@ type Survey = (Crop, Vec<[u8; 3]>, [u8; 3]);
 /// The part of the rendered square every frame of the trial draws on (base, target pose and
 /// the arm wherever it goes), padded and at least `MIN_WIDTH` wide; and every colour the
 /// renderer used, in order of first use.
-fn survey(params: &ArmParams, shots: &[Shot]) -> Result<Survey, String> {
+fn survey(params: &ArmParams, shots: &[Shot]) -> Drawn<Survey> {
     let n = RENDER_PX;
     let (mut x0, mut y0, mut x1, mut y1) = (n, n, 0, 0);
     let mut colours: Vec<[u8; 3]> = Vec::new();
@@ -123,7 +117,7 @@ fn survey(params: &ArmParams, shots: &[Shot]) -> Result<Survey, String> {
     let mut last_new: Option<[u8; 3]> = None;
     let mut bg = [0; 3];
     for shot in shots {
-        let f = render(params, &shot.state, n, n).map_err(|e| e.to_string())?;
+        let f = render(params, &shot.state, n, n)?;
         bg = f.pixel(0, 0);
         for (i, px) in f.rgb.chunks_exact(3).enumerate() {
             let c = [px[0], px[1], px[2]];
@@ -176,8 +170,8 @@ fn frame_rgb(
     caption: &str,
     crop: Crop,
     bg: [u8; 3],
-) -> Result<Vec<u8>, String> {
-    let arm = render(params, &shot.state, RENDER_PX, RENDER_PX).map_err(|e| e.to_string())?;
+) -> Drawn<Vec<u8>> {
+    let arm = render(params, &shot.state, RENDER_PX, RENDER_PX)?;
     let w = crop.width();
     let mut rgb = Vec::with_capacity(3 * w * (crop.height() + TEXT_PX));
     for y in crop.y0..crop.y1 {
@@ -186,11 +180,9 @@ fn frame_rgb(
     }
     let mut strip = vec![0u8; w * TEXT_PX * 3];
     {
-        let e = |x: &dyn std::fmt::Display| x.to_string();
         let root =
             BitMapBackend::with_buffer(&mut strip, (w as u32, TEXT_PX as u32)).into_drawing_area();
-        root.fill(&RGBColor(bg[0], bg[1], bg[2]))
-            .map_err(|x| e(&x))?;
+        root.fill(&RGBColor(bg[0], bg[1], bg[2]))?;
         let colour = RGBColor(TEXT[0], TEXT[1], TEXT[2]);
         let style = |size| TextStyle::from(("sans-serif", size).into_font()).color(&colour);
         for (k, (line, size)) in [
@@ -201,10 +193,9 @@ fn frame_rgb(
         .into_iter()
         .enumerate()
         {
-            root.draw_text(line, &style(size), (10, 4 + 24 * k as i32))
-                .map_err(|x| e(&x))?;
+            root.draw_text(line, &style(size), (10, 4 + 24 * k as i32))?;
         }
-        root.present().map_err(|x| e(&x))?;
+        root.present()?;
     }
     // Anti-aliased text onto the ramp of greys between the background and the ink.
     let luma =
@@ -231,7 +222,7 @@ fn encode(
     samples: &[Sample],
     dt: f64,
     caption: &str,
-) -> Result<Vec<u8>, String> {
+) -> Drawn<Vec<u8>> {
     let shots = shots(start, samples, dt);
     let (crop, mut colours, bg) = survey(params, &shots)?;
     for g in 0..GREYS {
@@ -241,10 +232,7 @@ fn encode(
         }
     }
     if colours.len() > 255 {
-        return Err(format!(
-            "{} colours in the frames, at most 255 fit",
-            colours.len()
-        ));
+        return Err(format!("{} colours in the frames, at most 255 fit", colours.len()).into());
     }
     let mut index = Lookup::new(&colours);
     // The last palette entry marks the pixels a frame leaves as they were.
@@ -255,10 +243,8 @@ fn encode(
     let (w, h) = (crop.width(), crop.height() + TEXT_PX);
     let mut out = Vec::new();
     {
-        let mut enc =
-            gif::Encoder::new(&mut out, w as u16, h as u16, &palette).map_err(|e| e.to_string())?;
-        enc.set_repeat(gif::Repeat::Infinite)
-            .map_err(|e| e.to_string())?;
+        let mut enc = gif::Encoder::new(&mut out, w as u16, h as u16, &palette)?;
+        enc.set_repeat(gif::Repeat::Infinite)?;
         let mut previous: Option<Vec<u8>> = None;
         let delay = (100 / FPS) as u16;
         for (k, shot) in shots.iter().enumerate() {
@@ -286,7 +272,7 @@ fn encode(
                 },
                 ..gif::Frame::default()
             };
-            enc.write_frame(&frame).map_err(|e| e.to_string())?;
+            enc.write_frame(&frame)?;
             previous = Some(idx);
         }
     }

@@ -6,7 +6,9 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{BLUE_, FONT, GREEN_, GREY_, ORANGE_, RED_, atomic_png, bounds, tick};
+use super::{
+    BLUE_, Drawn, FONT, GREEN_, GREY_, ORANGE_, RED_, atomic_png, bounds, legend, line_key, tick,
+};
 use crate::output::OutputError;
 
 /// One group's curve: per generation (from 1) the mean, least and greatest value.
@@ -32,11 +34,10 @@ pub fn bands_png(
     atomic_png(path, |tmp| draw(tmp, title, y_desc, panels))
 }
 
-fn draw(path: &Path, title: &str, y_desc: &str, panels: &[Panel]) -> Result<(), String> {
-    let e = |x: &dyn std::fmt::Display| x.to_string();
+fn draw(path: &Path, title: &str, y_desc: &str, panels: &[Panel]) -> Drawn {
     let root = BitMapBackend::new(path, (1300, 620)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let root = root.titled(title, (FONT, 24)).map_err(|x| e(&x))?;
+    root.fill(&WHITE)?;
+    let root = root.titled(title, (FONT, 24))?;
     let areas = root.split_evenly((1, panels.len().max(1)));
     let colours = [BLUE_, GREEN_, RED_, ORANGE_, GREY_];
     for (area, (caption, bands)) in areas.iter().zip(panels) {
@@ -57,8 +58,7 @@ fn draw(path: &Path, title: &str, y_desc: &str, panels: &[Panel]) -> Result<(), 
             .margin(14)
             .x_label_area_size(44)
             .y_label_area_size(70)
-            .build_cartesian_2d(0.5..n + 0.5, y0..y1)
-            .map_err(|x| e(&x))?;
+            .build_cartesian_2d(0.5..n + 0.5, y0..y1)?;
         chart
             .configure_mesh()
             .x_desc("generation")
@@ -67,8 +67,7 @@ fn draw(path: &Path, title: &str, y_desc: &str, panels: &[Panel]) -> Result<(), 
             .y_label_formatter(&tick)
             .label_style((FONT, 15))
             .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(|x| e(&x))?;
+            .draw()?;
         for (b, &colour) in bands.iter().zip(colours.iter().cycle()) {
             let outline: Vec<(f64, f64)> = b
                 .points
@@ -76,28 +75,16 @@ fn draw(path: &Path, title: &str, y_desc: &str, panels: &[Panel]) -> Result<(), 
                 .map(|p| (p.0, p.3))
                 .chain(b.points.iter().rev().map(|p| (p.0, p.2)))
                 .collect();
-            chart
-                .draw_series(std::iter::once(Polygon::new(outline, colour.mix(0.15))))
-                .map_err(|x| e(&x))?;
+            chart.draw_series(std::iter::once(Polygon::new(outline, colour.mix(0.15))))?;
             chart
                 .draw_series(LineSeries::new(
                     b.points.iter().map(|p| (p.0, p.1)),
                     colour.stroke_width(3),
-                ))
-                .map_err(|x| e(&x))?
+                ))?
                 .label(&b.name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
-                });
+                .legend(line_key(colour, 3));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font((FONT, 16))
-            .background_style(WHITE.mix(0.9))
-            .border_style(GREY_)
-            .draw()
-            .map_err(|x| e(&x))?;
+        legend(&mut chart, SeriesLabelPosition::LowerRight, 16)?;
     }
-    root.present().map_err(|x| e(&x))
+    Ok(root.present()?)
 }

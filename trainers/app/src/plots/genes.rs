@@ -7,7 +7,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{BLUE_, FONT, GREEN_, ORANGE_, RED_, atomic_png, tick};
+use super::{BLUE_, Drawn, FONT, GREEN_, ORANGE_, RED_, atomic_png, tick};
 use crate::output::OutputError;
 use twolink_trainers::genes::{GAIN_NAMES, GeneRow};
 
@@ -33,11 +33,10 @@ fn shade(share: f64) -> RGBColor {
     RGBColor(mix(DEEP.0), mix(DEEP.1), mix(DEEP.2))
 }
 
-fn draw(path: &Path, rows: &[GeneRow], title: &str) -> Result<(), String> {
-    let e = |x: &dyn std::fmt::Display| x.to_string();
+fn draw(path: &Path, rows: &[GeneRow], title: &str) -> Drawn {
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let root = root.titled(title, (FONT, 24)).map_err(|x| e(&x))?;
+    root.fill(&WHITE)?;
+    let root = root.titled(title, (FONT, 24))?;
     let (top, bottom) = root.split_vertically(400);
     let (top, key) = top.split_horizontally(800);
     let n = rows.len().max(1) as f64;
@@ -51,8 +50,7 @@ fn draw(path: &Path, rows: &[GeneRow], title: &str) -> Result<(), String> {
         .margin(14)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d(xs.clone(), 0.0..1.02)
-        .map_err(|x| e(&x))?;
+        .build_cartesian_2d(xs.clone(), 0.0..1.02)?;
     chart
         .configure_mesh()
         .x_desc("generation")
@@ -61,8 +59,7 @@ fn draw(path: &Path, rows: &[GeneRow], title: &str) -> Result<(), String> {
         .y_label_formatter(&tick)
         .label_style((FONT, 15))
         .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|x| e(&x))?;
+        .draw()?;
     let lines: [Curve; 3] = [
         ("gene 1: observes q1, q2", BLUE_, |r| r.observes_angles),
         ("gene 2: observes dq1/dt, dq2/dt", GREEN_, |r| {
@@ -71,12 +68,10 @@ fn draw(path: &Path, rows: &[GeneRow], title: &str) -> Result<(), String> {
         ("gene 3: may act (learns)", RED_, |r| r.acts),
     ];
     for (name, colour, value) in lines {
-        chart
-            .draw_series(LineSeries::new(
-                rows.iter().map(|r| (r.generation as f64, value(r))),
-                colour.stroke_width(if name.starts_with("gene 3") { 3 } else { 2 }),
-            ))
-            .map_err(|x| e(&x))?;
+        chart.draw_series(LineSeries::new(
+            rows.iter().map(|r| (r.generation as f64, value(r))),
+            colour.stroke_width(if name.starts_with("gene 3") { 3 } else { 2 }),
+        ))?;
     }
     // The key beside the chart, where no curve can hide under it.
     let style = TextStyle::from((FONT, 16).into_font());
@@ -86,28 +81,22 @@ fn draw(path: &Path, rows: &[GeneRow], title: &str) -> Result<(), String> {
         key.draw(&PathElement::new(
             vec![(10, y), (40, y)],
             colour.stroke_width(3),
-        ))
-        .map_err(|x| e(&x))?;
-        key.draw_text(name, &style, (48, y - 9))
-            .map_err(|x| e(&x))?;
+        ))?;
+        key.draw_text(name, &style, (48, y - 9))?;
     }
     let y = 90 + 34 * 3 + 20;
-    key.draw_text("below, per gain:", &style, (10, y))
-        .map_err(|x| e(&x))?;
+    key.draw_text("below, per gain:", &style, (10, y))?;
     for (i, share) in [0.0, 0.1, 0.2, 0.3, 0.4, 0.5].iter().enumerate() {
         let x = 10 + 40 * i as i32;
         key.draw(&Rectangle::new(
             [(x, y + 26), (x + 40, y + 46)],
             shade(*share).filled(),
-        ))
-        .map_err(|x| e(&x))?;
+        ))?;
         key.draw(&Rectangle::new(
             [(x, y + 26), (x + 40, y + 46)],
             RGBColor(190, 190, 190).stroke_width(1),
-        ))
-        .map_err(|x| e(&x))?;
-        key.draw_text(&tick(share), &small(13), (x + 14, y + 50))
-            .map_err(|x| e(&x))?;
+        ))?;
+        key.draw_text(&tick(share), &small(13), (x + 14, y + 50))?;
     }
     for (i, line) in [
         "share of the population at",
@@ -116,16 +105,13 @@ fn draw(path: &Path, rows: &[GeneRow], title: &str) -> Result<(), String> {
     .iter()
     .enumerate()
     {
-        key.draw_text(line, &small(14), (10, y + 70 + 18 * i as i32))
-            .map_err(|x| e(&x))?;
+        key.draw_text(line, &small(14), (10, y + 70 + 18 * i as i32))?;
     }
     key.draw(&PathElement::new(
         vec![(10, y + 124), (40, y + 124)],
         ORANGE_.stroke_width(3),
-    ))
-    .map_err(|x| e(&x))?;
-    key.draw_text("mean", &style, (48, y + 115))
-        .map_err(|x| e(&x))?;
+    ))?;
+    key.draw_text("mean", &style, (48, y + 115))?;
 
     let panels = bottom.split_evenly((2, 2));
     let units = ["N·m·s/rad", "N·m·s/rad", "N·m/rad", "N·m/rad"];
@@ -138,8 +124,7 @@ fn draw(path: &Path, rows: &[GeneRow], title: &str) -> Result<(), String> {
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(60)
-            .build_cartesian_2d(xs.clone(), -0.05..0.95)
-            .map_err(|x| e(&x))?;
+            .build_cartesian_2d(xs.clone(), -0.05..0.95)?;
         chart
             .configure_mesh()
             .disable_mesh()
@@ -148,26 +133,21 @@ fn draw(path: &Path, rows: &[GeneRow], title: &str) -> Result<(), String> {
             .y_desc(format!("{} ({})", GAIN_NAMES[k], units[k]))
             .y_label_formatter(&tick)
             .label_style((FONT, 14))
-            .draw()
-            .map_err(|x| e(&x))?;
-        chart
-            .draw_series(rows.iter().flat_map(|r| {
-                let g = r.generation as f64;
-                r.gain_shares[k].iter().enumerate().map(move |(v, &share)| {
-                    let y = v as f64 / 10.0;
-                    Rectangle::new(
-                        [(g - 0.5, y - 0.05), (g + 0.5, y + 0.05)],
-                        shade(share).filled(),
-                    )
-                })
-            }))
-            .map_err(|x| e(&x))?;
-        chart
-            .draw_series(LineSeries::new(
-                rows.iter().map(|r| (r.generation as f64, r.gains[k].mean)),
-                ORANGE_.stroke_width(3),
-            ))
-            .map_err(|x| e(&x))?;
+            .draw()?;
+        chart.draw_series(rows.iter().flat_map(|r| {
+            let g = r.generation as f64;
+            r.gain_shares[k].iter().enumerate().map(move |(v, &share)| {
+                let y = v as f64 / 10.0;
+                Rectangle::new(
+                    [(g - 0.5, y - 0.05), (g + 0.5, y + 0.05)],
+                    shade(share).filled(),
+                )
+            })
+        }))?;
+        chart.draw_series(LineSeries::new(
+            rows.iter().map(|r| (r.generation as f64, r.gains[k].mean)),
+            ORANGE_.stroke_width(3),
+        ))?;
     }
-    root.present().map_err(|x| e(&x))
+    Ok(root.present()?)
 }

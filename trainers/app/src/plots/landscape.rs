@@ -8,7 +8,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{FONT, atomic_png};
+use super::{Drawn, FONT, atomic_png};
 use crate::output::OutputError;
 use twolink_trainers::Genome;
 use twolink_trainers::landscape::{Body, Ending, GAIN_STEPS, shares};
@@ -61,16 +61,9 @@ fn text(size: u32, h: HPos, v: VPos) -> TextStyle<'static> {
     TextStyle::from((FONT, size).into_font()).pos(Pos::new(h, v))
 }
 
-fn draw(
-    path: &Path,
-    bodies: &[Body],
-    max_steps: u32,
-    dt: f64,
-    subtitle: &str,
-) -> Result<(), String> {
-    let e = |x: &dyn std::fmt::Display| x.to_string();
+fn draw(path: &Path, bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str) -> Drawn {
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
+    root.fill(&WHITE)?;
     let [s, f, t] = shares(bodies).map(|x| 100.0 * x);
     let seconds = f64::from(max_steps) * dt;
     let title = format!(
@@ -79,10 +72,8 @@ fn draw(
         bodies.len()
     );
     let centre = |size| text(size, HPos::Center, VPos::Center);
-    root.draw_text(&title, &centre(24), (SIZE.0 as i32 / 2, 28))
-        .map_err(|x| e(&x))?;
-    root.draw_text(subtitle, &centre(17), (SIZE.0 as i32 / 2, 60))
-        .map_err(|x| e(&x))?;
+    root.draw_text(&title, &centre(24), (SIZE.0 as i32 / 2, 28))?;
+    root.draw_text(subtitle, &centre(17), (SIZE.0 as i32 / 2, 60))?;
 
     let n = i32::from(GAIN_STEPS);
     // Column and row headers: the dampers.
@@ -90,22 +81,19 @@ fn draw(
         "c2, damper of joint 2 (N·m·s/rad)",
         &centre(18),
         (LEFT + GRID / 2, TOP - 45),
-    )
-    .map_err(|x| e(&x))?;
+    )?;
     for i in 0..n {
         let label = format!("{:.1}", f64::from(i) / 10.0);
         root.draw_text(
             &label,
             &centre(16),
             (LEFT + i * PITCH + PANEL / 2, TOP - 16),
-        )
-        .map_err(|x| e(&x))?;
+        )?;
         root.draw_text(
             &label,
             &text(16, HPos::Right, VPos::Center),
             (LEFT - 10, TOP + i * PITCH + PANEL / 2),
-        )
-        .map_err(|x| e(&x))?;
+        )?;
     }
     let rows = TextStyle::from((FONT, 18).into_font().transform(FontTransform::Rotate270))
         .pos(Pos::new(HPos::Center, VPos::Center));
@@ -113,8 +101,7 @@ fn draw(
         "c1, damper of joint 1 (N·m·s/rad)",
         &rows,
         (LEFT - 75, TOP + GRID / 2),
-    )
-    .map_err(|x| e(&x))?;
+    )?;
 
     // The cells: within a panel k1 runs to the right and k2 up.
     for b in bodies {
@@ -124,8 +111,7 @@ fn draw(
         root.draw(&Rectangle::new(
             [(x, y), (x + CELL, y + CELL)],
             colour(b, max_steps).filled(),
-        ))
-        .map_err(|x| e(&x))?;
+        ))?;
     }
 
     // The paper's evolved body (Fig. 5), outlined.
@@ -137,8 +123,7 @@ fn draw(
     root.draw(&Rectangle::new(
         [(x - 1, y - 1), (x + CELL + 1, y + CELL + 1)],
         BLACK.stroke_width(2),
-    ))
-    .map_err(|x| e(&x))?;
+    ))?;
 
     // Legend: the key of a panel, then the two time ramps and the time-out swatch.
     let kx = LEGEND_X + 70;
@@ -148,8 +133,7 @@ fn draw(
         "in each panel:",
         &text(17, HPos::Left, VPos::Center),
         (LEGEND_X, ky - 2),
-    )
-    .map_err(|x| e(&x))?;
+    )?;
     let ky = ky + 20;
     for i in 0..n {
         for j in 0..n {
@@ -157,8 +141,7 @@ fn draw(
             root.draw(&Rectangle::new(
                 [(x, y), (x + 2 * CELL, y + 2 * CELL)],
                 RGBColor(215, 215, 215).stroke_width(1),
-            ))
-            .map_err(|x| e(&x))?;
+            ))?;
         }
     }
     for i in 0..n {
@@ -168,34 +151,29 @@ fn draw(
                 &label,
                 &text(13, HPos::Center, VPos::Top),
                 (kx + i * 2 * CELL + CELL, ky + key + 4),
-            )
-            .map_err(|x| e(&x))?;
+            )?;
             root.draw_text(
                 &label,
                 &text(13, HPos::Right, VPos::Center),
                 (kx - 4, ky + (n - 1 - i) * 2 * CELL + CELL),
-            )
-            .map_err(|x| e(&x))?;
+            )?;
         }
     }
     root.draw_text(
         "k1, spring of joint 1 (N·m/rad) →",
         &text(14, HPos::Center, VPos::Top),
         (kx + key / 2 - 20, ky + key + 22),
-    )
-    .map_err(|x| e(&x))?;
+    )?;
     let up = TextStyle::from((FONT, 14).into_font().transform(FontTransform::Rotate270))
         .pos(Pos::new(HPos::Center, VPos::Center));
-    root.draw_text("k2 (N·m/rad) →", &up, (kx - 45, ky + key / 2))
-        .map_err(|x| e(&x))?;
+    root.draw_text("k2 (N·m/rad) →", &up, (kx - 45, ky + key / 2))?;
 
     let mut y = ky + key + 75;
     for (name, r) in [
         ("reaches the target after (s)", SUCCESS_RAMP),
         ("fails after (s)", FAILURE_RAMP),
     ] {
-        root.draw_text(name, &text(17, HPos::Left, VPos::Center), (LEGEND_X, y))
-            .map_err(|x| e(&x))?;
+        root.draw_text(name, &text(17, HPos::Left, VPos::Center), (LEGEND_X, y))?;
         y += 16;
         let width = 240;
         for px in 0..width {
@@ -203,35 +181,30 @@ fn draw(
             root.draw(&Rectangle::new(
                 [(LEGEND_X + px, y), (LEGEND_X + px + 1, y + 22)],
                 c.filled(),
-            ))
-            .map_err(|x| e(&x))?;
+            ))?;
         }
         let ticks = 5;
         for k in 0..=ticks {
             let at = LEGEND_X + k * (width - 1) / ticks;
             let label = super::tick(&(seconds * f64::from(k) / f64::from(ticks)));
-            root.draw_text(&label, &text(13, HPos::Center, VPos::Top), (at, y + 26))
-                .map_err(|x| e(&x))?;
+            root.draw_text(&label, &text(13, HPos::Center, VPos::Top), (at, y + 26))?;
         }
         y += 70;
     }
     root.draw(&Rectangle::new(
         [(LEGEND_X, y - 11), (LEGEND_X + 22, y + 11)],
         TIMEOUT.filled(),
-    ))
-    .map_err(|x| e(&x))?;
+    ))?;
     root.draw_text(
         &format!("times out ({seconds} s)"),
         &text(17, HPos::Left, VPos::Center),
         (LEGEND_X + 32, y),
-    )
-    .map_err(|x| e(&x))?;
+    )?;
     y += 40;
     root.draw(&Rectangle::new(
         [(LEGEND_X + 6, y - 5), (LEGEND_X + 16, y + 5)],
         BLACK.stroke_width(2),
-    ))
-    .map_err(|x| e(&x))?;
+    ))?;
     for (k, line) in [
         "the paper's evolved body 0007845",
         "(Fig. 5: c = 0.7, 0.8; k = 0.4, 0.5)",
@@ -243,8 +216,7 @@ fn draw(
             line,
             &text(15, HPos::Left, VPos::Center),
             (LEGEND_X + 32, y + 20 * k as i32),
-        )
-        .map_err(|x| e(&x))?;
+        )?;
     }
-    root.present().map_err(|x| e(&x))
+    Ok(root.present()?)
 }

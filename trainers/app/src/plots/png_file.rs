@@ -4,14 +4,14 @@
 
 use std::path::Path;
 
-use super::plot_err;
+use super::{Drawn, plot_err};
 use crate::output::{self, OutputError};
 
 /// Runs `draw` on a temporary PNG path in `path`'s folder, then renames the result to
 /// `path`. The temporary name keeps the `.png` ending the drawing backend goes by.
 pub(super) fn atomic_png(
     path: &Path,
-    draw: impl FnOnce(&Path) -> Result<(), String>,
+    draw: impl FnOnce(&Path) -> Drawn,
 ) -> Result<(), OutputError> {
     output::write_atomic_with(path, |tmp| draw(tmp).map_err(plot_err(path)))
 }
