@@ -3,6 +3,7 @@
 //! and names the argument when it is of the wrong type; every range is the core's
 //! (`EnvConfig::validate`, `max_steps_for`). An argument left out takes the core's default.
 
+use std::fmt::Display;
 use std::str::FromStr;
 
 use pyo3::prelude::*;
@@ -17,6 +18,30 @@ pub fn repr(v: &Bound<'_, PyAny>) -> String {
     v.repr()
         .map(|r| r.to_string())
         .unwrap_or_else(|_| "?".into())
+}
+
+/// Bad input: a `TwoLinkError` (a `ValueError`) with `msg`.
+pub fn param(msg: impl Into<String>) -> PyErr {
+    err(Kind::Parameter, msg)
+}
+
+/// Bad input of `kind`: "invalid WHAT VALUE: expected EXPECTED", the value as Python writes it.
+pub fn invalid(kind: Kind, what: &str, v: &Bound<'_, PyAny>, expected: impl Display) -> PyErr {
+    err(
+        kind,
+        format!("invalid {what} {}: expected {expected}", repr(v)),
+    )
+}
+
+/// A keyword argument of the wrong type or out of range: "invalid parameter `NAME` = VALUE:
+/// expected EXPECTED".
+pub fn bad_arg(name: &str, v: &Bound<'_, PyAny>, expected: impl Display) -> PyErr {
+    invalid(
+        Kind::Parameter,
+        &format!("parameter `{name}` ="),
+        v,
+        expected,
+    )
 }
 
 /// A name of one of the core's options (observation mode, action mode, integrator), parsed
@@ -38,13 +63,7 @@ pub fn option<T: FromStr<Err = EnvError>>(name: &str, v: &Bound<'_, PyAny>) -> P
         Some(EnvError::UnknownName { expected, .. }) => format!("one of {expected}"),
         _ => "a string".to_owned(),
     };
-    Err(err(
-        Kind::Parameter,
-        format!(
-            "invalid parameter `{name}` = {}: expected {expected}",
-            repr(v)
-        ),
-    ))
+    Err(bad_arg(name, v, expected))
 }
 
 /// `numbers.Real`, the class of every real number Python and NumPy make.
@@ -57,37 +76,18 @@ fn real_class(py: Python<'_>) -> PyResult<&Bound<'_, PyAny>> {
 /// (an int, a float, a NumPy scalar…), not a bool or a string.
 pub fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
     if v.is_instance_of::<PyBool>() || !v.is_instance(real_class(v.py())?)? {
-        return Err(err(
-            Kind::Parameter,
-            format!(
-                "invalid parameter `{name}` = {}: expected a number",
-                repr(v)
-            ),
-        ));
+        return Err(bad_arg(name, v, "a number"));
     }
     v.extract::<f64>().map_err(|_| {
         // An integer too large for a float (10**400).
-        err(
-            Kind::Parameter,
-            format!(
-                "invalid parameter `{name}` = {}: expected a number within the float range",
-                repr(v)
-            ),
-        )
+        bad_arg(name, v, "a number within the float range")
     })
 }
 
 /// Two numbers, as `stiffness=(k1, k2)` is given.
 pub fn pair(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
-    let [a, b] = two(v).ok_or_else(|| {
-        err(
-            Kind::Parameter,
-            format!(
-                "invalid parameter `{name}` = {}: expected two numbers ({name}1, {name}2)",
-                repr(v)
-            ),
-        )
-    })?;
+    let [a, b] =
+        two(v).ok_or_else(|| bad_arg(name, v, format_args!("two numbers ({name}1, {name}2)")))?;
     Ok([
         real(&format!("{name}[0]"), &a)?,
         real(&format!("{name}[1]"), &b)?,
@@ -118,15 +118,7 @@ pub fn integer(name: &str, v: &Bound<'_, PyAny>, lo: u64, hi: u64) -> PyResult<u
     } else {
         v.extract::<u64>().ok().filter(|n| (lo..=hi).contains(n))
     };
-    n.ok_or_else(|| {
-        err(
-            Kind::Parameter,
-            format!(
-                "invalid parameter `{name}` = {}: expected an integer from {lo} to {hi}",
-                repr(v)
-            ),
-        )
-    })
+    n.ok_or_else(|| bad_arg(name, v, format_args!("an integer from {lo} to {hi}")))
 }
 
 /// An integer from 0 to `hi`, the largest the core's type `T` stores (a seed, a size, a
@@ -154,10 +146,10 @@ pub fn text(name: &str, v: &Bound<'_, PyAny>, bytes: bool, what: &str) -> PyResu
     if bytes && let Ok(b) = v.cast::<pyo3::types::PyBytes>() {
         return Ok(String::from_utf8_lossy(b.as_bytes()).into_owned());
     }
-    Err(err(
-        Kind::Parameter,
-        format!("invalid {name} {}: expected {what}", type_name(v)),
-    ))
+    Err(param(format!(
+        "invalid {name} {}: expected {what}",
+        type_name(v)
+    )))
 }
 
 /// A path: a `str` or an `os.PathLike`.
@@ -167,20 +159,14 @@ pub fn path(name: &str, v: &Bound<'_, PyAny>) -> PyResult<std::path::PathBuf> {
             return Ok(p);
         }
     }
-    Err(err(
-        Kind::Parameter,
-        format!("invalid {name} {}: expected a path", repr(v)),
-    ))
+    Err(invalid(Kind::Parameter, name, v, "a path"))
 }
 
 /// A strict bool (not 0 or 1).
 pub fn flag(name: &str, v: &Bound<'_, PyAny>) -> PyResult<bool> {
-    v.cast::<PyBool>().map(|b| b.is_true()).map_err(|_| {
-        err(
-            Kind::Parameter,
-            format!("invalid {name} {}: expected True or False", repr(v)),
-        )
-    })
+    v.cast::<PyBool>()
+        .map(|b| b.is_true())
+        .map_err(|_| invalid(Kind::Parameter, name, v, "True or False"))
 }
 
 /// A callable, e.g. a callback.
@@ -188,10 +174,7 @@ pub fn callable<'a, 'py>(name: &str, v: &'a Bound<'py, PyAny>) -> PyResult<&'a B
     if v.is_callable() {
         return Ok(v);
     }
-    Err(err(
-        Kind::Parameter,
-        format!("invalid {name} {}: expected a callable", repr(v)),
-    ))
+    Err(invalid(Kind::Parameter, name, v, "a callable"))
 }
 
 /// The name of `v`'s type, for a message about a value of the wrong kind.
@@ -279,7 +262,7 @@ impl Args<'_, '_> {
                 },
                 _ => "",
             };
-            return Err(err(Kind::Parameter, format!("{e}{arg}")));
+            return Err(param(format!("{e}{arg}")));
         }
         cfg.validate().py_err()?;
         Ok(cfg)
@@ -333,22 +316,17 @@ pub fn parse_genome(genome: &Bound<'_, PyAny>) -> PyResult<Genome> {
 pub fn image_size(size: &Bound<'_, PyAny>) -> PyResult<(usize, usize)> {
     guard(|| {
         let [w, h] = two(size).ok_or_else(|| {
-            err(
+            invalid(
                 Kind::Parameter,
-                format!(
-                    "invalid render_size {}: expected (width, height) in pixels",
-                    repr(size)
-                ),
+                "render_size",
+                size,
+                "(width, height) in pixels",
             )
         })?;
         let w = whole::<usize>("render_size[0]", &w, u64::MAX)?;
         let h = whole::<usize>("render_size[1]", &h, u64::MAX)?;
-        twolink_env_core::check_image_size(w, h).map_err(|e| {
-            err(
-                Kind::Parameter,
-                format!("{e} (from `render_size` = (width, height))"),
-            )
-        })?;
+        twolink_env_core::check_image_size(w, h)
+            .map_err(|e| param(format!("{e} (from `render_size` = (width, height))")))?;
         Ok((w, h))
     })
 }

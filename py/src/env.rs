@@ -13,7 +13,7 @@ use twolink_env_core::{
     clip_torque, render,
 };
 
-use crate::config::{Args, repr};
+use crate::config::{Args, invalid, repr};
 use crate::errors::{IntoPy, Kind, err, exclusive, guard};
 
 /// One simulated arm with the task, as the Gymnasium env drives it.
@@ -33,12 +33,11 @@ pub struct CoreEnv {
 /// shape (2,): a float32/float64 array (any strides), a sequence, a torch tensor…
 pub fn torque_pair(action: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
     let bad = || {
-        err(
+        invalid(
             Kind::Action,
-            format!(
-                "invalid action {}: expected two finite torques (N·m), shape (2,)",
-                repr(action)
-            ),
+            "action",
+            action,
+            "two finite torques (N·m), shape (2,)",
         )
     };
     // The common cases first, without a call into NumPy; views honour the strides.

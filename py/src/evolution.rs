@@ -21,14 +21,11 @@ use twolink_ve_app::output::{self, OutputError};
 use twolink_ve_app::run_dir::{RunDir, RunError};
 
 use crate::config::{
-    callable, flag, option, parse_genome, path, real, repr, text, type_name, whole, whole_or,
+    callable, flag, invalid, option, param, parse_genome, path, real, repr, text, type_name, whole,
+    whole_or,
 };
 use crate::errors::{CoreError, IntoPy, Kind, err, guard};
 use crate::vector::matrix;
-
-fn param(msg: impl Into<String>) -> PyErr {
-    err(Kind::Parameter, msg)
-}
 
 /// A file error of the run folder: bad input (`Parameter`) when opening or creating, a
 /// failure of the run (`Root`) when writing during it.
@@ -96,12 +93,11 @@ fn genomes_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<Genome>> {
             .collect();
     }
     let items = v.try_iter().map_err(|_| {
-        err(
+        invalid(
             Kind::Genome,
-            format!(
-                "invalid genomes {}: expected an (n, 7) array of genes or a sequence of genomes",
-                repr(v)
-            ),
+            "genomes",
+            v,
+            "an (n, 7) array of genes or a sequence of genomes",
         )
     })?;
     items.map(|g| parse_genome(&g?)).collect()
@@ -149,10 +145,10 @@ fn column<T: TryFrom<i128>>(
                 .then(|| x.extract::<i128>().ok())
                 .flatten();
             as_int.and_then(|k| T::try_from(k).ok()).ok_or_else(|| {
-                err(
-                    Kind::Parameter,
-                    format!("invalid `{name}[{i}]` = {}: expected {expected}", repr(x)),
-                )
+                param(format!(
+                    "invalid `{name}[{i}]` = {}: expected {expected}",
+                    repr(x)
+                ))
             })
         })
         .collect()
@@ -163,23 +159,19 @@ fn column<T: TryFrom<i128>>(
 fn evaluations_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<(Genome, Evaluation)>> {
     let keys = EVALUATION_KEYS.join(", ");
     let m = v.cast::<PyMapping>().map_err(|_| {
-        err(
-            Kind::Parameter,
-            format!(
-                "invalid evaluations {}: expected a dict with keys {keys}",
-                type_name(v)
-            ),
-        )
+        param(format!(
+            "invalid evaluations {}: expected a dict with keys {keys}",
+            type_name(v)
+        ))
     })?;
     let missing: Vec<&str> = EVALUATION_KEYS
         .into_iter()
         .filter(|k| !m.contains(*k).unwrap_or(false))
         .collect();
     if !missing.is_empty() {
-        return Err(err(
-            Kind::Parameter,
-            format!("invalid evaluations: missing keys {missing:?} (expected {keys})"),
-        ));
+        return Err(param(format!(
+            "invalid evaluations: missing keys {missing:?} (expected {keys})"
+        )));
     }
     let g = genomes_from(&m.get_item("genomes")?)?;
     let n = g.len();

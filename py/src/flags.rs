@@ -9,7 +9,8 @@ use pyo3::types::PyDict;
 use twolink_ve_app::output;
 use twolink_ve_app::run_flags::{self, RunRequest};
 
-use crate::errors::{Kind, err, guard};
+use crate::config::param;
+use crate::errors::guard;
 
 /// An error and its causes on one line, `error: cause: cause`, as `evolve` prints them.
 fn chain(e: &dyn Error) -> String {
@@ -49,9 +50,7 @@ pub fn parse_run_flags<'py>(
                 return Ok(d);
             }
         };
-        let request = flags
-            .request()
-            .map_err(|e| err(Kind::Parameter, chain(&e)))?;
+        let request = flags.request().map_err(|e| param(chain(&e)))?;
         d.set_item("threads", flags.threads)?;
         d.set_item("quiet", flags.quiet)?;
         match request {

@@ -10,8 +10,8 @@ use twolink_trainers::{
     Budget, LearnConfig, LearnReport, Learner, evaluate_genome, learn, learn_for,
 };
 
-use crate::config::{count, flag, option, pair, parse_genome, real, whole, whole_or};
-use crate::errors::{IntoPy, Kind, err, guard};
+use crate::config::{count, flag, option, pair, param, parse_genome, real, whole, whole_or};
+use crate::errors::{IntoPy, guard};
 use crate::vector::matrix;
 
 /// Outcome codes of `outcomes` arrays: 0 timeout, 1 success, 2 failure.
@@ -140,15 +140,13 @@ fn learn_py<'py>(
         );
         let report = match budget {
             None if greedy_every.is_some() => {
-                return Err(err(
-                    Kind::Parameter,
+                return Err(param(
                     "greedy_every needs a budget: greedy trials are placed in env steps",
                 ));
             }
             None => py.detach(|| learn(&learner, &cfg, seed, record)),
             Some(_) if record => {
-                return Err(err(
-                    Kind::Parameter,
+                return Err(param(
                     "record=True needs a trial count, not a budget: a budget may cut the \
                      last trial",
                 ));

@@ -14,8 +14,7 @@ use twolink_env_core::{
     Outputs,
 };
 
-use crate::config::repr;
-use crate::config::{Args, count, integer, pair, whole};
+use crate::config::{Args, bad_arg, count, integer, invalid, pair, param, repr, whole};
 use crate::env::{image, outcome_code, state_of};
 use crate::errors::{IntoPy, Kind, err, exclusive, guard, shared};
 
@@ -25,10 +24,6 @@ use crate::errors::{IntoPy, Kind, err, exclusive, guard, shared};
 pub struct CoreBatch {
     batch: Batch,
     cfg: EnvConfig,
-}
-
-fn param_err(msg: String) -> PyErr {
-    err(Kind::Parameter, msg)
 }
 
 /// One pair per sub-env, `stiffness` or `damping`: the core's default body (None), one pair
@@ -45,10 +40,11 @@ fn per_env(
     };
     let py = v.py();
     let bad = || {
-        param_err(format!(
-            "invalid parameter `{name}` = {}: expected a pair or an array of shape ({n}, 2)",
-            repr(v)
-        ))
+        bad_arg(
+            name,
+            v,
+            format_args!("a pair or an array of shape ({n}, 2)"),
+        )
     };
     let asarray = py
         .import(intern!(py, "numpy"))?
@@ -83,7 +79,7 @@ fn per_env(
                 1 => format!("({},)", dims[0]),
                 _ => format!("({})", dims.join(", ")),
             };
-            Err(param_err(format!(
+            Err(param(format!(
                 "invalid parameter `{name}` of shape {shown}: expected (2,) or ({n}, 2)"
             )))
         }
@@ -130,13 +126,13 @@ fn start_states(states: &PyReadonlyArray2<'_, f64>, n: usize) -> PyResult<Vec<Ar
 macro_rules! slice_mut {
     ($obj:expr, $ty:ty, $what:expr, $guard:ident) => {
         let arr = $obj.cast::<numpy::PyArrayDyn<$ty>>().map_err(|_| {
-            param_err(format!(
+            param(format!(
                 "{} must be a NumPy array of {}",
                 $what,
                 stringify!($ty)
             ))
         })?;
-        let mut $guard = arr.try_readwrite().map_err(|e| param_err(e.to_string()))?;
+        let mut $guard = arr.try_readwrite().map_err(|e| param(e.to_string()))?;
     };
 }
 
@@ -144,7 +140,7 @@ fn contiguous<'a, T>(
     s: Result<&'a mut [T], numpy::AsSliceError>,
     what: &str,
 ) -> PyResult<&'a mut [T]> {
-    s.map_err(|_| param_err(format!("{what} must be C-contiguous")))
+    s.map_err(|_| param(format!("{what} must be C-contiguous")))
 }
 
 /// Runs `f` on `obs` as an observation buffer: int64 for the integer modes, else float32;
@@ -171,7 +167,7 @@ fn opt_slice<'a, T: numpy::Element>(
     a.as_ref()
         .map(|a| {
             a.as_slice()
-                .map_err(|_| param_err(format!("{what} must be C-contiguous")))
+                .map_err(|_| param(format!("{what} must be C-contiguous")))
         })
         .transpose()
 }
@@ -200,10 +196,12 @@ impl CoreBatch {
 /// message of a negative one or of another type says the same range).
 fn index_arg(v: &Bound<'_, PyAny>, len: usize) -> PyResult<usize> {
     whole("index", v, u64::MAX).map_err(|_| {
-        param_err(format!(
-            "invalid parameter `index` = {}: expected a sub-env index below num_envs = {len}",
-            crate::config::repr(v)
-        ))
+        invalid(
+            Kind::Parameter,
+            "parameter `index` =",
+            v,
+            format_args!("a sub-env index below num_envs = {len}"),
+        )
     })
 }
 
@@ -475,7 +473,7 @@ impl CoreBatch {
         guard(|| {
             let this = shared(slf)?;
             let e = this.batch.env(index).ok_or_else(|| {
-                param_err(format!(
+                param(format!(
                     "invalid sub-env index {index}: expected an integer from 0 to {}",
                     this.batch.len() - 1
                 ))
@@ -504,10 +502,10 @@ impl CoreBatch {
             let n = this.batch.len();
             let mask = mask
                 .as_slice()
-                .map_err(|_| param_err("reset_mask must be C-contiguous".into()))?;
+                .map_err(|_| param("reset_mask must be C-contiguous"))?;
             let seeds = opt_slice(&seeds, "seeds")?;
             if mask.len() != n || seeds.is_some_and(|s| s.len() != n) {
-                return Err(param_err(format!(
+                return Err(param(format!(
                     "invalid reset_mask or seeds: expected one entry per sub-env, {n} in all"
                 )));
             }
@@ -551,7 +549,7 @@ impl CoreBatch {
                 || oc.len() != n
                 || term.is_some_and(|t| t.len() != n)
             {
-                return Err(param_err(format!(
+                return Err(param(format!(
                     "info buffers must hold {n} sub-envs (state of shape ({n}, 4))"
                 )));
             }
