@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import dataclasses
 import sys
 from typing import Any
 
@@ -148,52 +149,32 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _config(cls: Any, args: argparse.Namespace) -> Any:
+    """The config dataclass ``cls`` from the flags named as its fields; a flag given as a list
+    becomes the field's dict (of ``KEY=VALUE`` pairs) or tuple."""
+    given = {}
+    for f in dataclasses.fields(cls):
+        if hasattr(args, f.name):
+            v = getattr(args, f.name)
+            if isinstance(v, list):
+                v = dict(v) if str(f.type).startswith("dict") else tuple(v)
+            given[f.name] = v
+    return cls(**given)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         if args.command == "train":
             from twolink_ve.baselines.train import TrainConfig, prepare, run
 
-            p = prepare(
-                TrainConfig(
-                    algo=args.algo,
-                    timesteps=args.timesteps,
-                    seed=args.seed,
-                    out=args.out,
-                    env_kwargs=dict(args.env_kwargs),
-                    body=args.body,
-                    hyperparams=args.hyperparams,
-                    n_envs=args.n_envs,
-                    eval_freq=args.eval_freq,
-                    eval_episodes=args.eval_episodes,
-                    tensorboard=args.tensorboard,
-                    vec_env=args.vec_env,
-                    torch_threads=args.torch_threads,
-                )
-            )
+            p = prepare(_config(TrainConfig, args))
             print(f"run folder: {p.run_dir}", file=sys.stderr)
             run(p)
         elif args.command == "compare":
             from twolink_ve.baselines.compare import CompareConfig, prepare, run
 
-            plan = prepare(
-                CompareConfig(
-                    budget=args.budget,
-                    arm_time=args.arm_time,
-                    arm_time_for=dict(args.arm_time_for),
-                    evolved_arm_time=args.evolved_arm_time,
-                    frame_skips=tuple(args.frame_skips),
-                    seeds=args.seeds,
-                    seeds_for=dict(args.seeds_for),
-                    out=args.out,
-                    evolve_run=args.evolve_run,
-                    learners=tuple(args.learners),
-                    hyperparams=args.hyperparams,
-                    eval_freq=args.eval_freq,
-                    points=args.points,
-                    max_time=args.max_time,
-                )
-            )
+            plan = prepare(_config(CompareConfig, args))
             print(f"report: {run(plan, jobs=args.jobs)}", file=sys.stderr)
         else:
             from twolink_ve.baselines.report import write

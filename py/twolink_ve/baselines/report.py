@@ -392,11 +392,6 @@ def equal_arm_time(bare: dict[str, dict[str, Any]], horizon: float) -> list[str]
     return lines
 
 
-def _steps_label(x: float, _pos: int) -> str:
-    if abs(x) >= 1e6:
-        return f"{x / 1e6:g}M"
-    return f"{x / 1e3:g}k" if abs(x) >= 1e3 else f"{x:g}"
-
 
 def _budget(settings: dict[str, Any]) -> str:
     """The budget in words: env steps at 1 ms, or arm time per body and learner."""
