@@ -392,7 +392,6 @@ def equal_arm_time(bare: dict[str, dict[str, Any]], horizon: float) -> list[str]
     return lines
 
 
-
 def _budget(settings: dict[str, Any]) -> str:
     """The budget in words: env steps at 1 ms, or arm time per body and learner."""
     if settings.get("arm_time") is None:
