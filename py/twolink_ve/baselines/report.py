@@ -373,8 +373,8 @@ def equal_arm_time(bare: dict[str, dict[str, Any]], horizon: float) -> list[str]
         )
     elif known:
         lines.append(
-            f"{where}, no learner on the bare arm has any success: the IQM success rate of "
-            "every one is 0."
+            f"{where}, the IQM success rate of every learner on the bare arm is 0 (the IQM "
+            "of its seeds: a single run may stand above it)."
         )
     reach = []
     for x, a in bare.items():
