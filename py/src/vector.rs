@@ -14,7 +14,7 @@ use twolink_env_core::{
     Outputs,
 };
 
-use crate::config::{Args, bad_arg, count, integer, invalid, pair, param, repr, whole};
+use crate::config::{Args, bad_arg, count, integer, pair, param, repr, whole};
 use crate::env::{image, outcome_code, state_of};
 use crate::errors::{IntoPy, Kind, err, exclusive, guard, shared};
 
@@ -196,9 +196,8 @@ impl CoreBatch {
 /// message of a negative one or of another type says the same range).
 fn index_arg(v: &Bound<'_, PyAny>, len: usize) -> PyResult<usize> {
     whole("index", v, u64::MAX).map_err(|_| {
-        invalid(
-            Kind::Parameter,
-            "parameter `index` =",
+        bad_arg(
+            "index",
             v,
             format_args!("a sub-env index below num_envs = {len}"),
         )
