@@ -26,7 +26,6 @@ import datetime as dt
 import os
 import pathlib
 import platform
-import subprocess
 import sys
 import time
 from collections.abc import Callable
@@ -35,6 +34,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from machine import cpu_model
 
 import twolink_ve
 
@@ -159,16 +159,8 @@ def load() -> str:
 
 
 def machine(load_at_start: str) -> dict[str, str]:
-    cpu = platform.processor() or "?"
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-        for line in out.splitlines():
-            if line.startswith("Model name:"):
-                cpu = line.split(":", 1)[1].strip()
-    except (OSError, subprocess.CalledProcessError):
-        pass
     return {
-        "cpu": cpu,
+        "cpu": cpu_model(),
         "cores": str(cores()),
         "os": platform.platform(),
         "load average at the start (1, 5, 15 min)": load_at_start,
