@@ -45,6 +45,20 @@ pub fn check_threads(threads: usize) -> Result<(), TrainError> {
     Ok(())
 }
 
+/// A pool of `threads` worker threads (0: one per core), the count checked before any
+/// thread starts.
+pub(crate) fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, TrainError> {
+    check_threads(threads)?;
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| TrainError::InvalidSetting {
+            name: "threads",
+            value: format!("{threads} ({e})"),
+            expected: "a thread count the system can start",
+        })
+}
+
 /// The seed of a genome's learning run: a function of the run's seed and the genome only,
 /// so a fitness never depends on the order or thread in which it was computed.
 pub fn genome_seed(run_seed: u64, genome: &Genome) -> u64 {
@@ -160,20 +174,11 @@ impl Evaluator {
     pub fn new(cfg: LearnConfig, seed: u64, threads: usize) -> Result<Self, TrainError> {
         cfg.validate()?;
         check_trials(cfg.trials)?;
-        check_threads(threads)?;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| TrainError::InvalidSetting {
-                name: "threads",
-                value: format!("{threads} ({e})"),
-                expected: "a thread count the system can start",
-            })?;
         Ok(Self {
             cfg,
             seed,
             cache: HashMap::new(),
-            pool,
+            pool: thread_pool(threads)?,
         })
     }
 

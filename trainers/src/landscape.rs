@@ -14,7 +14,7 @@ use serde::Serialize;
 use twolink_env_core::Outcome;
 
 use crate::error::TrainError;
-use crate::fitness::evaluate_genome;
+use crate::fitness::{evaluate_genome, thread_pool};
 use crate::genome::Genome;
 use crate::qlearning::LearnConfig;
 
@@ -71,14 +71,7 @@ impl Body {
 pub fn passive_landscape(cfg: &LearnConfig, threads: usize) -> Result<Vec<Body>, TrainError> {
     let cfg = LearnConfig { trials: 1, ..*cfg };
     cfg.validate()?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| TrainError::InvalidSetting {
-            name: "threads",
-            value: format!("{threads} ({e})"),
-            expected: "a thread count the system can start",
-        })?;
+    let pool = thread_pool(threads)?;
     let n = u32::from(GAIN_STEPS);
     pool.install(|| {
         (0..n.pow(4))
@@ -153,5 +146,21 @@ mod tests {
             "c1,c2,k1,k2,outcome,steps\n0.7,0.8,0.4,0.5,success,2800\n\
              0.0,0.0,0.0,0.0,timeout,10000\n"
         );
+    }
+
+    #[test]
+    fn a_thread_count_beyond_the_bound_is_refused_before_any_thread_starts() {
+        let e = passive_landscape(&LearnConfig::default(), crate::MAX_THREADS + 1).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                TrainError::InvalidSetting {
+                    name: "threads",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("from 0 to 1024"), "{e}");
     }
 }

@@ -127,13 +127,19 @@ pub enum FlagError {
     ResumeKeepsSettings,
 }
 
+/// Refuses a `--threads` above [`MAX_THREADS`], before anything is written.
+pub fn check_threads(threads: usize) -> Result<(), FlagError> {
+    if threads > MAX_THREADS {
+        return Err(FlagError::Threads(threads));
+    }
+    Ok(())
+}
+
 impl RunArgs {
     /// The run the flags ask for, every value checked before anything is written: the
     /// config file read and overridden by the flags given, the settings validated.
     pub fn request(&self) -> Result<RunRequest, FlagError> {
-        if self.threads > MAX_THREADS {
-            return Err(FlagError::Threads(self.threads));
-        }
+        check_threads(self.threads)?;
         if let Some(dir) = &self.resume {
             let f = &self.learn;
             if f.trials.is_some() || f.seed.is_some() || f.integrator.is_some() {

@@ -658,6 +658,10 @@ fn huge_counts_are_refused_with_their_bound() {
         &[&one[..], &["--population", "1", "--threads", "100000"]].concat(),
         "from 0 to 1024",
     );
+    refused_capped(
+        &["landscape", "--threads", "100000", "--out", o],
+        "from 0 to 1024",
+    );
     for n in ["4294967295", "10000001"] {
         refused_capped(
             &[&one[..], &["--population", "1", "--trials", n]].concat(),

@@ -8,7 +8,7 @@ use clap::Args;
 use twolink_env_core::Integrator;
 use twolink_trainers::LearnConfig;
 use twolink_trainers::landscape::{landscape_csv, passive_landscape, shares};
-use twolink_ve_app::{output, plots};
+use twolink_ve_app::{output, plots, run_flags};
 
 use crate::cli::whole;
 use crate::commands::Failure;
@@ -37,6 +37,10 @@ pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
             code,
         }
     };
+    run_flags::check_threads(args.threads).map_err(|e| Failure {
+        error: e.into(),
+        code: 2,
+    })?;
     let mut cfg = LearnConfig::default();
     if let Some(i) = args.integrator {
         cfg.integrator = i;
