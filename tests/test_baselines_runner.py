@@ -384,3 +384,69 @@ def test_a_finished_compare_takes_more_seeds_and_runs_only_the_new_cells(
     with pytest.raises(SystemExit) as e:
         main(["compare", "--budget", "10", "--out", str(tmp_path / "cli"), "--seeds-for", "ppo"])
     assert e.value.code == 2 and not (tmp_path / "cli").exists()
+
+
+def test_report_of_a_folder_that_holds_no_compare_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``report`` on a folder with no compare.json, or with one that is not a compare's: exit
+    2 with the folder or file named, nothing written."""
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    cases = {tmp_path / "none": "holds no compare.json", empty: "holds no compare.json"}
+    for name, text in {"bad": "{bad", "list": "[1, 2]", "other": '{"settings": 3}'}.items():
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "compare.json").write_text(text)
+        cases[tmp_path / name] = "compare.json"
+    for folder, needle in cases.items():
+        assert main(["report", str(folder)]) == 2
+        err = capsys.readouterr().err
+        assert str(folder) in err and needle in err, err
+        assert "Traceback" not in err, err
+    assert not (tmp_path / "none").exists() and not any(empty.iterdir())
+    for name in ("bad", "list", "other"):
+        assert [p.name for p in (tmp_path / name).iterdir()] == ["compare.json"]
+
+
+@pytest.mark.parametrize("kill_at", [0, 1, 2, 3])
+def test_a_report_killed_at_any_write_leaves_each_file_whole(
+    hyperparams: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, kill_at: int
+) -> None:
+    """The report's files (cells.csv, the figures, report.md) are each the old one or the
+    new one after a kill at any of their writes, never a part."""
+    import os
+    import shutil
+
+    from twolink_ve.baselines import report
+
+    old = tmp_path / "old"
+    compare.run(_compare(old, hyperparams))
+    new = tmp_path / "new"
+    shutil.copytree(old, new)
+    (new / "cells" / "bare__passive__0.json").unlink()
+    report.write(new)
+    files = sorted(p.name for p in new.iterdir() if p.is_file())
+    assert {"cells.csv", "report.md"} <= set(files)
+
+    killed = tmp_path / "killed"
+    shutil.copytree(old, killed)
+    (killed / "cells" / "bare__passive__0.json").unlink()
+    real, calls = os.replace, []
+
+    def replace(src: object, dst: object) -> None:
+        calls.append(dst)
+        if len(calls) > kill_at:
+            raise KeyboardInterrupt
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    with pytest.raises(KeyboardInterrupt):
+        report.write(killed)
+    monkeypatch.undo()
+    assert sorted(p.name for p in killed.iterdir() if p.is_file()) == files
+    changed = 0
+    for name in files:
+        got = (killed / name).read_bytes()
+        assert got in ((old / name).read_bytes(), (new / name).read_bytes()), name
+        changed += got != (old / name).read_bytes()
+    assert changed == kill_at

@@ -358,7 +358,7 @@ def prepare(cfg: CompareConfig) -> Plan:
                     plan.cells.append((b.name, row, seed))
     saved = plan.out / "compare.json"
     if saved.exists():
-        old = json.loads(saved.read_text())["settings"]
+        old = read_meta(plan.out)["settings"]
         old.setdefault("max_time", 10.0)  # folders from before the option: the paper's 10 s
         new = json.loads(json.dumps(plan.settings))
         diff = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
@@ -522,7 +522,7 @@ def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = 
             _write_json(saved, {"settings": plan.settings, **provenance()})
         elif plan.grown:
             # The new cells may run at another commit or with other versions: say which.
-            meta = json.loads(saved.read_text())
+            meta = read_meta(out)
             grown = {k: plan.settings.get(k, {}) for k in GROWABLE}
             meta["added"] = [*meta.get("added", []), {**grown, **provenance()}]
             _write_json(saved, {**meta, "settings": plan.settings})
@@ -576,10 +576,37 @@ def load_cells(out: Path) -> list[dict[str, Any]]:
     return [json.loads(p.read_text()) for p in sorted((out / "cells").glob("*.json"))]
 
 
+def read_meta(out: Path) -> dict[str, Any]:
+    """The ``compare.json`` of the folder ``out``: its settings and provenance; a folder
+    without one, or with one that is not a compare's, is refused with the file named."""
+    path = Path(out) / "compare.json"
+    try:
+        meta = json.loads(path.read_text())
+    except (FileNotFoundError, NotADirectoryError):
+        raise InvalidParameterError(
+            f"{out} holds no compare.json: expected a folder written by `compare`"
+        ) from None
+    except (OSError, ValueError) as e:
+        raise InvalidParameterError(f"cannot read {path}: {e}") from None
+    if not isinstance(meta, dict) or not isinstance(meta.get("settings"), dict):
+        raise InvalidParameterError(
+            f"invalid {path}: expected a JSON object with the compare's `settings`"
+        )
+    return meta
+
+
+def write_file(path: Path, data: bytes) -> None:
+    """Writes ``data`` to ``path`` whole or not at all: a kill leaves the old file."""
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
 def _write_json(path: Path, data: Any) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1, default=_jsonable) + "\n")
-    os.replace(tmp, path)
+    write_file(path, (json.dumps(data, indent=1, default=_jsonable) + "\n").encode())
 
 
 def _jsonable(x: Any) -> Any:

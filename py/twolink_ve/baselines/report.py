@@ -16,7 +16,7 @@ the measure, so the report re-renders byte-identically from the same cells. A ha
 from __future__ import annotations
 
 import csv
-import json
+import io
 import math
 import zlib
 from pathlib import Path
@@ -446,8 +446,12 @@ def _finish(plt, fig, handles: dict[str, Any], order: list[str], title: str, pat
     )
     rows_of_legend = -(-len(handles) // 5)
     fig.tight_layout(rect=(0, 0.06 * rows_of_legend, 1, 1))
-    fig.savefig(path, dpi=110, metadata={"Software": None})
+    png = io.BytesIO()
+    fig.savefig(png, format="png", dpi=110, metadata={"Software": None})
     plt.close(fig)
+    from twolink_ve.baselines.compare import write_file
+
+    write_file(path, png.getvalue())
 
 
 def plot(agg: dict, settings: dict[str, Any], path: Path) -> None:
@@ -560,17 +564,17 @@ def _versions(meta: dict[str, Any]) -> str:
 
 
 def write(out: Path) -> Path:
-    from twolink_ve.baselines.compare import load_cells, seeds_of
+    from twolink_ve.baselines.compare import load_cells, read_meta, seeds_of, write_file
 
     out = Path(out)
-    meta = json.loads((out / "compare.json").read_text())
+    meta = read_meta(out)
     settings = meta["settings"]
     cells = load_cells(out)
     agg = aggregate(cells)
     expected = sum(
         seeds_of(settings, b["name"], r) for b in settings["bodies"] for r in rows(settings)
     )
-    with (out / "cells.csv").open("w", newline="") as f:
+    with io.StringIO(newline="") as f:
         keys = [
             "body", "learner", "seed", "success_rate", "eval_success_rate",
             "steps_to_first_success", "steps_to_90", "episodes", "successes", "failures",
@@ -579,6 +583,7 @@ def write(out: Path) -> Path:
         w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
         w.writeheader()
         w.writerows(cells)
+        write_file(out / "cells.csv", f.getvalue().encode())
     try:
         plot(agg, settings, out / "learning_curves.png")
         plot_profiles(agg, settings, out / "profiles.png")
@@ -677,5 +682,5 @@ def write(out: Path) -> Path:
         "",
     ]
     path = out / "report.md"
-    path.write_text("\n".join(lines))
+    write_file(path, "\n".join(lines).encode())
     return path
