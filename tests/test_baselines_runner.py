@@ -128,6 +128,67 @@ def test_unusable_action_sets_and_bad_env_kwargs_fail_before_work(
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("TwoLinkVE-v0: [\n", "cannot read the hyperparameter file"),
+        ("TwoLinkVE-v0: 3\n", "expected a mapping of hyperparameters, not 3"),
+        ("TwoLinkVE-v0:\n  n_envs: 1\nTwoLinkVE-v0:bare: [1]\n", "[TwoLinkVE-v0:bare]"),
+        ("\udcff", "cannot read the hyperparameter file"),
+    ],
+)
+@pytest.mark.parametrize("command", ["train", "compare"])
+def test_damaged_hyperparameter_files_are_refused_before_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, message: str, command: str
+) -> None:
+    hp_dir = tmp_path / "hp"
+    hp_dir.mkdir()
+    (hp_dir / "ppo.yml").write_bytes(text.encode(errors="surrogateescape"))
+    out = tmp_path / "out"
+    argv = {
+        "train": ["train", "--algo", "ppo", "--body", "bare", "--timesteps", "10"],
+        "compare": ["compare", "--budget", "100", "--learners", "ppo"],
+    }[command]
+    assert main([*argv, "--hyperparams", str(hp_dir), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and str(hp_dir / "ppo.yml") in err, err
+    assert "Traceback" not in err and not out.exists()
+
+
+@pytest.mark.parametrize("command", ["train", "compare"])
+def test_an_output_path_through_a_file_is_refused_before_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str
+) -> None:
+    blocker = tmp_path / "a-file"
+    blocker.write_text("kept")
+    argv = {
+        "train": ["train", "--algo", "ppo", "--timesteps", "10"],
+        "compare": ["compare", "--budget", "100", "--learners", "ppo"],
+    }[command]
+    for out in (blocker, blocker / "below"):
+        assert main([*argv, "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert f"invalid --out {out}: {blocker} is not a folder" in err, err
+    assert blocker.read_text() == "kept"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]
+
+
+def test_a_failure_to_write_during_the_run_is_an_error_line_and_exit_1(
+    hyperparams: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    def full(*args: object, **kwargs: object) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(train, "run", full)
+    argv = ["train", "--algo", "ppo", "--timesteps", "10", "--hyperparams", hyperparams]
+    assert main([*argv, "--out", str(tmp_path / "runs")]) == 1
+    err = capsys.readouterr().err
+    assert "error: [Errno 28] No space left on device" in err and "Traceback" not in err
+
+
 def test_python_api_errors_are_value_errors(hyperparams: str, tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="unknown algo"):
         train.prepare(train.TrainConfig(algo="trpo", out=str(tmp_path)))

@@ -183,6 +183,11 @@ def main(argv: list[str] | None = None) -> int:
     except (TwoLinkError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:
+        # A failure of the run, not of its arguments (those are checked before any work):
+        # a full disk, a folder removed meanwhile.
+        print(f"error: {e}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import shutil
 import sys
 import time
@@ -53,6 +52,7 @@ from twolink_ve._args import DEFAULTS
 from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import hyperparams as hp
 from twolink_ve.baselines import metrics, native
+from twolink_ve.baselines.files import check_folder, write_file
 from twolink_ve.baselines.provenance import command, provenance
 from twolink_ve.trainers import Genome
 
@@ -256,6 +256,7 @@ def prepare(cfg: CompareConfig) -> Plan:
     from twolink_ve.baselines.train import TrainConfig
     from twolink_ve.baselines.train import prepare as prepare_train
 
+    check_folder(cfg.out, "--out")
     if cfg.arm_time is None:
         _int("budget", cfg.budget, 1)
         if cfg.arm_time_for or cfg.evolved_arm_time is not None:
@@ -593,16 +594,6 @@ def read_meta(out: Path) -> dict[str, Any]:
             f"invalid {path}: expected a JSON object with the compare's `settings`"
         )
     return meta
-
-
-def write_file(path: Path, data: bytes) -> None:
-    """Writes ``data`` to ``path`` whole or not at all: a kill leaves the old file."""
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def _write_json(path: Path, data: Any) -> None:

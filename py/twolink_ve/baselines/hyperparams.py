@@ -94,13 +94,25 @@ def load(algo: str, env_id: str, body: str | None = None, directory: Path | None
                 f"twolink_ve/baselines/{PACKAGED}/ (a broken install: reinstall twolink-ve); "
                 f"or pass --hyperparams DIR holding {algo}.yml"
             )
-    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        raise InvalidParameterError(f"cannot read the hyperparameter file {path}: {e}") from None
     if not isinstance(data, dict) or env_id not in data:
         raise InvalidParameterError(f"{path} has no section {env_id!r}")
-    params = dict(data[env_id] or {})
+
+    def section(name: str) -> dict:
+        s = data[name] or {}
+        if not isinstance(s, dict):
+            raise InvalidParameterError(
+                f"{path} [{name}]: expected a mapping of hyperparameters, not {s!r}"
+            )
+        return dict(s)
+
+    params = section(env_id)
     key = f"{env_id}:{body}" if body else None
     if key is not None and key in data:
-        override = dict(data[key] or {})
+        override = section(key)
         for k in ("policy_kwargs", "env_kwargs"):
             if k in override and k in params:
                 override[k] = {**params[k], **override[k]}

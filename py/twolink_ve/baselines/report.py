@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from twolink_ve.baselines import stats
+from twolink_ve.baselines.files import write_file
 
 __all__ = ["aggregate", "write"]
 
@@ -449,8 +450,6 @@ def _finish(plt, fig, handles: dict[str, Any], order: list[str], title: str, pat
     png = io.BytesIO()
     fig.savefig(png, format="png", dpi=110, metadata={"Software": None})
     plt.close(fig)
-    from twolink_ve.baselines.compare import write_file
-
     write_file(path, png.getvalue())
 
 
@@ -564,7 +563,7 @@ def _versions(meta: dict[str, Any]) -> str:
 
 
 def write(out: Path) -> Path:
-    from twolink_ve.baselines.compare import load_cells, read_meta, seeds_of, write_file
+    from twolink_ve.baselines.compare import load_cells, read_meta, seeds_of
 
     out = Path(out)
     meta = read_meta(out)

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -31,6 +30,7 @@ from twolink_ve import ENV_ID
 from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import hyperparams as hp
 from twolink_ve.baselines import metrics
+from twolink_ve.baselines.files import check_folder, write_file
 from twolink_ve.baselines.provenance import command, provenance
 
 __all__ = ["TrainConfig", "prepare", "run", "run_name"]
@@ -157,6 +157,7 @@ def prepare(cfg: TrainConfig) -> Prepared:
                 "--tensorboard needs the tensorboard package (pip install tensorboard)"
             ) from None
     name = cfg.run_name or run_name(cfg.algo, seed)
+    check_folder(cfg.out, "--out")
     run_dir = Path(cfg.out) / name
     if run_dir.exists() and any(run_dir.iterdir()):
         raise InvalidParameterError(f"run folder {run_dir} exists and is not empty")
@@ -311,9 +312,7 @@ def run(p: Prepared, *, quiet: bool = False) -> dict[str, Any]:
         "eval_seconds": rec.eval_seconds,
         "env_steps_per_s": model.num_timesteps / train_seconds if train_seconds > 0 else None,
     }
-    tmp = p.run_dir / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2) + "\n")
-    os.replace(tmp, p.run_dir / "summary.json")
+    write_file(p.run_dir / "summary.json", (json.dumps(summary, indent=2) + "\n").encode())
     if not quiet:
         print(json.dumps(summary, indent=2))
     return {"summary": summary, "episodes": (ends, outcomes), "evals": rec.evals}
