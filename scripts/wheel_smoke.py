@@ -160,6 +160,14 @@ def baselines(work: Path) -> None:
     run("-m", "twolink_ve.baselines", "report", str(cmp))
     say("python -m twolink_ve.baselines compare and report: report.md, learning_curves.png", t0)
 
+    t0 = time.perf_counter()
+    scale = work / "paper_scale.md"
+    run("-m", "twolink_ve.baselines.paper_scale", "--out", str(scale), "--trials", "20")
+    if "| bare |" not in scale.read_text():
+        fail(f"paper_scale wrote no row of the bare arm:\n{scale.read_text()}")
+    run("-m", "twolink_ve.baselines.bench", "--help")
+    say("python -m twolink_ve.baselines.paper_scale (20 trials); bench --help", t0)
+
 
 def main() -> None:
     stage = sys.argv[1] if len(sys.argv) > 1 else ""

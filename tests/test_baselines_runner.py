@@ -511,3 +511,20 @@ def test_a_report_killed_at_any_write_leaves_each_file_whole(
         assert got in ((old / name).read_bytes(), (new / name).read_bytes()), name
         changed += got != (old / name).read_bytes()
     assert changed == kill_at
+
+
+def test_paper_scale_writes_its_table_and_refuses_a_bad_out(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from twolink_ve.baselines import paper_scale
+
+    out = tmp_path / "new" / "scale.md"
+    assert paper_scale.main(["--out", str(out), "--trials", "30", "--seeds", "2"]) == 0
+    table = out.read_text()
+    assert "| bare |" in table and "| paper-evolved |" in table and " ± " in table
+    runs = json.loads(out.with_suffix(".json").read_text())
+    assert [len(v) for v in runs.values()] == [2, 2]
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    assert paper_scale.main(["--out", str(blocker / "x.md"), "--trials", "30"]) == 2
+    assert "is not a folder" in capsys.readouterr().err

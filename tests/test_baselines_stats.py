@@ -172,3 +172,13 @@ def test_seeds_suffice_reads_the_width() -> None:
     assert stats.seeds_suffice((0.5, 0.45, 0.6))
     assert not stats.seeds_suffice((0.5, 0.1, 0.9))
     assert not stats.seeds_suffice((math.nan, math.nan, math.nan))
+
+
+def test_mean_t_interval_is_the_student_t_half_width() -> None:
+    # 1, 2, 3: mean 2, sd 1, t(2 df) = 4.303.
+    assert stats.mean_t_interval([1.0, 2.0, 3.0]) == pytest.approx((2.0, 4.303 / math.sqrt(3)))
+    assert stats.mean_t_interval([5.0, None, math.nan]) == (5.0, 0.0)
+    m, h = stats.mean_t_interval([])
+    assert math.isnan(m) and math.isnan(h)
+    x = np.arange(40, dtype=float)
+    assert stats.mean_t_interval(x)[1] == pytest.approx(1.96 * x.std(ddof=1) / math.sqrt(40))

@@ -20,10 +20,13 @@ from pathlib import Path
 import numpy as np
 
 import twolink_ve
+from twolink_ve._args import cli_positive
 from twolink_ve.baselines import metrics
 from twolink_ve.baselines.compare import QLEARNING, bodies
+from twolink_ve.baselines.files import check_folder, write_file
 from twolink_ve.baselines.provenance import command, provenance
-from twolink_ve.baselines.report import censored_median, mean_ci
+from twolink_ve.baselines.report import censored_median
+from twolink_ve.baselines.stats import mean_t_interval
 
 
 def one(learner: dict, seed: int, trials: int, points: int) -> dict:
@@ -63,15 +66,21 @@ def one(learner: dict, seed: int, trials: int, points: int) -> dict:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m twolink_ve.baselines.paper_scale")
     p.add_argument("--out", required=True, help="Markdown file; a .json beside it")
-    p.add_argument("--trials", type=int, default=20_000)
-    p.add_argument("--seeds", type=int, default=3)
-    p.add_argument("--points", type=int, default=20)
+    p.add_argument("--trials", type=cli_positive, default=20_000)
+    p.add_argument("--seeds", type=cli_positive, default=3)
+    p.add_argument("--points", type=cli_positive, default=20)
     p.add_argument("--evolve-run", metavar="DIR")
     args = p.parse_args(argv)
-    if args.trials < 1 or args.seeds < 1 or args.points < 1:
-        p.error("--trials, --seeds and --points must be >= 1")
+    out = Path(args.out)
+    try:
+        check_folder(out.parent, "--out")
+        runs = bodies(args.evolve_run)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out.parent.mkdir(parents=True, exist_ok=True)
     results = {}
-    for b in bodies(args.evolve_run):
+    for b in runs:
         learner = {
             "stiffness": b.stiffness,
             "damping": b.damping,
@@ -81,13 +90,12 @@ def main(argv: list[str] | None = None) -> int:
         }
         results[b.name] = [one(learner, s, args.trials, args.points) for s in range(args.seeds)]
         print(f"{b.name}: done", file=sys.stderr)
-    out = Path(args.out)
-    out.with_suffix(".json").write_text(json.dumps(results, indent=1) + "\n")
+    write_file(out.with_suffix(".json"), (json.dumps(results, indent=1) + "\n").encode())
     prov = provenance()
     v = prov["versions"]
 
     def ci(xs: list, digits: int = 2) -> str:
-        m, h = mean_ci([x for x in xs if x is not None])
+        m, h = mean_t_interval(xs)
         return "–" if np.isnan(m) else f"{m:.{digits}f} ± {h:.{digits}f}"
 
     def med(xs: list) -> str:
@@ -120,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{med([r['ninety_steps'] for r in rs])} | {med([r['ninety_trial'] for r in rs])} |"
         )
     lines += ["", f"Curves (success rate against env steps, per seed): `{out.stem}.json`.", ""]
-    out.write_text("\n".join(lines))
+    write_file(out, "\n".join(lines).encode())
     return 0
 
 

@@ -35,6 +35,7 @@ __all__ = [
     "bootstrap",
     "curve_iqm",
     "iqm",
+    "mean_t_interval",
     "nan_iqm",
     "probability_of_improvement",
     "profile",
@@ -173,6 +174,27 @@ def curve_iqm(
         warnings.simplefilter("ignore", RuntimeWarning)  # a point no run has a value at
         lo, hi = np.nanpercentile(stat, [2.5, 97.5], axis=0)
     return mid, lo, hi
+
+
+_T975 = (
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+    2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
+    2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+)  # fmt: skip
+"""The 97.5th percentile of Student's t with 1, 2, … 30 degrees of freedom."""
+
+
+def mean_t_interval(values: Sequence[float | None]) -> tuple[float, float]:
+    """The mean and the half-width of its 95 % Student-t interval, None and NaN left out
+    (half-width 0 for one value, NaNs for none; 1.96 beyond 30 degrees of freedom): for a
+    few long runs summarised by a count, such as the paper-scale table's env steps."""
+    x = np.asarray([v for v in values if v is not None and not math.isnan(v)], np.float64)
+    if len(x) == 0:
+        return math.nan, math.nan
+    if len(x) == 1:
+        return float(x[0]), 0.0
+    t = _T975[len(x) - 2] if len(x) - 1 <= len(_T975) else 1.96
+    return float(x.mean()), float(t * x.std(ddof=1) / math.sqrt(len(x)))
 
 
 def seeds_suffice(interval: Interval, width: float = 0.2) -> bool:
