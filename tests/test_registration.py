@@ -185,3 +185,23 @@ def test_outcome_codes_are_exported_ints() -> None:
     env.reset(seed=0, options={"init_state": [0.6999, 0.0, 0.69, 0.0]})
     *_, info = env.step(4)
     assert info["outcome"] == twolink_ve.Outcome.FAILURE
+
+
+def test_every_module_imports_without_starting_work(tmp_path: pathlib.Path) -> None:
+    # Documentation tools and `pytest --doctest-modules` import every module, `__main__` ones
+    # included; an import must define things, never start a run or write a folder.
+    import pkgutil
+
+    names = [m.name for m in pkgutil.walk_packages(twolink_ve.__path__, "twolink_ve.")]
+    assert "twolink_ve.evolve.__main__" in names
+    code = "import importlib, sys\nfor n in sys.argv[1:]:\n    importlib.import_module(n)\n"
+    out = subprocess.run(
+        [sys.executable, "-c", code, *names],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout == ""
+    assert list(tmp_path.iterdir()) == []
