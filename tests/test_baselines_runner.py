@@ -469,48 +469,63 @@ def test_report_of_a_folder_that_holds_no_compare_is_refused(
         assert [p.name for p in (tmp_path / name).iterdir()] == ["compare.json"]
 
 
-@pytest.mark.parametrize("kill_at", [0, 1, 2, 3])
 def test_a_report_killed_at_any_write_leaves_each_file_whole(
-    hyperparams: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, kill_at: int
+    hyperparams: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The report's files (cells.csv, the figures, report.md) are each the old one or the
-    new one after a kill at any of their writes, never a part."""
+    """The report's files (cells.csv, the figures where matplotlib is installed, report.md)
+    are each the old one or the new one after a kill at any of their writes, never a part."""
     import os
     import shutil
 
     from twolink_ve.baselines import report
+
+    real = os.replace
+    writes: list[object] = []
+
+    def counted(src: object, dst: object) -> None:
+        writes.append(dst)
+        real(src, dst)
 
     old = tmp_path / "old"
     compare.run(_compare(old, hyperparams))
     new = tmp_path / "new"
     shutil.copytree(old, new)
     (new / "cells" / "bare__passive__0.json").unlink()
+    monkeypatch.setattr(os, "replace", counted)
     report.write(new)
+    monkeypatch.undo()
     files = sorted(p.name for p in new.iterdir() if p.is_file())
     assert {"cells.csv", "report.md"} <= set(files)
+    # Every write of the report goes through one rename, and each renamed file changes.
+    assert len(writes) >= 2
+    for name in {Path(str(w)).name for w in writes}:
+        assert (new / name).read_bytes() != (old / name).read_bytes(), name
 
-    killed = tmp_path / "killed"
-    shutil.copytree(old, killed)
-    (killed / "cells" / "bare__passive__0.json").unlink()
-    real, calls = os.replace, []
+    for kill_at in range(len(writes)):
+        killed = tmp_path / f"killed{kill_at}"
+        shutil.copytree(old, killed)
+        (killed / "cells" / "bare__passive__0.json").unlink()
+        calls: list[object] = []
 
-    def replace(src: object, dst: object) -> None:
-        calls.append(dst)
-        if len(calls) > kill_at:
-            raise KeyboardInterrupt
-        real(src, dst)
+        def replace(
+            src: object, dst: object, calls: list[object] = calls, at: int = kill_at
+        ) -> None:
+            calls.append(dst)
+            if len(calls) > at:
+                raise KeyboardInterrupt
+            real(src, dst)
 
-    monkeypatch.setattr(os, "replace", replace)
-    with pytest.raises(KeyboardInterrupt):
-        report.write(killed)
-    monkeypatch.undo()
-    assert sorted(p.name for p in killed.iterdir() if p.is_file()) == files
-    changed = 0
-    for name in files:
-        got = (killed / name).read_bytes()
-        assert got in ((old / name).read_bytes(), (new / name).read_bytes()), name
-        changed += got != (old / name).read_bytes()
-    assert changed == kill_at
+        monkeypatch.setattr(os, "replace", replace)
+        with pytest.raises(KeyboardInterrupt):
+            report.write(killed)
+        monkeypatch.undo()
+        assert sorted(p.name for p in killed.iterdir() if p.is_file()) == files, kill_at
+        changed = 0
+        for name in files:
+            got = (killed / name).read_bytes()
+            assert got in ((old / name).read_bytes(), (new / name).read_bytes()), (kill_at, name)
+            changed += got != (old / name).read_bytes()
+        assert changed == kill_at
 
 
 def test_paper_scale_writes_its_table_and_refuses_a_bad_out(

@@ -1,7 +1,7 @@
 """Stable-Baselines3 baselines on ``TwoLinkVE-v0`` and the comparison study of issue 4.
 
 ``python -m twolink_ve.baselines train|compare|report`` (see ``--help``). Needs the
-``baselines`` extra: ``pip install -e ".[baselines]"``.
+``baselines`` extra: ``pip install "twolink-ve[baselines]"``.
 
 * :mod:`~twolink_ve.baselines.vec_env` — :class:`NativeVecEnv`, an SB3 ``VecEnv`` over the
   native vector env;

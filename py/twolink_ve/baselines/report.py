@@ -592,7 +592,7 @@ def write(out: Path) -> Path:
             "![performance profiles](profiles.png)",
         ]
     except ImportError:
-        figure = ['(No plot: matplotlib is not installed; `pip install -e ".[baselines]"`.)']
+        figure = ['(No plot: matplotlib is not installed; `pip install "twolink-ve[baselines]"`.)']
     notes = out / "notes.md"
     m = meta["machine"]
     commands = [line.split("  ", 1)[-1] for line in (out / "command.txt").read_text().splitlines()]
