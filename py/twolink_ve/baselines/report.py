@@ -615,8 +615,8 @@ def write(out: Path) -> Path:
         "episodes (trials) that ended in success, on the env-step axis; env steps to 90 % "
         f"success: the first point with at least {settings['success_window']} episodes "
         "ended and that rate ≥ 0.9 (`py/twolink_ve/baselines/metrics.py`). Greedy eval "
-        "success (SB3 only): the deterministic policy on a separate env at the end "
-        "(one episode: start and physics are deterministic), evaluated every "
+        "success: for an SB3 learner, its deterministic policy on a separate env at the "
+        "end (one episode: start and physics are deterministic), evaluated every "
         + (
             f"{settings['eval_freq']:,} env steps"
             if settings.get("eval_freq") is not None
