@@ -155,6 +155,48 @@ def test_damaged_hyperparameter_files_are_refused_before_work(
     assert "Traceback" not in err and not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("algo", "line", "message"),
+    [
+        ("ppo", "batch_size: -3", "`batch_size` must be greater than 1"),
+        ("ppo", "learning_rate: banana", "must be a float or a callable"),
+        ("dqn", "train_freq: [4, banana]", "banana"),
+    ],
+)
+@pytest.mark.parametrize("command", ["train", "compare"])
+def test_hyperparameter_values_the_algorithm_refuses_are_refused_before_work(
+    hyperparams: str,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    algo: str,
+    line: str,
+    message: str,
+    command: str,
+) -> None:
+    path = Path(hyperparams) / f"{algo}.yml"
+    path.write_text(path.read_text() + f"  {line}\n")
+    out = tmp_path / "out"
+    argv = {
+        "train": ["train", "--algo", algo, "--timesteps", "10"],
+        "compare": ["compare", "--budget", "100", "--learners", algo],
+    }[command]
+    assert main([*argv, "--hyperparams", hyperparams, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and str(path) in err, err
+    assert "Traceback" not in err and "run folder" not in err and not out.exists(), err
+
+
+def test_more_sub_envs_than_the_vector_env_takes_is_refused_before_work(
+    hyperparams: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    argv = ["train", "--algo", "ppo", "--timesteps", "10", "--n-envs", "1000000000"]
+    assert main([*argv, "--hyperparams", hyperparams, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "`num_envs` = 1000000000: expected an integer from 1 to 16777216" in err, err
+    assert "run folder" not in err and not out.exists(), err
+
+
 @pytest.mark.parametrize("command", ["train", "compare"])
 def test_an_output_path_through_a_file_is_refused_before_work(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str

@@ -72,6 +72,13 @@ def check_algo(algo: Any) -> str:
     return algo
 
 
+def file_of(algo: str, directory: Path | None = None) -> Path | Traversable:
+    """The hyperparameter file of ``algo``: ``<directory>/<algo>.yml``, or the packaged one."""
+    if directory is not None:
+        return Path(directory) / f"{algo}.yml"
+    return default_dir().joinpath(f"{algo}.yml")
+
+
 def load(algo: str, env_id: str, body: str | None = None, directory: Path | None = None) -> dict:
     """The merged section of ``<directory>/<algo>.yml`` (default: the packaged file) for
     ``env_id`` (and ``body``), checked against the algorithm's constructor. Raises
@@ -79,15 +86,14 @@ def load(algo: str, env_id: str, body: str | None = None, directory: Path | None
     import yaml
 
     check_algo(algo)
+    path = file_of(algo, directory)
     if directory is not None:
-        path: Path | Traversable = Path(directory) / f"{algo}.yml"
         if not path.is_file():
             raise InvalidParameterError(
                 f"no hyperparameter file {path}: the folder given by --hyperparams must hold "
                 f"{algo}.yml"
             )
     else:
-        path = default_dir().joinpath(f"{algo}.yml")
         if not path.is_file():
             raise InvalidParameterError(
                 f"the installed package has no hyperparameter file {algo}.yml in "

@@ -149,6 +149,7 @@ def prepare(cfg: TrainConfig) -> Prepared:
     probe = gym.make(ENV_ID, **env_kwargs)  # validates every env argument natively
     check_actions(cfg.algo, probe.action_space, env_kwargs)
     probe.close()
+    _check_model(cfg, params, n_envs, env_kwargs, directory)
     if cfg.tensorboard:
         try:
             import tensorboard  # noqa: F401
@@ -162,6 +163,44 @@ def prepare(cfg: TrainConfig) -> Prepared:
     if run_dir.exists() and any(run_dir.iterdir()):
         raise InvalidParameterError(f"run folder {run_dir} exists and is not empty")
     return Prepared(cfg, params, env_kwargs, timesteps, n_envs, run_dir)
+
+
+def _model(algo: str, params: dict[str, Any], venv: Any, **kwargs: Any) -> Any:
+    """The SB3 agent of ``algo`` on ``venv``, with the section's hyperparameters."""
+    n_actions = int(np.prod(venv.action_space.shape)) if venv.action_space.shape else None
+    return hp.algo_class(algo)(
+        params.get("policy", "MlpPolicy"),
+        venv,
+        verbose=0,
+        device="cpu",
+        **kwargs,
+        **hp.constructor_kwargs(params, n_actions),
+    )
+
+
+def _check_model(
+    cfg: TrainConfig,
+    params: dict[str, Any],
+    n_envs: int,
+    env_kwargs: dict[str, Any],
+    directory: Path | None,
+) -> None:
+    """Builds the vector env and the agent once and drops them: SB3 checks the values of its
+    hyperparameters (with asserts) only when an agent is built, and the vector env its
+    number of sub-envs, both of which would otherwise fail after the run folder exists."""
+    import torch
+
+    venv = _make_vec(cfg.vec_env, n_envs, env_kwargs)  # a TwoLinkError names the bad value
+    try:
+        with torch.random.fork_rng(devices=[]):  # the caller's torch RNG is left as it was
+            _model(cfg.algo, params, venv)
+    except (AssertionError, ValueError, TypeError) as e:
+        path = hp.file_of(cfg.algo, directory)
+        raise InvalidParameterError(
+            f"{path}: {cfg.algo} refuses these hyperparameters: {e}"
+        ) from None
+    finally:
+        venv.close()
 
 
 def _make_vec(kind: str, n: int, env_kwargs: dict[str, Any]):
@@ -262,17 +301,12 @@ def run(p: Prepared, *, quiet: bool = False) -> dict[str, Any]:
     )
     eval_env = _make_vec(cfg.vec_env, 1, p.env_kwargs)
     eval_env.seed(cfg.seed + 1_000_000)
-    n_actions = int(np.prod(venv.action_space.shape)) if venv.action_space.shape else None
-    cls = hp.algo_class(cfg.algo)
-    kwargs = hp.constructor_kwargs(p.params, n_actions)
-    model = cls(
-        p.params.get("policy", "MlpPolicy"),
+    model = _model(
+        cfg.algo,
+        p.params,
         venv,
         seed=cfg.seed,
-        verbose=0,
-        device="cpu",
         tensorboard_log=str(p.run_dir / "tb") if cfg.tensorboard else None,
-        **kwargs,
     )
     log: dict[str, Any] = {}
     t0 = time.perf_counter()
