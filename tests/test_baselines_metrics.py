@@ -89,7 +89,7 @@ def test_greedy_evaluations_sit_where_sb3_puts_its_own() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "words"),
     [
-        ({"budget": 0}, "`budget` = 0: expected an integer of at least 1"),
+        ({"budget": 0}, "`budget` = 0: expected an integer from 1 to 18446744073709551615"),
         ({"budget": -5}, "`budget` = -5"),
         ({"budget": 2.5}, "`budget` = 2.5"),
         ({"budget": 10, "greedy_every": 0}, "`greedy_every` = 0"),

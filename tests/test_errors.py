@@ -494,3 +494,40 @@ def test_ranges_are_said_in_words() -> None:
     assert "an integer from 0 to 8" in joined
     assert "an integer from 1 to 4294967295" in joined
     assert "from 0 to 1" in joined
+
+
+def _learn(**kw: object) -> object:
+    return twolink_ve.learn(trials=kw.pop("trials", 3), **kw)
+
+
+def _genome(**kw: object) -> object:
+    return twolink_ve.evaluate_genome("0007845", **kw)
+
+
+@pytest.mark.parametrize(
+    ("call", "name", "values"),
+    [
+        (_learn, "trials", [-1, 0, 2**32, 2**70]),
+        (lambda **kw: _learn(budget=kw["budget"]), "budget", [-1, 0, 2**70]),
+        (lambda **kw: _learn(budget=10, **kw), "greedy_every", [-1, 0, 2**70]),
+        (twolink_ve.Evolution, "population", [-1, 0, 2**20 + 1, 2**70]),
+        (twolink_ve.Evolution, "generations", [-1, 0, 2**70]),
+        (twolink_ve.Evolution, "trials", [-1, 0, 10**7 + 1, 2**32, 2**70]),
+        (twolink_ve.Evolution, "threads", [-1, 1025, 2**70]),
+        (_genome, "trials", [-1, 0, 10**7 + 1, 2**70]),
+    ],
+)
+def test_one_argument_states_one_range_whatever_the_bad_value(
+    call: object, name: str, values: list[int]
+) -> None:
+    # A negative or huge integer does not fit the core's type and is refused by the binding;
+    # a value that fits but is out of range is refused later. Both must say the same range,
+    # or the user is told one range and then refused inside it.
+    expected = set()
+    for v in values:
+        with pytest.raises(InvalidParameterError) as e:
+            call(**{name: v})  # type: ignore[operator]
+        msg = str(e.value)
+        assert f"`{name}` = {v}" in msg, msg
+        expected.add(msg.split("expected", 1)[1])
+    assert len(expected) == 1, expected

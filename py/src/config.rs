@@ -185,10 +185,17 @@ pub fn type_name(v: &Bound<'_, PyAny>) -> String {
         .unwrap_or_else(|_| "?".into())
 }
 
-/// A step count, stored by the core as a `u32` (at least 1, which the core also checks).
+/// An integer from 1 to `hi` (a count the core also checks is at least 1, up to what its
+/// type `T` or its own bound holds): the binding says the same range for a value that does
+/// not fit `T` (`-1`, `2**70`) as for one that fits but is out of range (`0`).
+pub fn positive<T: TryFrom<u64>>(name: &str, v: &Bound<'_, PyAny>, hi: u64) -> PyResult<T> {
+    let n = integer(name, v, 1, hi)?;
+    T::try_from(n).map_err(|_| err(Kind::Internal, format!("`{name}` = {n} does not fit")))
+}
+
+/// A step count, stored by the core as a `u32`.
 pub fn count(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u32> {
-    let n = integer(name, v, 1, u64::from(u32::MAX))?;
-    Ok(u32::try_from(n).unwrap_or(u32::MAX))
+    positive(name, v, u64::from(u32::MAX))
 }
 
 /// The arguments every env constructor takes, as Python passes them; `None` is the core's

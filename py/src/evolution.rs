@@ -15,14 +15,14 @@ use pyo3::types::{PyDict, PyMapping, PyString};
 use twolink_env_core::Integrator;
 use twolink_trainers::{
     Column, Evaluate, Evaluation, Evaluator, Evolution, EvolveSettings, GENOME_LEN,
-    GenerationRecord, Genome,
+    GenerationRecord, Genome, MAX_POPULATION, MAX_THREADS, MAX_TRIALS,
 };
 use twolink_ve_app::output::{self, OutputError};
 use twolink_ve_app::run_dir::{RunDir, RunError};
 
 use crate::config::{
-    callable, flag, invalid, option, param, parse_genome, path, real, repr, text, type_name, whole,
-    whole_or,
+    callable, flag, invalid, option, param, parse_genome, path, positive, real, repr, text,
+    type_name, whole, whole_or,
 };
 use crate::errors::{CoreError, IntoPy, Kind, err, guard};
 use crate::vector::matrix;
@@ -275,7 +275,7 @@ fn apply<T>(slot: &mut T, value: Option<T>) {
 
 /// A thread count (0: every core), whose range the trainers check.
 fn threads_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
-    whole_or("threads", v, u64::MAX, 0usize)
+    whole_or("threads", v, MAX_THREADS as u64, 0usize)
 }
 
 fn settings_arg(v: &Bound<'_, PyAny>) -> PyResult<EvolveSettings> {
@@ -349,18 +349,25 @@ impl PyEvolution {
                     .map_err(|e| output_err(e, Kind::Parameter))?,
                 None => EvolveSettings::default(),
             };
-            let size = |name, v: Option<&Bound<'_, PyAny>>| {
-                v.map(|v| whole::<usize>(name, v, u64::MAX)).transpose()
+            let size = |name, v: Option<&Bound<'_, PyAny>>, hi: usize| {
+                v.map(|v| positive::<usize>(name, v, hi as u64)).transpose()
             };
             let rate = |name, v: Option<&Bound<'_, PyAny>>| v.map(|v| real(name, v)).transpose();
             let seed = seed.map(|v| whole("seed", v, u64::MAX));
             apply(&mut s.seed, seed.transpose()?);
-            apply(&mut s.ga.population, size("population", population)?);
-            apply(&mut s.ga.generations, size("generations", generations)?);
+            apply(
+                &mut s.ga.population,
+                size("population", population, MAX_POPULATION)?,
+            );
+            apply(
+                &mut s.ga.generations,
+                size("generations", generations, usize::MAX)?,
+            );
             apply(&mut s.ga.crossover, rate("crossover", crossover)?);
             apply(&mut s.ga.mutation, rate("mutation", mutation)?);
-            apply(&mut s.ga.elitism, size("elitism", elitism)?);
-            let trials = trials.map(|v| whole("trials", v, u64::from(u32::MAX)));
+            let elitism = elitism.map(|v| whole::<usize>("elitism", v, u64::MAX));
+            apply(&mut s.ga.elitism, elitism.transpose()?);
+            let trials = trials.map(|v| positive("trials", v, u64::from(MAX_TRIALS)));
             apply(&mut s.learning.trials, trials.transpose()?);
             let integrator = integrator.map(|v| option::<Integrator>("integrator", v));
             apply(&mut s.learning.integrator, integrator.transpose()?);

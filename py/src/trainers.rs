@@ -7,10 +7,10 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use twolink_env_core::{ActionSet, Observed, Outcome, TaskParams};
 use twolink_trainers::{
-    Budget, LearnConfig, LearnReport, Learner, evaluate_genome, learn, learn_for,
+    Budget, LearnConfig, LearnReport, Learner, MAX_TRIALS, evaluate_genome, learn, learn_for,
 };
 
-use crate::config::{count, flag, option, pair, param, parse_genome, real, whole, whole_or};
+use crate::config::{count, flag, option, pair, param, parse_genome, positive, real, whole_or};
 use crate::errors::{IntoPy, guard};
 use crate::vector::matrix;
 
@@ -73,6 +73,7 @@ fn learn_config(
     dt: Arg<'_, '_>,
     max_steps: Arg<'_, '_>,
     integrator: Arg<'_, '_>,
+    max_trials: u32,
 ) -> PyResult<LearnConfig> {
     let d = LearnConfig::default();
     let number = |v: Arg<'_, '_>, name, default| v.map_or(Ok(default), |v| real(name, v));
@@ -80,7 +81,9 @@ fn learn_config(
         alpha: number(alpha, "alpha", d.alpha)?,
         gamma: number(gamma, "gamma", d.gamma)?,
         epsilon: number(epsilon, "epsilon", d.epsilon)?,
-        trials: whole_or("trials", trials, u64::from(u32::MAX), d.trials)?,
+        trials: trials.map_or(Ok(d.trials), |v| {
+            positive("trials", v, u64::from(max_trials))
+        })?,
         task: TaskParams {
             dt: number(dt, "dt", d.task.dt)?,
             max_steps: max_steps.map_or(Ok(d.task.max_steps), |v| count("max_steps", v))?,
@@ -130,14 +133,21 @@ fn learn_py<'py>(
             },
             actions: actions.map_or(Ok(d.actions), |v| option::<ActionSet>("actions", v))?,
         };
-        let cfg = learn_config(alpha, gamma, epsilon, trials, dt, max_steps, integrator)?;
+        let cfg = learn_config(
+            alpha,
+            gamma,
+            epsilon,
+            trials,
+            dt,
+            max_steps,
+            integrator,
+            u32::MAX,
+        )?;
         let seed = whole_or("seed", seed, u64::MAX, 0u64)?;
         let record = record.map_or(Ok(false), |v| flag("record", v))?;
-        let steps = |name, v: Arg<'_, '_>| v.map(|v| whole::<u64>(name, v, u64::MAX)).transpose();
-        let (budget, greedy_every) = (
-            steps("budget", budget)?,
-            steps("greedy_every", greedy_every)?,
-        );
+        let budget = budget.map(|v| positive::<u64>("budget", v, u64::MAX));
+        let greedy_every = greedy_every.map(|v| positive::<u64>("greedy_every", v, u64::MAX));
+        let (budget, greedy_every) = (budget.transpose()?, greedy_every.transpose()?);
         let report = match budget {
             None if greedy_every.is_some() => {
                 return Err(param(
@@ -185,7 +195,9 @@ fn evaluate_genome_py<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
         let g = parse_genome(genome)?;
-        let cfg = learn_config(alpha, gamma, epsilon, trials, dt, max_steps, integrator)?;
+        let cfg = learn_config(
+            alpha, gamma, epsilon, trials, dt, max_steps, integrator, MAX_TRIALS,
+        )?;
         let run_seed = whole_or("run_seed", run_seed, u64::MAX, 0u64)?;
         let record = record.map_or(Ok(false), |v| flag("record", v))?;
         let report = py
