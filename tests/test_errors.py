@@ -312,6 +312,19 @@ def test_numpy_integer_seeds_are_seeds() -> None:
     np.testing.assert_array_equal(e.state, f.state)
 
 
+@pytest.mark.parametrize(
+    "seed", [-1, np.int64(-3), 1.5, "3", b"3", True, np.float64(2.0), object(), [1, -1], [1, "a"]]
+)
+def test_a_seed_that_is_not_a_natural_number_is_refused_in_words(seed: object) -> None:
+    envs: list[object] = [vec(2)]
+    if not isinstance(seed, list):
+        envs.append(twolink_ve.TwoLinkVEEnv())
+    for env in envs:
+        with pytest.raises(InvalidParameterError, match="invalid seed") as e:
+            env.reset(seed=seed)  # type: ignore[attr-defined]
+        assert "expected" in str(e.value) and "integer >= 0" in str(e.value), e.value
+
+
 def _race(*jobs: object) -> list[BaseException]:
     """Runs the jobs on threads of their own at once; returns every exception raised."""
     import threading

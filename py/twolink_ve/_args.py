@@ -66,12 +66,14 @@ def real(name: str, value: Any) -> float:
         ) from None
 
 
-def seed(value: Any) -> Any:
-    """A NumPy integer seed as a Python ``int`` (Gymnasium's seeding takes only those);
-    anything else unchanged, for Gymnasium to accept or refuse."""
-    if isinstance(value, Integral) and not isinstance(value, bool):
+def seed(value: Any) -> int | None:
+    """A reset's seed: None, or an integer >= 0 (a NumPy one too) as the Python ``int``
+    Gymnasium's seeding takes. Anything else (a bool, a float, a string) is refused."""
+    if value is None:
+        return None
+    if isinstance(value, Integral) and not isinstance(value, bool) and value >= 0:
         return int(value)
-    return value
+    raise InvalidParameterError(f"invalid seed {value!r}: expected None or an integer >= 0")
 
 
 size = image_size

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from numbers import Integral
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -32,8 +33,13 @@ __all__ = ["TwoLinkVEVectorEnv"]
 def _per_env(seed: Any, n: int) -> list[int | None]:
     """The seeds of the sub-envs: ``seed + i`` from one seed (Gymnasium's rule), each its
     own from a list of ``n``, or None for all."""
-    if seed is None or isinstance(seed, int):
-        return [None if seed is None else seed + i for i in range(n)]
+    if seed is None or isinstance(seed, Integral):
+        one = _args.seed(seed)
+        return [None if one is None else one + i for i in range(n)]
+    if isinstance(seed, (str, bytes, Mapping)) or not isinstance(seed, Iterable):
+        raise InvalidParameterError(
+            f"invalid seed {seed!r}: expected None, an integer >= 0 or a list of {n} of them"
+        )
     per = [_args.seed(s) for s in seed]
     if len(per) != n:
         raise InvalidParameterError(f"invalid seed list of length {len(per)}: expected {n} seeds")
@@ -226,12 +232,12 @@ class TwoLinkVEVectorEnv(VectorEnv):
         states = _start_rows(_args.init_state(options), n)
         if states is not None:
             self._core.check_states(states)
-        seed = _args.seed(seed)
+        per = _per_env(seed, n)
         if seed is None and self._seeded:
             native = None
         else:
-            native = np.array([_native_seed(s) for s in _per_env(seed, n)], dtype=np.uint64)
-        super().reset(seed=seed if isinstance(seed, int) else None)
+            native = np.array([_native_seed(s) for s in per], dtype=np.uint64)
+        super().reset(seed=per[0] if isinstance(seed, Integral) else None)
         if native is not None:
             self._seeded = True
         self._core.reset(native, self._obs)
@@ -366,7 +372,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         if not self._has_reset:
             raise ResetNeeded("Call `reset()` once without a reset_mask first.")
         # Everything is checked before anything changes, as in a full reset.
-        per = _per_env(_args.seed(seed), n)
+        per = _per_env(seed, n)
         mask = np.ascontiguousarray(mask)
         seeds = self._core.snapshot()[2]  # unchanged where no new seed is given
         for i in np.flatnonzero(mask):
