@@ -53,7 +53,7 @@ impl LearnFlags {
 /// The flags of a run of the GA.
 #[derive(Debug, Args, Clone, Default)]
 pub struct RunArgs {
-    /// TOML file of settings (see benchmarks/configs/paper.toml); flags override it.
+    /// TOML file of settings, as in a run folder's config.toml; flags override it.
     #[arg(long, value_name = "FILE", conflicts_with = "resume")]
     pub config: Option<PathBuf>,
     /// Run folder to create; it must not exist or be empty [default: runs/evolve__seedS__T, S the seed and T the Unix time].
