@@ -517,6 +517,10 @@ def _genome(**kw: object) -> object:
     return twolink_ve.evaluate_genome("0007845", **kw)
 
 
+def _render_width(width: object) -> object:
+    return twolink_ve.TwoLinkVEEnv(render_mode="rgb_array", render_size=(width, 64))
+
+
 @pytest.mark.parametrize(
     ("call", "name", "values"),
     [
@@ -528,6 +532,7 @@ def _genome(**kw: object) -> object:
         (twolink_ve.Evolution, "trials", [-1, 0, 10**7 + 1, 2**32, 2**70]),
         (twolink_ve.Evolution, "threads", [-1, 1025, 2**70]),
         (_genome, "trials", [-1, 0, 10**7 + 1, 2**70]),
+        (_render_width, "width", [-1, 0, 15, 4097, 2**70, 64.5]),
     ],
 )
 def test_one_argument_states_one_range_whatever_the_bad_value(

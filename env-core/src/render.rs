@@ -103,10 +103,13 @@ fn arc(
         .collect()
 }
 
-/// Refuses an image size of [`render`] outside 16 to 4096 pixels a side.
+/// The sides an image of [`render`] may have, in pixels.
+pub const IMAGE_SIDE: std::ops::RangeInclusive<usize> = 16..=4096;
+
+/// Refuses an image size of [`render`] outside [`IMAGE_SIDE`] (16 to 4096 pixels a side).
 pub fn check_image_size(width: usize, height: usize) -> Result<()> {
     for (name, v) in [("width", width), ("height", height)] {
-        if !(16..=4096).contains(&v) {
+        if !IMAGE_SIDE.contains(&v) {
             return Err(EnvError::InvalidParameter {
                 name,
                 value: v as f64,

@@ -9,7 +9,7 @@ use std::str::FromStr;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBool, PyDict, PyString};
-use twolink_env_core::{ArmState, EnvConfig, EnvError, Observed, TaskParams};
+use twolink_env_core::{ArmState, EnvConfig, EnvError, IMAGE_SIDE, Observed, TaskParams};
 use twolink_trainers::{Genome, LearnConfig};
 
 use crate::errors::{IntoPy, Kind, err, guard};
@@ -330,11 +330,26 @@ pub fn image_size(size: &Bound<'_, PyAny>) -> PyResult<(usize, usize)> {
                 "(width, height) in pixels",
             )
         })?;
-        let w = whole::<usize>("render_size[0]", &w, u64::MAX)?;
-        let h = whole::<usize>("render_size[1]", &h, u64::MAX)?;
-        twolink_env_core::check_image_size(w, h)
-            .map_err(|e| param(format!("{e} (from `render_size` = (width, height))")))?;
-        Ok((w, h))
+        // The core's range, said alike for a side that is no integer, does not fit or is
+        // out of range.
+        let (lo, hi) = (*IMAGE_SIDE.start(), *IMAGE_SIDE.end());
+        let side = |name: &str, v: &Bound<'_, PyAny>| {
+            let n = (!v.is_instance_of::<PyBool>())
+                .then(|| v.extract::<usize>().ok())
+                .flatten()
+                .filter(|n| IMAGE_SIDE.contains(n));
+            n.ok_or_else(|| {
+                bad_arg(
+                    name,
+                    v,
+                    format_args!(
+                        "an image size from {lo} to {hi} pixels (from `render_size` = (width, \
+                         height))"
+                    ),
+                )
+            })
+        };
+        Ok((side("width", &w)?, side("height", &h)?))
     })
 }
 
