@@ -106,7 +106,11 @@ def test_resume_continues_an_interrupted_run(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("args", "code", "message"),
     [
-        (["--population", "0"], 2, "`population` = 0: expected a whole number from 1 to 1048576"),
+        (
+            ["--population", "0"],
+            2,
+            "'0' for '--population <N>': expected a whole number from 1 to 1048576",
+        ),
         (["--population", "-3"], 2, "invalid value '-3'"),
         (["--crossover", "1.5"], 2, "`crossover` = 1.5"),
         (["--trials", "many"], 2, "invalid value 'many'"),
@@ -258,7 +262,7 @@ def test_default_folders_started_together_are_one_each(tmp_path: Path) -> None:
     ("args", "needle"),
     [
         (["--threads", "5000"], "from 0 to 1024"),
-        (["--population", "4294967296"], "`population` = 4294967296"),
+        (["--population", "4294967296"], "from 1 to 1048576"),
         (["--trials", "4294967295"], "from 1 to 10000000"),
     ],
 )

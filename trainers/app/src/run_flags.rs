@@ -7,28 +7,43 @@ use std::path::PathBuf;
 use clap::{Args, Command, FromArgMatches};
 use thiserror::Error;
 use twolink_env_core::Integrator;
-use twolink_trainers::{EvolveSettings, LearnConfig, Learning, MAX_THREADS, TrainError};
+use twolink_trainers::{
+    EvolveSettings, LearnConfig, Learning, MAX_POPULATION, MAX_THREADS, MAX_TRIALS, TrainError,
+};
 
 use crate::output::{self, OutputError};
 
-/// A count or a seed: a whole number, not negative, that fits `T` (an unsigned integer of
-/// at most 64 bits). clap's own parser says only "invalid digit" of `-1`.
-pub fn whole<T: TryFrom<u128>>(text: &str) -> Result<T, String> {
-    let n: u128 = text
-        .parse()
-        .map_err(|_| format!("expected a whole number (0, 1, 2, ...), got `{text}`"))?;
-    let max = u128::from(u64::MAX) >> (64 - 8 * std::mem::size_of::<T>());
-    T::try_from(n).map_err(|_| format!("`{text}` is too large: expected at most {max}"))
+/// The parser of a count or a seed: a whole number from `lo` to `hi` (what `T` stores, or
+/// the run's own cap), the range said alike of text that is no number, a negative one and
+/// one too large. clap's own parser says only "invalid digit" of `-1`.
+pub fn whole<T: TryFrom<u64>>(
+    lo: u64,
+    hi: u64,
+) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static {
+    move |text| {
+        text.parse::<u64>()
+            .ok()
+            .filter(|n| (lo..=hi).contains(n))
+            .and_then(|n| T::try_from(n).ok())
+            .ok_or_else(|| format!("expected a whole number from {lo} to {hi}, got `{text}`"))
+    }
+}
+
+/// [`whole`] over all that `T` stores.
+pub fn any<T: TryFrom<u64>>() -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static
+{
+    let hi = u64::MAX >> (64 - 8 * std::mem::size_of::<T>().min(8));
+    whole(0, hi)
 }
 
 /// Settings shared by every command; each overrides the config file.
 #[derive(Debug, Args, Clone, Default)]
 pub struct LearnFlags {
     /// Trials per learning run [default: 20000].
-    #[arg(long, value_name = "N", value_parser = whole::<u32>)]
+    #[arg(long, value_name = "N", value_parser = whole::<u32>(1, MAX_TRIALS.into()))]
     pub trials: Option<u32>,
     /// Seed of every random choice [default: 0].
-    #[arg(long, value_name = "S", value_parser = whole::<u64>)]
+    #[arg(long, value_name = "S", value_parser = any::<u64>())]
     pub seed: Option<u64>,
     /// Integrator of the arm: semi-implicit-euler (default) or rk4.
     #[arg(long, value_name = "NAME")]
@@ -63,13 +78,13 @@ pub struct RunArgs {
     #[arg(long, value_name = "DIR")]
     pub resume: Option<PathBuf>,
     /// Generations [default: 100].
-    #[arg(long, value_name = "N", value_parser = whole::<usize>, conflicts_with = "resume")]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>(1, usize::MAX as u64), conflicts_with = "resume")]
     pub generations: Option<usize>,
     /// Individuals per generation [default: 100].
-    #[arg(long, value_name = "N", value_parser = whole::<usize>, conflicts_with = "resume")]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>(1, MAX_POPULATION as u64), conflicts_with = "resume")]
     pub population: Option<usize>,
     /// Best individuals copied unchanged to the next generation [default: 0].
-    #[arg(long, value_name = "N", value_parser = whole::<usize>, conflicts_with = "resume")]
+    #[arg(long, value_name = "N", value_parser = any::<usize>(), conflicts_with = "resume")]
     pub elitism: Option<usize>,
     /// Crossover probability per selected pair [default: 0.3].
     #[arg(long, value_name = "P", conflicts_with = "resume")]
@@ -82,7 +97,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "MODE", conflicts_with = "resume")]
     pub learning: Option<Learning>,
     /// Worker threads; 0 uses every core. Results do not depend on it.
-    #[arg(long, value_name = "N", value_parser = whole::<usize>, default_value_t = 0)]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>(0, MAX_THREADS as u64), default_value_t = 0)]
     pub threads: usize,
     /// Print nothing but errors.
     #[arg(long, short)]
@@ -115,11 +130,6 @@ pub enum FlagError {
     /// A setting is out of range.
     #[error(transparent)]
     Train(#[from] TrainError),
-    /// A thread count no machine runs.
-    #[error(
-        "invalid --threads {0}: expected a whole number from 0 to {MAX_THREADS} (0: one per core)"
-    )]
-    Threads(usize),
     /// Settings of a new run given with `--resume`.
     #[error(
         "--resume continues a run with its own settings: drop --trials, --seed and --integrator"
@@ -127,19 +137,10 @@ pub enum FlagError {
     ResumeKeepsSettings,
 }
 
-/// Refuses a `--threads` above [`MAX_THREADS`], before anything is written.
-pub fn check_threads(threads: usize) -> Result<(), FlagError> {
-    if threads > MAX_THREADS {
-        return Err(FlagError::Threads(threads));
-    }
-    Ok(())
-}
-
 impl RunArgs {
     /// The run the flags ask for, every value checked before anything is written: the
     /// config file read and overridden by the flags given, the settings validated.
     pub fn request(&self) -> Result<RunRequest, FlagError> {
-        check_threads(self.threads)?;
         if let Some(dir) = &self.resume {
             let f = &self.learn;
             if f.trials.is_some() || f.seed.is_some() || f.integrator.is_some() {

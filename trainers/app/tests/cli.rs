@@ -214,7 +214,7 @@ fn bad_input_is_refused_with_code_2_and_nothing_written() {
     refused(&["--threads", "2.5", "--out", o], "whole number");
     refused(
         &["--trials", "99999999999", "--out", o],
-        "at most 4294967295",
+        "from 1 to 10000000",
     );
     assert!(!out.exists(), "nothing may be written on bad input");
 
@@ -921,4 +921,50 @@ fn resume_refuses_a_checkpoint_edited_against_its_config() {
         refused(&["--resume", path(&run), "-q"], needle);
         assert!(folder(&run) == before, "{needle}: the folder was written");
     }
+}
+
+#[test]
+fn a_flag_states_one_range_whatever_the_bad_value() {
+    // A value the parser cannot store (`-1`, one too large for its type) and one it can but
+    // the run refuses (`0`, one above the cap) get the same range: the user is never told a
+    // range and then refused inside it.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let o = path(&out);
+    let huge = "99999999999999999999";
+    for (flag, values, range) in [
+        (
+            "--population",
+            &["-1", "0", "1048577", huge][..],
+            "from 1 to 1048576",
+        ),
+        ("--generations", &["-1", "0", huge][..], "from 1 to "),
+        (
+            "--trials",
+            &["-1", "0", "10000001", "4294967296"][..],
+            "from 1 to 10000000",
+        ),
+        ("--threads", &["-1", "1025", huge][..], "from 0 to 1024"),
+    ] {
+        for v in values {
+            refused(&[flag, v, "--out", o], range);
+        }
+    }
+    for v in ["-1", "1025", huge] {
+        refused(&["landscape", "--threads", v, "--out", o], "from 0 to 1024");
+    }
+    for v in ["-1", "0", "10000001", "4294967296"] {
+        refused(
+            &["eval", "--genome", "1117845", "--trials", v],
+            "from 1 to 10000000",
+        );
+        refused(
+            &["compare", "--trials", v, "--out", o],
+            "from 1 to 10000000",
+        );
+    }
+    for v in ["-1", "0", huge] {
+        refused(&["compare", "--window", v, "--out", o], "from 1 to ");
+    }
+    assert!(!out.exists(), "nothing may be written on bad input");
 }

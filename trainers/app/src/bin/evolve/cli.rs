@@ -60,7 +60,7 @@ pub struct CompareArgs {
     #[command(flatten)]
     pub learn: LearnFlags,
     /// Trials per point of the success-rate curve.
-    #[arg(long, value_name = "N", value_parser = whole::<usize>, default_value_t = 500)]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>(1, usize::MAX as u64), default_value_t = 500)]
     pub window: usize,
     /// Folder to write success_rate.csv/png, response.csv/png/gif and summary.json into
     /// [default: runs/compare__seedS__T, S the seed and T the Unix time].

@@ -4,11 +4,10 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
-use anyhow::{Context, anyhow};
+use anyhow::Context;
 use serde::Serialize;
 use twolink_trainers::{
-    Evolution, Genome, LearnConfig, LearnReport, Learner, MAX_TRIALS, TrainError, evaluate_genome,
-    learn, mix,
+    Evolution, Genome, LearnConfig, LearnReport, Learner, TrainError, evaluate_genome, learn, mix,
 };
 use twolink_ve_app::output::{self, GenomeSummary};
 use twolink_ve_app::run_dir::{self, RunDir};
@@ -140,17 +139,10 @@ struct RunSummary {
     seconds: f64,
 }
 
-/// The settings of one learning run, checked before anything is written: in range, and no
-/// more trials than a run keeps in memory.
+/// The settings of one learning run, checked before anything is written (the flags'
+/// parser has held `--trials` to what a run keeps in memory).
 fn check_learning(cfg: &LearnConfig) -> Result<(), Failure> {
-    cfg.validate().map_err(bad_input)?;
-    if cfg.trials > MAX_TRIALS {
-        return Err(bad_input(anyhow!(
-            "invalid --trials {}: expected a whole number from 1 to {MAX_TRIALS} (a learning run keeps one outcome per trial in memory)",
-            cfg.trials
-        )));
-    }
-    Ok(())
+    cfg.validate().map_err(bad_input)
 }
 
 fn eval(args: &EvalArgs) -> Result<(), Failure> {
@@ -213,11 +205,6 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
     let mut seed = 0;
     args.learn.apply(&mut cfg, &mut seed);
     check_learning(&cfg)?;
-    if args.window == 0 {
-        return Err(bad_input(anyhow!(
-            "invalid --window 0: expected an integer >= 1"
-        )));
-    }
     let dir = match &args.out {
         Some(dir) => output::create_run_dir(dir).map(|()| dir.clone()),
         None => output::create_unique_dir(&default_base("compare", seed)),

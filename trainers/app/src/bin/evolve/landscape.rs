@@ -6,14 +6,15 @@ use std::time::Instant;
 
 use clap::Args;
 use twolink_env_core::Integrator;
-use twolink_trainers::LearnConfig;
 use twolink_trainers::landscape::{landscape_csv, passive_landscape, shares};
-use twolink_ve_app::{output, plots, run_flags};
+use twolink_trainers::{LearnConfig, MAX_THREADS};
+use twolink_ve_app::{output, plots};
 
 use crate::cli::whole;
 use crate::commands::Failure;
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct LandscapeArgs {
     /// Folder to write landscape.csv and landscape.png into; it must not exist or be empty
     /// [default: runs/landscape__T, T the Unix time].
@@ -23,7 +24,7 @@ pub struct LandscapeArgs {
     #[arg(long, value_name = "NAME")]
     pub integrator: Option<Integrator>,
     /// Worker threads; 0 uses every core. Results do not depend on it.
-    #[arg(long, value_name = "N", value_parser = whole::<usize>, default_value_t = 0)]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>(0, MAX_THREADS as u64), default_value_t = 0)]
     pub threads: usize,
     /// Print nothing but errors.
     #[arg(long, short)]
@@ -37,10 +38,6 @@ pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
             code,
         }
     };
-    run_flags::check_threads(args.threads).map_err(|e| Failure {
-        error: e.into(),
-        code: 2,
-    })?;
     let mut cfg = LearnConfig::default();
     if let Some(i) = args.integrator {
         cfg.integrator = i;
