@@ -202,10 +202,31 @@ fn not_empty(dir: &Path) -> OutputError {
     }
 }
 
+/// Refuses a folder to create that is, or lies below, a file: the file named, where the
+/// system would say only "File exists" or "Not a directory".
+fn refuse_a_file_on_the_way(dir: &Path) -> Result<(), OutputError> {
+    let file = dir
+        .ancestors()
+        .filter(|a| !a.as_os_str().is_empty())
+        .find(|a| a.exists() && !a.is_dir());
+    match file {
+        None => Ok(()),
+        Some(file) => Err(OutputError::Io {
+            action: "create",
+            path: dir.to_owned(),
+            cause: std::io::Error::new(
+                std::io::ErrorKind::NotADirectory,
+                format!("`{}` is a file, not a folder", file.display()),
+            ),
+        }),
+    }
+}
+
 /// Creates a new, empty run folder. A folder that exists and is not empty is refused, so a
 /// run never mixes its files with another's (one that holds only temporary files of a
 /// writer killed before its first file is empty).
 pub fn create_run_dir(dir: &Path) -> Result<(), OutputError> {
+    refuse_a_file_on_the_way(dir)?;
     if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
         fs::create_dir_all(parent).map_err(io("create", parent))?;
     }
@@ -235,6 +256,9 @@ pub fn ensure_empty(dir: &Path) -> Result<(), OutputError> {
 /// taken by creating the folder (which fails if it exists), so runs started at the same
 /// moment never share one. Returns the folder.
 pub fn create_unique_dir(base: &Path) -> Result<PathBuf, OutputError> {
+    if let Some(parent) = base.parent() {
+        refuse_a_file_on_the_way(parent)?;
+    }
     if let Some(parent) = base.parent().filter(|p| !p.as_os_str().is_empty()) {
         fs::create_dir_all(parent).map_err(io("create", parent))?;
     }

@@ -235,6 +235,17 @@ fn bad_input_is_refused_with_code_2_and_nothing_written() {
     assert_eq!(fs::read_to_string(out.join("keep.txt")).unwrap(), "mine");
     assert_eq!(fs::read_dir(&out).unwrap().count(), 1);
 
+    let file = tmp.path().join("a-file");
+    fs::write(&file, "mine").unwrap();
+    for o in [path(&file), path(&file.join("below"))] {
+        refused_once(
+            &["--generations", "1", "--out", o],
+            "is a file, not a folder",
+        );
+        refused_once(&["compare", "--out", o], "is a file, not a folder");
+    }
+    assert_eq!(fs::read_to_string(&file).unwrap(), "mine");
+
     refused(
         &["--resume", path(&tmp.path().join("none"))],
         "checkpoint.json",
