@@ -585,3 +585,30 @@ def test_paper_scale_writes_its_table_and_refuses_a_bad_out(
     blocker.write_text("")
     assert paper_scale.main(["--out", str(blocker / "x.md"), "--trials", "30"]) == 2
     assert "is not a folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("missing", ["stable_baselines3", "torch", "yaml"])
+def test_without_the_baselines_extra_the_commands_say_how_to_install_it(
+    hyperparams: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    missing: str,
+) -> None:
+    # A core install (`pip install twolink-ve`) has none of these: each command that needs
+    # one is refused with the extra to install, not a ModuleNotFoundError traceback.
+    import sys
+
+    for name in [m for m in sys.modules if m == missing or m.startswith(missing + ".")]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, missing, None)
+    out = tmp_path / "out"
+    for argv in (
+        ["train", "--algo", "ppo", "--timesteps", "10"],
+        ["compare", "--budget", "100", "--learners", "ppo"],
+    ):
+        assert main([*argv, "--hyperparams", hyperparams, "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert f"needs the `{missing}` module" in err, err
+        assert 'pip install "twolink-ve[baselines]"' in err and "Traceback" not in err, err
+        assert not out.exists()
