@@ -86,18 +86,29 @@ def same_reset(a: tuple, b: tuple) -> bool:
     return np.array_equal(a[0], b[0]) and np.array_equal(a[1]["state"], b[1]["state"])
 
 
+def _set_shape(a: np.ndarray, shape: tuple[int, ...]) -> None:
+    """Reshapes `a` in place, as a user may (NumPy 2.5 deprecates it; a NumPy that no longer
+    allows it leaves nothing to test)."""
+    import contextlib
+    import warnings
+
+    with warnings.catch_warnings(), contextlib.suppress(AttributeError):
+        warnings.simplefilter("ignore", DeprecationWarning)
+        a.shape = shape
+
+
 @pytest.mark.parametrize("obs_mode", ARRAY_OBS)
 def test_changed_results_let_go_of_do_not_come_back(obs_mode: str) -> None:
     env = make(obs_mode)
     changes = [
-        lambda r: setattr(r[0], "shape", (r[0].size, 1)),
+        lambda r: _set_shape(r[0], (r[0].size, 1)),
         lambda r: r[0].setflags(write=False),
         lambda r: r[4].__setitem__("extra", 1),
         lambda r: r[4].__setitem__("state", [0.0]),
         lambda r: r[4].pop("time"),
         lambda r: (r[4].pop("state"), r[4].__setitem__("state", np.zeros(4))),
         lambda r: r[4]["state"].setflags(write=False),
-        lambda r: setattr(r[4]["state"], "shape", (2, 2)),
+        lambda r: _set_shape(r[4]["state"], (2, 2)),
         lambda r: r[4].__setitem__("time", "late"),
     ]
     for change in changes:
