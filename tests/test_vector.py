@@ -384,3 +384,24 @@ def test_a_tampered_vector_pickle_is_refused(row: str, change) -> None:
     fresh = TwoLinkVEVectorEnv.__new__(TwoLinkVEVectorEnv)
     with pytest.raises(twolink_ve.TwoLinkError):
         fresh.__setstate__(d)
+
+
+def test_a_machine_with_more_cpus_than_the_thread_cap_still_makes_the_env() -> None:
+    # The default was one thread per CPU this process may use, which the native batch
+    # refused above 256: on a 512-CPU machine TwoLinkVEVectorEnv(8) raised.
+    code = (
+        "import os\n"
+        "os.sched_getaffinity = lambda pid: set(range(512))\n"
+        "os.cpu_count = lambda: 512\n"
+        "import gymnasium as gym, twolink_ve\n"
+        "from twolink_ve.vector import TwoLinkVEVectorEnv\n"
+        "v = TwoLinkVEVectorEnv(num_envs=8)\n"
+        "w = gym.make_vec('TwoLinkVE-v0', num_envs=4, vectorization_mode='vector_entry_point')\n"
+        "print(1 <= v.unwrapped._core.threads <= 256, 1 <= w.unwrapped._core.threads <= 256)\n"
+    )
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["True", "True"]

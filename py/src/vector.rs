@@ -204,13 +204,23 @@ fn index_arg(v: &Bound<'_, PyAny>, len: usize) -> PyResult<usize> {
     })
 }
 
+/// The most threads a batch steps on.
+const MAX_THREADS: usize = 256;
+
+/// The threads of a batch left to choose: one per CPU of the `cpus` this process may use, at
+/// most [`MAX_THREADS`] (a machine with more CPUs still makes its env).
+fn default_threads(cpus: usize) -> usize {
+    cpus.clamp(1, MAX_THREADS)
+}
+
 #[pymethods]
 impl CoreBatch {
     /// `num_envs` sub-envs (from 1 to 16777216); `stiffness` and `damping` give every
     /// sub-env one pair, or each its own (arrays of shape `(num_envs, 2)`). Every value is
     /// validated by the core, and one left out (None) is the core's default; the sub-envs
     /// truncate after the earlier of `max_steps` simulation steps and `max_episode_steps` env
-    /// steps. `threads`: from 1 to 256.
+    /// steps. `threads`: from 1 to 256 (default: one per CPU this process may use, at most
+    /// 256).
     #[new]
     #[pyo3(signature = (num_envs, *, stiffness=None, damping=None, angles=None, rates=None,
         obs_mode=None, actions=None, integrator=None, dt=None, max_steps=None,
@@ -236,8 +246,10 @@ impl CoreBatch {
             let as_usize = |v: u64| usize::try_from(v).unwrap_or(usize::MAX);
             let n = as_usize(integer("num_envs", num_envs, 1, 1 << 24)?);
             let threads = match threads {
-                Some(t) => as_usize(integer("threads", t, 1, 256)?),
-                None => 1,
+                Some(t) => as_usize(integer("threads", t, 1, MAX_THREADS as u64)?),
+                None => {
+                    default_threads(std::thread::available_parallelism().map_or(1, |n| n.get()))
+                }
             };
             let d = ArmParams::default();
             let ks = per_env("stiffness", stiffness, n, [d.k1, d.k2])?;

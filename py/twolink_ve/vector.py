@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterable, Mapping, Sequence
 from numbers import Integral
 from typing import TYPE_CHECKING, Any
@@ -86,9 +85,10 @@ class TwoLinkVEVectorEnv(VectorEnv):
     * ``stiffness``, ``damping``: a pair for every sub-env, or arrays of shape
       ``(num_envs, 2)`` giving each sub-env its own body (N·m/rad, N·m·s/rad);
     * ``threads``: threads that share the steps of batches of at least ``PARALLEL_MIN``
-      (2048) sub-envs, the calling thread included (default: the CPUs this process may
-      use). While sharing does not pay (a machine busy with other work), steps run on the
-      calling thread alone for a while. Results never depend on it;
+      (2048) sub-envs, the calling thread included, from 1 to 256 (default: one per CPU
+      this process may use, at most 256). While sharing does not pay (a machine busy with
+      other work), steps run on the calling thread alone for a while. Results never depend
+      on it;
     * ``copy``: return fresh arrays from ``step``/``reset`` (default ``True``, as Gymnasium's
       vector envs do). With ``copy=False`` the same preallocated arrays are returned and
       overwritten by the next call: fastest, but keep a copy of anything you store;
@@ -163,13 +163,6 @@ class TwoLinkVEVectorEnv(VectorEnv):
         kwargs, genes = _args.learner(
             stiffness=stiffness, damping=damping, genome=genome, observe=observe, actions=actions
         )
-        if threads is None:
-            threads = max(
-                1,
-                len(os.sched_getaffinity(0))
-                if hasattr(os, "sched_getaffinity")
-                else (os.cpu_count() or 1),
-            )
         kwargs.update(
             obs_mode=obs_mode,
             integrator=integrator,
