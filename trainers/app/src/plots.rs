@@ -6,7 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::output::{self, OutputError};
+use crate::output::OutputError;
 use twolink_trainers::GenerationRecord;
 use twolink_trainers::Sample;
 
@@ -87,13 +87,11 @@ pub fn fitness_png(
     history: &[GenerationRecord],
     trials: u32,
 ) -> Result<(), OutputError> {
-    output::write_atomic_with(path, |tmp| {
-        draw_fitness(tmp, history, trials).map_err(plot_err(path))
-    })
+    atomic_png(path, SIZE, |pixels| draw_fitness(pixels, history, trials))
 }
 
-fn draw_fitness(path: &Path, history: &[GenerationRecord], trials: u32) -> Drawn {
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+fn draw_fitness(pixels: &mut [u8], history: &[GenerationRecord], trials: u32) -> Drawn {
+    let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
     root.fill(&WHITE)?;
     let biggest = history
         .iter()
@@ -170,14 +168,22 @@ pub fn response_png(
     start: [f64; 4],
     samples: &[Sample],
 ) -> Result<(), OutputError> {
-    output::write_atomic_with(path, |tmp| {
-        draw_response(tmp, title, start, samples).map_err(plot_err(path))
+    let acts = samples.iter().any(|s| s.tau != [0.0, 0.0]);
+    let size = (SIZE.0, if acts { 900 } else { 700 });
+    atomic_png(path, size, |pixels| {
+        draw_response(pixels, size, acts, title, start, samples)
     })
 }
 
-fn draw_response(path: &Path, title: &str, start: [f64; 4], samples: &[Sample]) -> Drawn {
-    let acts = samples.iter().any(|s| s.tau != [0.0, 0.0]);
-    let root = BitMapBackend::new(path, (SIZE.0, if acts { 900 } else { 700 })).into_drawing_area();
+fn draw_response(
+    pixels: &mut [u8],
+    size: (u32, u32),
+    acts: bool,
+    title: &str,
+    start: [f64; 4],
+    samples: &[Sample],
+) -> Drawn {
+    let root = BitMapBackend::with_buffer(pixels, size).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(title, (FONT, 26))?;
     let panels = root.split_evenly((if acts { 3 } else { 2 }, 1));
@@ -260,13 +266,11 @@ pub fn success_rate_png(
     rates: &[(usize, f64)],
     window: usize,
 ) -> Result<(), OutputError> {
-    output::write_atomic_with(path, |tmp| {
-        draw_success(tmp, rates, window).map_err(plot_err(path))
-    })
+    atomic_png(path, SIZE, |pixels| draw_success(pixels, rates, window))
 }
 
-fn draw_success(path: &Path, rates: &[(usize, f64)], window: usize) -> Drawn {
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+fn draw_success(pixels: &mut [u8], rates: &[(usize, f64)], window: usize) -> Drawn {
+    let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
     root.fill(&WHITE)?;
     let n = rates.last().map_or(1, |r| r.0) as f64;
     let mut chart = ChartBuilder::on(&root)

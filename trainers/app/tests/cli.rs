@@ -979,3 +979,54 @@ fn a_flag_states_one_range_whatever_the_bad_value() {
     }
     assert!(!out.exists(), "nothing may be written on bad input");
 }
+
+#[test]
+fn a_full_disk_at_any_write_is_an_error_or_a_whole_folder() {
+    // The system's own fault injection: strace makes the N-th write(2) of a run fail with
+    // ENOSPC, for every N in turn. The run either stops with the error said and resumes to
+    // the uninterrupted folder, or finishes with every file whole: a write whose error is
+    // dropped leaves a damaged file behind a successful exit.
+    let strace = Command::new("strace").arg("-V").output();
+    if !strace.is_ok_and(|o| o.status.success()) {
+        eprintln!("skipped: no strace on this machine (Debian's strace) for the fault injection");
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let whole = tmp.path().join("whole");
+    ok(&[&TINY[..], &["-q", "--out", path(&whole)]].concat());
+    let mut failed = 0;
+    for at in 1.. {
+        let (dir, trace) = (
+            tmp.path().join(format!("full{at}")),
+            tmp.path().join("trace"),
+        );
+        let new_run = [&TINY[..], &["-q", "--out", path(&dir)]].concat();
+        let inject = format!("inject=write:error=ENOSPC:when={at}");
+        let out = Command::new("strace")
+            .args(["-f", "-o", path(&trace), "-e", "trace=write", "-e", &inject])
+            .arg(binary())
+            .args(&new_run)
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        if !fs::read_to_string(&trace).unwrap().contains("(INJECTED)") {
+            assert!(out.status.success(), "evolve {new_run:?}: {err}");
+            same_folder(&whole, &dir);
+            break;
+        }
+        if out.status.success() {
+            same_folder(&whole, &dir);
+            continue;
+        }
+        failed += 1;
+        assert!(
+            matches!(out.status.code(), Some(1 | 2)) && err.contains("No space left on device"),
+            "write {at}: {:?} {err}",
+            out.status
+        );
+        recover(&new_run, &dir, None);
+        same_folder(&whole, &dir);
+    }
+    assert!(failed > 20, "only {failed} writes failed the run");
+}

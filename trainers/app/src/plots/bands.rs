@@ -31,11 +31,14 @@ pub fn bands_png(
     y_desc: &str,
     panels: &[Panel],
 ) -> Result<(), OutputError> {
-    atomic_png(path, |tmp| draw(tmp, title, y_desc, panels))
+    atomic_png(path, SIZE, |pixels| draw(pixels, title, y_desc, panels))
 }
 
-fn draw(path: &Path, title: &str, y_desc: &str, panels: &[Panel]) -> Drawn {
-    let root = BitMapBackend::new(path, (1300, 620)).into_drawing_area();
+/// The image's size in pixels.
+const SIZE: (u32, u32) = (1300, 620);
+
+fn draw(pixels: &mut [u8], title: &str, y_desc: &str, panels: &[Panel]) -> Drawn {
+    let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(title, (FONT, 24))?;
     let areas = root.split_evenly((1, panels.len().max(1)));

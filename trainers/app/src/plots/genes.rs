@@ -19,7 +19,7 @@ const DEEP: RGBColor = RGBColor(8, 48, 107);
 
 /// Draws `genes.png` of `rows` (one per generation).
 pub fn genes_png(path: &Path, rows: &[GeneRow], title: &str) -> Result<(), OutputError> {
-    atomic_png(path, |tmp| draw(tmp, rows, title))
+    atomic_png(path, SIZE, |pixels| draw(pixels, rows, title))
 }
 
 /// The share at which a cell is darkest: a gain converges when half the population holds
@@ -33,8 +33,8 @@ fn shade(share: f64) -> RGBColor {
     RGBColor(mix(DEEP.0), mix(DEEP.1), mix(DEEP.2))
 }
 
-fn draw(path: &Path, rows: &[GeneRow], title: &str) -> Drawn {
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+fn draw(pixels: &mut [u8], rows: &[GeneRow], title: &str) -> Drawn {
+    let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(title, (FONT, 24))?;
     let (top, bottom) = root.split_vertically(400);

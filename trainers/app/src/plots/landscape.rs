@@ -54,15 +54,17 @@ pub fn landscape_png(
     dt: f64,
     subtitle: &str,
 ) -> Result<(), OutputError> {
-    atomic_png(path, |tmp| draw(tmp, bodies, max_steps, dt, subtitle))
+    atomic_png(path, SIZE, |pixels| {
+        draw(pixels, bodies, max_steps, dt, subtitle)
+    })
 }
 
 fn text(size: u32, h: HPos, v: VPos) -> TextStyle<'static> {
     TextStyle::from((FONT, size).into_font()).pos(Pos::new(h, v))
 }
 
-fn draw(path: &Path, bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str) -> Drawn {
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+fn draw(pixels: &mut [u8], bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str) -> Drawn {
+    let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
     root.fill(&WHITE)?;
     let [s, f, t] = shares(bodies).map(|x| 100.0 * x);
     let seconds = f64::from(max_steps) * dt;
