@@ -251,7 +251,7 @@ def _compare(out: Path, hyperparams: str, **kw) -> compare.Plan:
             budget=2000,
             seeds=1,
             out=str(out),
-            learners=("qlearning", "ppo", "passive"),
+            learners=kw.pop("learners", ("qlearning", "ppo", "passive")),
             hyperparams=hyperparams,
             points=10,
             eval_freq=0,
@@ -612,3 +612,42 @@ def test_without_the_baselines_extra_the_commands_say_how_to_install_it(
         assert f"needs the `{missing}` module" in err, err
         assert 'pip install "twolink-ve[baselines]"' in err and "Traceback" not in err, err
         assert not out.exists()
+
+
+def test_a_compare_that_fails_at_any_write_is_run_again_to_the_same_cells(
+    hyperparams: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A full disk at each write of a compare in turn (compare.json first, then the cells,
+    then the report): the same command run again finishes it, with the cells of a run that
+    never failed. A failure before compare.json was in place left a folder (its lock and an
+    empty cells/) that the command then refused as someone else's."""
+    import errno
+    import os
+
+    whole = tmp_path / "whole"
+    compare.run(_compare(whole, hyperparams, learners=("qlearning", "passive")))
+    real = os.replace
+    for at in range(1, 100):
+        out = tmp_path / f"full{at}"
+        calls = []
+
+        def replace(src: object, dst: object, calls: list = calls, at: int = at) -> None:
+            calls.append(dst)
+            if len(calls) == at:
+                raise OSError(errno.ENOSPC, "No space left on device")
+            real(src, dst)
+
+        monkeypatch.setattr(os, "replace", replace)
+        try:
+            compare.run(_compare(out, hyperparams, learners=("qlearning", "passive")))
+            failed = False
+        except OSError:
+            failed = True
+        monkeypatch.undo()
+        assert not [p for p in out.rglob("*.tmp")], at
+        if not failed:
+            assert len(calls) < at
+            break
+        compare.run(_compare(out, hyperparams, learners=("qlearning", "passive")))
+        assert _cells(out) == _cells(whole), at
+    assert at > 3

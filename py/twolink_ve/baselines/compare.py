@@ -52,7 +52,7 @@ from twolink_ve._args import DEFAULTS
 from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import hyperparams as hp
 from twolink_ve.baselines import metrics, native
-from twolink_ve.baselines.files import check_folder, write_file
+from twolink_ve.baselines.files import check_folder, holds_nothing, write_file
 from twolink_ve.baselines.provenance import command, provenance
 from twolink_ve.trainers import Genome
 
@@ -376,7 +376,9 @@ def prepare(cfg: CompareConfig) -> Plan:
                 "same arguments (more seeds may be added) or choose another --out"
             )
         plan.grown = bool(diff)
-    elif plan.out.exists() and any(plan.out.iterdir()):
+    elif plan.out.exists() and not holds_nothing(plan.out, own=(".lock", "cells")):
+        # A compare stopped before its compare.json was in place leaves its lock and an
+        # empty cells/: that folder is this command's to start again.
         raise InvalidParameterError(f"{plan.out} exists, is not empty and holds no compare.json")
     return plan
 

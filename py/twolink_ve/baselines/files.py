@@ -7,17 +7,38 @@ from pathlib import Path
 
 from twolink_ve._core import InvalidParameterError
 
-__all__ = ["check_folder", "write_file"]
+__all__ = ["check_folder", "holds_nothing", "write_file"]
+
+
+#: The ending of a file being written (``.NAME.PID.tmp`` beside ``NAME``): a kill may leave one.
+TEMPORARY = ".tmp"
 
 
 def write_file(path: Path, data: bytes) -> None:
-    """Writes ``data`` to ``path`` whole or not at all: a kill leaves the old file."""
-    tmp = path.with_name(path.name + ".tmp")
+    """Writes ``data`` to ``path`` whole or not at all: a kill, a full disk or a power cut
+    leaves the old file. The temporary file is this process's own and is flushed to disk
+    before it is renamed into place."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}{TEMPORARY}")
     try:
-        tmp.write_bytes(data)
+        with tmp.open("wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def holds_nothing(folder: Path, own: tuple[str, ...] = ()) -> bool:
+    """Whether ``folder`` holds nothing but the names in ``own`` (files, or folders that hold
+    nothing) and temporary files a killed writer left."""
+    for p in folder.iterdir():
+        if p.name.endswith(TEMPORARY) and p.name.startswith("."):
+            continue
+        if p.name in own and (p.is_file() or (p.is_dir() and holds_nothing(p))):
+            continue
+        return False
+    return True
 
 
 def check_folder(path: Path | str, name: str) -> None:
