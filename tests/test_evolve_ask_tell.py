@@ -145,6 +145,24 @@ def test_checkpoint_round_trip_continues_the_run() -> None:
         Evolution.from_checkpoint("{not json")
 
 
+def test_a_pickled_or_copied_run_goes_on_as_the_original() -> None:
+    # As the checkpoint: a copy (pickle, deepcopy, a process pool's transfer) continues the
+    # run exactly, and the original is left as it was.
+    import copy
+    import pickle
+
+    first = Evolution(**SMALL, trials=TRIALS, threads=1)
+    first.step()
+    copies = [pickle.loads(pickle.dumps(first)), copy.deepcopy(first), copy.copy(first)]
+    for run in [first, *copies]:
+        assert run.generation == 2
+        while not run.finished:
+            run.step()
+    rows = without_seconds(first.history())
+    for c in copies:
+        assert without_seconds(c.history()) == rows and c.best() == first.best()
+
+
 def test_evaluate_genomes_is_evaluate_genome() -> None:
     evo = Evolution(seed=2, trials=TRIALS)
     out = evaluate_genomes(["0007845", [1, 1, 1, 7, 8, 4, 5]], evo.settings_toml, threads=2)

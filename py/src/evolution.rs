@@ -412,6 +412,13 @@ impl PyEvolution {
         })
     }
 
+    /// Pickles (and copies) the run as its checkpoint: the copy goes on exactly as the
+    /// original, with one worker thread per core of the machine it runs on.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let text = slf.borrow().checkpoint()?;
+        Ok((slf.get_type().getattr("from_checkpoint")?, (text,)))
+    }
+
     /// The genomes of the current generation whose fitness is not known yet, each once,
     /// learners first: `(n, 7)` uint8 (n = 0 when every genome is already known).
     fn ask<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u8>>> {

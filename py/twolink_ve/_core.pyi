@@ -376,6 +376,8 @@ class Evolution:
         (``False`` stops)."""
     def checkpoint(self) -> str:
         """The JSON text of ``checkpoint.json``."""
+    def __reduce__(self) -> tuple[Callable[[str], Evolution], tuple[str]]:
+        """Pickles (and copies) the run as its checkpoint."""
     def population(self) -> npt.NDArray[np.uint8]:
         """The current generation's genomes, ``(population, 7)``."""
     def history(self) -> list[_GenerationRow]:
