@@ -205,12 +205,12 @@ fn index_arg(v: &Bound<'_, PyAny>, len: usize) -> PyResult<usize> {
 }
 
 /// The most threads a batch steps on.
-const MAX_THREADS: usize = 256;
+const MAX_BATCH_THREADS: usize = 256;
 
 /// The threads of a batch left to choose: one per CPU of the `cpus` this process may use, at
-/// most [`MAX_THREADS`] (a machine with more CPUs still makes its env).
+/// most [`MAX_BATCH_THREADS`] (a machine with more CPUs still makes its env).
 fn default_threads(cpus: usize) -> usize {
-    cpus.clamp(1, MAX_THREADS)
+    cpus.clamp(1, MAX_BATCH_THREADS)
 }
 
 #[pymethods]
@@ -246,7 +246,7 @@ impl CoreBatch {
             let as_usize = |v: u64| usize::try_from(v).unwrap_or(usize::MAX);
             let n = as_usize(integer("num_envs", num_envs, 1, 1 << 24)?);
             let threads = match threads {
-                Some(t) => as_usize(integer("threads", t, 1, MAX_THREADS as u64)?),
+                Some(t) => as_usize(integer("threads", t, 1, MAX_BATCH_THREADS as u64)?),
                 None => {
                     default_threads(std::thread::available_parallelism().map_or(1, |n| n.get()))
                 }
