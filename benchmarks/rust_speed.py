@@ -567,7 +567,7 @@ def main() -> int:
         f"{lstep('lockstep', N8):.1f} | {lstep('one_at_a_time', N8):.1f} | "
         f"{lock_gain:.2f} |",
         "",
-        "The anchor is `twolink_trainers::reference::plain_learn` with textbook physics: the "
+        "The anchor is `plain_learn` (trainers/tests/support/plain.rs) with textbook physics: the "
         "Q-row scanned at every step, M(q) and h as matrices with an LU solve and libm trig. "
         "The first physics row passes the state through `black_box` after every step, so each "
         "step also waits for a store and a load; the in-register row steps 1 000 times per "

@@ -3,10 +3,14 @@
 //! short learning runs; reported per simulated step. The last pair is eight runs learned one
 //! after another and four at a time in lockstep, as the GA learns them.
 
+#[path = "../tests/support/plain.rs"]
+#[allow(dead_code, reason = "the bench times the textbook physics only")]
+mod plain;
+use plain::{Physics, plain_learn};
+
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use twolink_trainers::reference::{Physics, plain_learn};
 use twolink_trainers::{Genome, Job, LearnConfig, Learner, learn, learn_all};
 
 fn learning(c: &mut Criterion) {

@@ -16,8 +16,6 @@ pub mod landscape;
 mod lockstep;
 mod qlearning;
 mod qtable;
-#[doc(hidden)]
-pub mod reference;
 mod seeds;
 mod simd;
 

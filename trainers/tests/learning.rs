@@ -1,7 +1,14 @@
 //! The native learner against a plain re-statement of the model, and the reference numbers of docs/MODEL.md.
 
+#[path = "support/plain.rs"]
+#[allow(
+    dead_code,
+    reason = "the textbook physics is for the learning benchmark"
+)]
+mod plain;
+use plain::{Physics, plain_learn};
+
 use twolink_env_core::{ActionSet, Observed, Outcome};
-use twolink_trainers::reference::{Physics, plain_learn};
 use twolink_trainers::{
     Genome, LearnConfig, LearnReport, Learner, evaluate_genome, genome_seed, learn,
 };

@@ -1,14 +1,23 @@
 //! Q-learning written the plain way, as docs/MODEL.md words it: a flat table whose row is scanned
 //! at every step. It is the oracle the native learner is tested against (trial for trial,
 //! drawing the same random numbers) and, with textbook physics, the "naive implementation"
-//! anchor of the benchmarks. Not for production use: it is slow on purpose.
+//! anchor of the learning benchmark, which includes this file too. It is no part of the
+//! library: it is slow on purpose.
 
 use rand::{Rng, RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use twolink_env_core::{Arm, ArmState, Dynamics, Outcome};
 
-use crate::error::TrainError;
-use crate::qlearning::{LearnConfig, Learner, epsilon_threshold};
+use twolink_trainers::{LearnConfig, Learner, TrainError};
+
+/// Explore when a uniform `u64` draw is below ε · 2⁶⁴ (every draw, at ε = 1).
+fn epsilon_threshold(epsilon: f64) -> u64 {
+    if epsilon >= 1.0 {
+        u64::MAX
+    } else {
+        (epsilon * 18_446_744_073_709_551_616.0) as u64
+    }
+}
 
 /// Which physics the plain learner steps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
