@@ -243,6 +243,52 @@ def test_continuous_actions_accept_what_asarray_makes_two_floats_of() -> None:
             env.step(bad)
 
 
+#: Values NumPy converts to floats that are no torques: the imaginary part would be dropped,
+#: text parsed, a date counted in its unit.
+NOT_REAL_TORQUES = (
+    np.array([0.25 + 1j, 0.0]),
+    np.array(["0.25", "0"]),
+    np.array([b"1", b"0"]),
+    np.array(["2026-01-01", "2026-01-02"], dtype="datetime64[D]"),
+    np.array([1, 2], dtype="timedelta64[s]"),
+    np.array(["0.25", 0.0], dtype=object),
+    [0.25 + 0j, 0.0],
+)
+
+
+@pytest.mark.parametrize("bad", NOT_REAL_TORQUES, ids=lambda a: str(np.asarray(a).dtype))
+def test_torques_that_are_not_real_numbers_are_refused(bad: object) -> None:
+    env = twolink_ve.TwoLinkVEEnv(actions="continuous")
+    env.reset(seed=0)
+    with pytest.raises(InvalidActionError, match="real"):
+        env.step(bad)
+    envs = twolink_ve.TwoLinkVEVectorEnv(2, actions="continuous")
+    envs.reset(seed=0)
+    with pytest.raises(InvalidActionError, match="real"):
+        envs.step(np.stack([np.asarray(bad)] * 2))
+
+
+def test_torques_of_any_real_kind_are_read_as_their_values() -> None:
+    from fractions import Fraction
+
+    want = twolink_ve.TwoLinkVEEnv(actions="continuous", obs_mode="continuous")
+    want.reset(seed=0)
+    obs = want.step([1.0, 0.0])[0]
+    for action in (
+        np.array([True, False]),
+        np.array([1, 0], dtype=np.uint8),
+        np.array([1, 0], dtype=object),
+        [Fraction(1), 0],
+    ):
+        env = twolink_ve.TwoLinkVEEnv(actions="continuous", obs_mode="continuous")
+        env.reset(seed=0)
+        np.testing.assert_array_equal(env.step(action)[0], obs, err_msg=repr(action))
+        envs = twolink_ve.TwoLinkVEVectorEnv(2, actions="continuous", obs_mode="continuous")
+        envs.reset(seed=0)
+        got = envs.step(np.stack([np.asarray(action)] * 2))[0]
+        np.testing.assert_array_equal(got, np.stack([obs] * 2), err_msg=repr(action))
+
+
 def test_a_failed_vector_reset_changes_nothing() -> None:
     envs = vec(3)
     envs.reset(seed=0)

@@ -6,6 +6,8 @@
 use std::fmt::Display;
 use std::str::FromStr;
 
+use numpy::{PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
+use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBool, PyDict, PyString};
@@ -82,6 +84,41 @@ pub fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
         // An integer too large for a float (10**400).
         bad_arg(name, v, "a number within the float range")
     })
+}
+
+/// Torques as NumPy reads `v`, as a float64 array of any shape, when they are real numbers:
+/// bools, integers, floats, or objects that are `numbers.Real`. Otherwise the inner `Err`
+/// says what NumPy read instead: the dtype (complex numbers, text, dates…) or no array.
+pub fn real_array<'py>(v: &Bound<'py, PyAny>) -> PyResult<Result<Bound<'py, PyAny>, String>> {
+    let py = v.py();
+    let numpy = py.import(intern!(py, "numpy"))?;
+    let Ok(a) = numpy.getattr(intern!(py, "asarray"))?.call1((v,)) else {
+        return Ok(Err("no array of numbers".to_owned()));
+    };
+    let Ok(arr) = a.cast::<PyUntypedArray>() else {
+        return Ok(Err("no array of numbers".to_owned()));
+    };
+    let dtype = arr.dtype();
+    let real = match dtype.kind() {
+        b'b' | b'i' | b'u' | b'f' => true,
+        b'O' => {
+            let real = real_class(py)?;
+            let mut all = true;
+            for x in a.call_method0(intern!(py, "ravel"))?.try_iter()? {
+                let x = x?;
+                all &= !x.is_instance_of::<PyString>() && x.is_instance(real)?;
+            }
+            all
+        }
+        _ => false,
+    };
+    if !real {
+        return Ok(Err(format!("{dtype}")));
+    }
+    Ok(Ok(a.call_method1(
+        intern!(py, "astype"),
+        (intern!(py, "float64"),),
+    )?))
 }
 
 /// Two numbers, as `stiffness=(k1, k2)` is given.

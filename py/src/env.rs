@@ -2,7 +2,7 @@
 //! actions in and observations out; stepping, frame skip, noise and observations are the
 //! core's.
 
-use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::IntoPyObjectExt;
 use pyo3::intern;
 use pyo3::prelude::*;
@@ -13,7 +13,7 @@ use twolink_env_core::{
     clip_torque, render,
 };
 
-use crate::config::{Args, invalid, repr};
+use crate::config::{Args, invalid, real_array, repr};
 use crate::errors::{IntoPy, Kind, err, exclusive, guard};
 
 /// One simulated arm with the task, as the Gymnasium env drives it.
@@ -29,57 +29,37 @@ pub struct CoreEnv {
     width: usize,
 }
 
-/// The two torques of a continuous action: anything `numpy.asarray` makes two numbers of,
-/// shape (2,): a float32/float64 array (any strides), a sequence, a torch tensor…
+/// The two torques of a continuous action: anything `numpy.asarray` makes two real numbers
+/// of, shape (2,): a float32/float64 array (any strides), a sequence, a torch tensor…
 pub fn torque_pair(action: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
-    let bad = || {
-        invalid(
-            Kind::Action,
-            "action",
-            action,
-            "two finite torques (N·m), shape (2,)",
-        )
+    let bad = |expected: &str| invalid(Kind::Action, "action", action, expected);
+    let two = |v: &[f64]| match *v {
+        [x, y] => Ok([x, y]),
+        _ => Err(bad("two finite torques (N·m), shape (2,)")),
     };
     // The common cases first, without a call into NumPy; views honour the strides.
     if let Ok(a) = action.cast::<PyArray1<f32>>() {
-        let a: PyReadonlyArray1<'_, f32> = a.readonly();
-        let v = a.as_array();
-        return match v.len() {
-            2 => Ok([f64::from(v[0]), f64::from(v[1])]),
-            _ => Err(bad()),
-        };
+        let v: Vec<f64> = a.readonly().as_array().iter().map(|&x| x.into()).collect();
+        return two(&v);
     }
     if let Ok(a) = action.cast::<PyArray1<f64>>() {
-        let a: PyReadonlyArray1<'_, f64> = a.readonly();
-        let v = a.as_array();
-        return match v.len() {
-            2 => Ok([v[0], v[1]]),
-            _ => Err(bad()),
-        };
+        return two(&a.readonly().as_array().to_vec());
     }
-    if let Ok(v) = action.extract::<Vec<f64>>() {
-        return match v[..] {
-            [x, y] => Ok([x, y]),
-            _ => Err(bad()),
-        };
+    if let Ok([x, y]) = action.extract::<[Bound<'_, PyAny>; 2]>()
+        && let (Ok(x), Ok(y)) = (x.cast::<PyFloat>(), y.cast::<PyFloat>())
+    {
+        return Ok([x.value(), y.value()]);
     }
-    if action.is_instance_of::<pyo3::types::PyString>() {
-        return Err(bad());
-    }
-    // Anything else NumPy can read as numbers: a torch tensor, a float16 or integer array.
-    let py = action.py();
-    let asarray = py
-        .import(intern!(py, "numpy"))?
-        .getattr(intern!(py, "asarray"))?;
-    let Ok(a) = asarray.call1((action, intern!(py, "float64"))) else {
-        return Err(bad());
-    };
-    let a = a.cast_into::<PyArray1<f64>>().map_err(|_| bad())?;
-    let a: PyReadonlyArray1<'_, f64> = a.readonly();
-    let v = a.as_array();
-    match v.len() {
-        2 => Ok([v[0], v[1]]),
-        _ => Err(bad()),
+    // Anything else NumPy reads as real numbers: a list, a torch tensor, a float16, integer
+    // or bool array; not complex numbers (the imaginary part would be lost), text or dates.
+    match real_array(action)? {
+        Ok(a) => match a.cast::<PyArray1<f64>>() {
+            Ok(a) => two(&a.readonly().as_array().to_vec()),
+            Err(_) => two(&[]),
+        },
+        Err(read) => Err(bad(&format!(
+            "two finite torques (N·m) as real numbers, not {read}"
+        ))),
     }
 }
 

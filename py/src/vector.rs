@@ -14,7 +14,7 @@ use twolink_env_core::{
     Outputs,
 };
 
-use crate::config::{Args, bad_arg, count, integer, pair, param, repr, whole};
+use crate::config::{Args, bad_arg, count, integer, pair, param, real_array, repr, whole};
 use crate::env::{image, outcome_code, state_of};
 use crate::errors::{IntoPy, Kind, err, exclusive, guard, shared};
 
@@ -332,7 +332,7 @@ impl CoreBatch {
             // Keep the borrow guards alive for the duration of the step. An array in C order
             // is read in place; any other layout (Fortran order, a strided view) is read
             // element by element in index order, never by its memory order.
-            let (i_guard, f_guard, f32_guard);
+            let (i_guard, f_guard, f32_guard, converted);
             let (i_rows, f_rows, f32_rows);
             let acts = match this.cfg.action_mode {
                 ActionMode::Discrete(_) => {
@@ -352,9 +352,18 @@ impl CoreBatch {
                         f32_rows = in_index_order(f32_guard.as_array());
                         Actions::Continuous32(&f32_rows)
                     } else {
-                        let a = actions.cast::<PyArray2<f64>>().map_err(|_| {
-                            bad_actions("a (num_envs, 2) float32 or float64 array of torques")
-                        })?;
+                        // Anything else NumPy reads as real numbers is converted once.
+                        let a = match actions.cast::<PyArray2<f64>>() {
+                            Ok(a) => a,
+                            Err(_) => {
+                                converted = real_array(actions)?.map_err(|read| {
+                                    bad_actions(&format!("real torques (N·m), not {read}"))
+                                })?;
+                                converted.cast::<PyArray2<f64>>().map_err(|_| {
+                                    bad_actions("a (num_envs, 2) array of torques (N·m)")
+                                })?
+                            }
+                        };
                         f_guard = a.readonly();
                         if f_guard.shape()[1] != 2 {
                             return Err(bad_actions("shape (num_envs, 2)"));

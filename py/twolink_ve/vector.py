@@ -247,17 +247,9 @@ class TwoLinkVEVectorEnv(VectorEnv):
             raise ResetNeeded("Cannot call `step` before `reset`.")
         a = actions
         # Any layout of an array is read in index order by the core (Fortran order and
-        # strided views included); anything else NumPy can read is converted here once.
-        if self._continuous:
-            if type(a) is not np.ndarray or a.dtype not in (np.float32, np.float64):
-                try:
-                    a = np.asarray(a, dtype=np.float64)
-                except (TypeError, ValueError, OverflowError):
-                    raise InvalidActionError(
-                        f"invalid actions {actions!r}: expected a ({self.num_envs}, 2) array "
-                        "of torques (N·m)"
-                    ) from None
-        elif type(a) is not np.ndarray or a.dtype != np.int64:
+        # strided views included); anything else NumPy reads is converted once: integer
+        # actions here, torques by the binding, which refuses what is no real number.
+        if not self._continuous and (type(a) is not np.ndarray or a.dtype != np.int64):
             try:
                 a = np.asarray(a)
             except (TypeError, ValueError, OverflowError):
