@@ -207,6 +207,32 @@ def test_run_dir_writes_the_folder_of_the_binary(tmp_path) -> None:
         RunDir.open(tmp_path / "nothing")
 
 
+def test_a_run_folder_refuses_another_runs_state(tmp_path) -> None:
+    mine = Evolution(**SMALL, trials=TRIALS, threads=1)
+    run = RunDir.create(tmp_path / "run", mine)
+    for _ in range(2):
+        mine.step()
+        run.save_generation(mine)
+    before = {p.name: p.read_bytes() for p in (tmp_path / "run").iterdir()}
+    other = Evolution(**{**SMALL, "seed": 6}, trials=TRIALS, threads=1)
+    other.step()
+    behind = Evolution(**SMALL, trials=TRIALS, threads=1)
+    behind.step()
+    for write in (
+        lambda: run.save_generation(other),
+        lambda: run.finish(other),
+        lambda: other.run(run_dir=run),
+    ):
+        with pytest.raises(InvalidParameterError, match=r"holds another run: .*`seed`"):
+            write()
+    with pytest.raises(InvalidParameterError, match=r"2 generations done .* lose"):
+        run.save_generation(behind)
+    assert {p.name: p.read_bytes() for p in (tmp_path / "run").iterdir()} == before
+    run.close()
+    _, again = RunDir.open(tmp_path / "run", threads=1)
+    assert again.generation == 3
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [

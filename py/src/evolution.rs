@@ -37,6 +37,8 @@ fn run_err(e: RunError, kind: Kind) -> PyErr {
     match e {
         RunError::Train(t) => CoreError::from(t).0,
         RunError::Output(o) => output_err(o, kind),
+        // Another run's state given to a folder: bad input, whenever it is written.
+        e @ RunError::OtherRun { .. } => err(Kind::Parameter, e.to_string()),
     }
 }
 
@@ -649,7 +651,8 @@ impl PyEvolution {
 ///
 /// A `RunDir` holds the folder's lock: no other process (and no other `RunDir`) can create,
 /// open or write the folder until `close()` (or the end of a `with` block, or of the
-/// process).
+/// process). It holds one run: an `Evolution` of other settings, or with fewer or other
+/// generations than the folder has, is refused (`InvalidParameterError`), nothing written.
 #[pyclass(module = "twolink_ve._core", name = "RunDir")]
 pub struct PyRunDir {
     run: Option<RunDir>,

@@ -414,7 +414,8 @@ class Evolution:
 
 @final
 class RunDir:
-    """The run folder of ``evolve``, holding its lock until ``close()``."""
+    """The run folder of ``evolve``, holding its lock until ``close()``; it refuses another
+    run's ``Evolution``."""
 
     @staticmethod
     def create(

@@ -4,7 +4,7 @@
 //! same whoever started it.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use serde::Serialize;
 use thiserror::Error;
@@ -16,7 +16,7 @@ use twolink_trainers::Genome;
 use twolink_trainers::LearnReport;
 use twolink_trainers::TrainError;
 use twolink_trainers::evaluate_genome;
-use twolink_trainers::{Checkpoint, Evolution, EvolveSettings};
+use twolink_trainers::{Checkpoint, Evolution, EvolveSettings, GenerationRecord};
 
 /// Failure of a run: bad settings or a file that could not be written.
 #[derive(Debug, Error)]
@@ -27,6 +27,15 @@ pub enum RunError {
     /// A file could not be read or written.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// The state given is not the folder's run: other settings, or fewer or other
+    /// generations than the folder holds. Nothing was written.
+    #[error("`{dir}` holds another run: {problem}; nothing was written")]
+    OtherRun {
+        /// The folder.
+        dir: PathBuf,
+        /// How the state given differs from the folder's run.
+        problem: String,
+    },
 }
 
 /// The folder of one run, and its lock: while a `RunDir` (or a clone of it) lives, no other
@@ -35,10 +44,30 @@ pub enum RunError {
 /// What a folder guarantees: every file is replaced atomically (never seen half-written);
 /// one writer at a time; after a kill at any point, [`RunDir::resume`] makes every file
 /// agree with the checkpoint and continues, so the folder ends as an uninterrupted run's.
+///
+/// A folder holds one run: writing it with the state of another (other settings, fewer or
+/// other generations than it holds) is refused with [`RunError::OtherRun`].
 #[derive(Debug, Clone)]
 pub struct RunDir {
     dir: PathBuf,
-    _lock: Arc<DirLock>,
+    held: Arc<Held>,
+}
+
+/// What every clone of a [`RunDir`] shares: the lock and the run the folder holds.
+#[derive(Debug)]
+struct Held {
+    _lock: DirLock,
+    settings: EvolveSettings,
+    /// The rows of `generations.csv` as last written or read.
+    saved: Mutex<Vec<GenerationRecord>>,
+}
+
+/// A row without its wall time, which two runs of the same settings may differ in.
+fn results(r: &GenerationRecord) -> GenerationRecord {
+    GenerationRecord {
+        seconds: 0.0,
+        ..r.clone()
+    }
 }
 
 /// `best.json`: the best individual of the last generation.
@@ -78,10 +107,7 @@ impl RunDir {
         // Checked again under the lock: another writer may have come and gone meanwhile.
         output::ensure_empty(dir)?;
         output::remove_temporaries(dir)?;
-        let run = Self {
-            dir: dir.to_owned(),
-            _lock: Arc::new(lock),
-        };
+        let run = Self::holding(dir, lock, *settings, Vec::new());
         output::write_atomic(
             &dir.join(CONFIG_FILE),
             output::settings_toml(settings).as_bytes(),
@@ -137,12 +163,66 @@ impl RunDir {
             }
         }
         Ok((
-            Self {
-                dir: dir.to_owned(),
-                _lock: Arc::new(lock),
-            },
+            Self::holding(dir, lock, cp.settings, cp.history.clone()),
             cp,
         ))
+    }
+
+    fn holding(
+        dir: &Path,
+        lock: DirLock,
+        settings: EvolveSettings,
+        saved: Vec<GenerationRecord>,
+    ) -> Self {
+        Self {
+            dir: dir.to_owned(),
+            held: Arc::new(Held {
+                _lock: lock,
+                settings,
+                saved: Mutex::new(saved),
+            }),
+        }
+    }
+
+    /// The rows saved so far. They are replaced whole, so a lock poisoned by a panic
+    /// elsewhere still holds whole rows and is read as it is.
+    fn saved(&self) -> std::sync::MutexGuard<'_, Vec<GenerationRecord>> {
+        self.held
+            .saved
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// `Ok` when `evo` is the folder's run: its settings, and every generation the folder
+    /// holds among its own.
+    fn check_run(&self, evo: &Evolution) -> Result<(), RunError> {
+        let other = |problem: String| RunError::OtherRun {
+            dir: self.dir.clone(),
+            problem,
+        };
+        if let Some((key, mine, theirs)) =
+            output::settings_difference(&self.held.settings, evo.settings())
+        {
+            return Err(other(format!(
+                "the state given has `{key}` = {theirs} where the folder's run has {mine}"
+            )));
+        }
+        let (saved, given) = (self.saved(), evo.history());
+        if given.len() < saved.len() {
+            return Err(other(format!(
+                "it has {} generations done and the state given {}; writing it would lose \
+                 generations",
+                saved.len(),
+                given.len()
+            )));
+        }
+        if let Some(g) = (0..saved.len()).find(|&i| results(&saved[i]) != results(&given[i])) {
+            return Err(other(format!(
+                "generation {} of the state given differs from the folder's",
+                g + 1
+            )));
+        }
+        Ok(())
     }
 
     /// Opens the run folder `dir` ([`RunDir::open`]), continues its run from the checkpoint
@@ -161,6 +241,7 @@ impl RunDir {
     /// table's), `config.toml` written if it is missing ([`RunDir::open`] has checked one
     /// that is there).
     pub fn repair(&self, evo: &Evolution) -> Result<(), RunError> {
+        self.check_run(evo)?;
         let config = self.dir.join(CONFIG_FILE);
         if !config.exists() {
             output::write_atomic(&config, output::settings_toml(evo.settings()).as_bytes())?;
@@ -170,6 +251,7 @@ impl RunDir {
         if std::fs::read(&table).ok().as_deref() != Some(text.as_bytes()) {
             output::write_atomic(&table, text.as_bytes())?;
         }
+        *self.saved() = evo.history().to_vec();
         Ok(())
     }
 
@@ -180,11 +262,13 @@ impl RunDir {
 
     /// After a generation: the checkpoint and `generations.csv`, each replaced atomically.
     pub fn save_generation(&self, evo: &Evolution) -> Result<(), RunError> {
+        self.check_run(evo)?;
         output::write_checkpoint(&self.dir, &evo.checkpoint())?;
         output::write_atomic(
             &self.dir.join("generations.csv"),
             output::generations_csv(evo.history()).as_bytes(),
         )?;
+        *self.saved() = evo.history().to_vec();
         run_figures::write_genes(&self.dir, evo)?;
         Ok(())
     }
@@ -193,6 +277,7 @@ impl RunDir {
     /// individual's last trial, and `fitness.png`. The best genome is learned once more
     /// with its own seed — the same run, this time keeping its last trial.
     pub fn finish(&self, evo: &Evolution) -> Result<BestFile, RunError> {
+        self.check_run(evo)?;
         let s = evo.settings();
         let Some((best, _)) = evo.best() else {
             return Err(TrainError::InvalidSetting {
