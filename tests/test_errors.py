@@ -418,6 +418,33 @@ def test_an_env_used_from_two_threads_raises_a_two_link_error() -> None:
     _assert_all_shared_errors(_race((env.render, 4), (step, 20_000)))
 
 
+def test_reading_an_env_while_its_action_converts_is_no_crash() -> None:
+    # An action NumPy converts by calling back into Python (a torch tensor, an object with
+    # __array__) may let another thread run, here the env's own reads, while the step waits.
+    env = twolink_ve.TwoLinkVEEnv(actions="continuous")
+    env.reset(seed=0)
+    seen = []
+
+    class Torques:
+        def __array__(self, dtype=None, copy=None):
+            seen.append(env.state)
+            return np.array([0.5, -0.5], dtype=dtype)
+
+    for _ in range(3):
+        env.step(Torques())
+    assert len(seen) == 3 and not np.array_equal(seen[0], seen[2])
+    envs = twolink_ve.TwoLinkVEVectorEnv(2, actions="continuous")
+    envs.reset(seed=0)
+
+    class Rows:
+        def __array__(self, dtype=None, copy=None):
+            seen.append(envs.states())
+            return np.zeros((2, 2), dtype=dtype)
+
+    envs.step(Rows())
+    assert len(seen) == 4
+
+
 def _ended_env(**kw: object) -> twolink_ve.TwoLinkVEEnv:
     env = twolink_ve.TwoLinkVEEnv(**kw)
     env.reset(seed=0)

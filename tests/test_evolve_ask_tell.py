@@ -4,14 +4,17 @@ input is refused by name."""
 
 from __future__ import annotations
 
+import copy
 import json
+import pickle
 import random
+import threading
 
 import numpy as np
 import pytest
 
 import twolink_ve
-from twolink_ve import InvalidGenomeError, InvalidParameterError
+from twolink_ve import InvalidGenomeError, InvalidParameterError, TwoLinkError
 from twolink_ve.trainers import (
     EVALUATION_KEYS,
     Evolution,
@@ -205,6 +208,42 @@ def test_run_dir_writes_the_folder_of_the_binary(tmp_path) -> None:
         RunDir.create(tmp_path / "run", evo)
     with pytest.raises(InvalidParameterError, match="checkpoint"):
         RunDir.open(tmp_path / "nothing")
+
+
+def test_an_evolution_running_in_another_thread_is_busy_not_broken(tmp_path) -> None:
+    evo = Evolution(seed=0, population=16, generations=4, trials=1000, threads=1)
+    run_dir = RunDir.create(tmp_path / "run", evo)
+    first = threading.Event()
+    worker = threading.Thread(
+        target=evo.run, kwargs={"run_dir": run_dir, "on_generation": lambda _row: first.set()}
+    )
+    worker.start()
+    assert first.wait(60)
+    calls = {
+        "step": evo.step,
+        "ask": evo.ask,
+        "history": evo.history,
+        "checkpoint": evo.checkpoint,
+        "generation": lambda: evo.generation,
+        "pickle": lambda: pickle.dumps(evo),
+        "copy": lambda: copy.copy(evo),
+        "run": evo.run,
+        "save": lambda: run_dir.save_generation(evo),
+    }
+    tried = 0
+    while worker.is_alive() and tried < 200:
+        for name, call in calls.items():
+            try:
+                call()
+            except TwoLinkError as e:
+                # Busy while the run goes on; a step after its end is refused as ever.
+                assert "busy" in str(e) or "finished" in str(e), (name, e)
+            tried += 1
+    run_dir.close()  # while the run may still write: its own handle keeps the folder
+    worker.join()
+    assert tried > 0 and evo.finished
+    assert pickle.loads(pickle.dumps(evo)).history() == evo.history()
+    assert len((tmp_path / "run" / "generations.csv").read_text().splitlines()) == 5
 
 
 def test_a_run_folder_refuses_another_runs_state(tmp_path) -> None:

@@ -92,11 +92,16 @@ pub fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
 pub fn real_array<'py>(v: &Bound<'py, PyAny>) -> PyResult<Result<Bound<'py, PyAny>, String>> {
     let py = v.py();
     let numpy = py.import(intern!(py, "numpy"))?;
-    let Ok(a) = numpy.getattr(intern!(py, "asarray"))?.call1((v,)) else {
-        return Ok(Err("no array of numbers".to_owned()));
+    let a = match numpy.getattr(intern!(py, "asarray"))?.call1((v,)) {
+        Ok(a) => a,
+        Err(e) => {
+            return Ok(Err(format!(
+                "an object NumPy cannot read as an array ({e})"
+            )));
+        }
     };
     let Ok(arr) = a.cast::<PyUntypedArray>() else {
-        return Ok(Err("no array of numbers".to_owned()));
+        return Ok(Err("an object NumPy cannot read as an array".to_owned()));
     };
     let dtype = arr.dtype();
     let real = match dtype.kind() {
@@ -113,7 +118,7 @@ pub fn real_array<'py>(v: &Bound<'py, PyAny>) -> PyResult<Result<Bound<'py, PyAn
         _ => false,
     };
     if !real {
-        return Ok(Err(format!("{dtype}")));
+        return Ok(Err(format!("a {dtype} array")));
     }
     Ok(Ok(a.call_method1(
         intern!(py, "astype"),

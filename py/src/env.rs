@@ -14,7 +14,7 @@ use twolink_env_core::{
 };
 
 use crate::config::{Args, invalid, real_array, repr};
-use crate::errors::{IntoPy, Kind, err, exclusive, guard};
+use crate::errors::{IntoPy, Kind, err, exclusive, guard, shared};
 
 /// One simulated arm with the task, as the Gymnasium env drives it.
 #[pyclass(module = "twolink_ve._core", name = "CoreEnv")]
@@ -158,6 +158,22 @@ impl CoreEnv {
 
     /// The trial ended (terminated, or truncated by the time limit) and wants a reset.
     #[inline]
+    /// `Ok` when a step may be taken; before the first reset, and after a trial ended
+    /// until the next, Gymnasium's `ResetNeeded`.
+    fn ready(&self, py: Python<'_>) -> PyResult<()> {
+        if self.has_reset && !self.ended() {
+            return Ok(());
+        }
+        let msg = if self.has_reset {
+            "Cannot call `step` after the episode ended (terminated or truncated): call \
+             `reset` first."
+        } else {
+            "Cannot call `step` before `reset`."
+        };
+        let cls = py.import("gymnasium.error")?.getattr("ResetNeeded")?;
+        Err(PyErr::from_value(cls.call1((msg,))?))
+    }
+
     fn ended(&self) -> bool {
         let arm = self.env.arm();
         self.last.is_terminal() || arm.steps() >= arm.task().max_steps
@@ -289,25 +305,24 @@ impl CoreEnv {
         action: &Bound<'py, PyAny>,
     ) -> PyResult<StepResult<'py>> {
         guard(|| {
-            let mut this = exclusive(slf)?;
-            let this = &mut *this;
-            if !this.has_reset || this.ended() {
-                let msg = if this.has_reset {
-                    "Cannot call `step` after the episode ended (terminated or truncated): \
-                     call `reset` first."
-                } else {
-                    "Cannot call `step` before `reset`."
-                };
-                let cls = py.import("gymnasium.error")?.getattr("ResetNeeded")?;
-                return Err(PyErr::from_value(cls.call1((msg,))?));
-            }
-            let tau = match this.action_mode {
+            // The action is read with no borrow held: reading it may run Python code (a
+            // tensor's or an object's `__array__`) and, meanwhile, other threads.
+            let mode = {
+                let this = shared(slf)?;
+                this.ready(py)?;
+                this.action_mode
+            };
+            let tau = match mode {
                 ActionMode::Discrete(set) => {
                     let a = action_index(action, set.len())?;
                     set.torque(a).py_err()?
                 }
                 ActionMode::Continuous => clip_torque(torque_pair(action)?).py_err()?,
             };
+            let mut this = exclusive(slf)?;
+            let this = &mut *this;
+            // Again: another thread may have ended the trial meanwhile.
+            this.ready(py)?;
             let Step {
                 outcome,
                 reward,

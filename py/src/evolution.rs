@@ -5,6 +5,7 @@
 //! exports; the binding reads the type of each argument, the trainers check its range.
 
 use std::ops::ControlFlow;
+use std::sync::{Mutex, MutexGuard, TryLockError};
 
 use numpy::{
     PyArray1, PyArray2, PyArrayDescrMethods, PyReadonlyArray2, PyUntypedArray,
@@ -264,9 +265,36 @@ pub fn evaluation_dict<'py>(
 /// returns their evaluations, e.g. from a cluster). One generation at a time: `ask` the
 /// genomes not known yet, learn them (`evaluate`), `tell` their evaluations; or `step`,
 /// which does both here.
-#[pyclass(module = "twolink_ve._core", name = "Evolution")]
+#[pyclass(module = "twolink_ve._core", name = "Evolution", frozen)]
 pub struct PyEvolution {
-    evo: Evolution,
+    /// Held by each call for its whole length: a call while another is in progress (a
+    /// `run` in another thread, or a callback of its own `run`) is refused as busy.
+    evo: Mutex<Evolution>,
+}
+
+impl PyEvolution {
+    fn of(evo: Evolution) -> Self {
+        Self {
+            evo: Mutex::new(evo),
+        }
+    }
+
+    /// The run, for one call; a `TwoLinkError` when another call holds it.
+    fn evo(&self) -> PyResult<MutexGuard<'_, Evolution>> {
+        self.evo.try_lock().map_err(|e| match e {
+            TryLockError::WouldBlock => err(
+                Kind::Root,
+                "this Evolution is busy: another call on it (a run() or step() in another \
+                 thread, or a callback of its own run()) has not returned; the callbacks of \
+                 run() get what they need as arguments",
+            ),
+            TryLockError::Poisoned(_) => err(
+                Kind::Internal,
+                "this Evolution failed inside an earlier call and may be inconsistent: \
+                 continue from its last checkpoint",
+            ),
+        })
+    }
 }
 
 fn apply<T>(slot: &mut T, value: Option<T>) {
@@ -285,21 +313,13 @@ fn settings_arg(v: &Bound<'_, PyAny>) -> PyResult<EvolveSettings> {
     output::parse_settings(&s).map_err(|m| param(format!("invalid evolve settings: {m}")))
 }
 
-fn evolution_arg<'py>(v: &Bound<'py, PyAny>) -> PyResult<PyRef<'py, PyEvolution>> {
-    v.cast::<PyEvolution>()
-        .map_err(|_| {
-            param(format!(
-                "invalid evolution {}: expected a twolink_ve.Evolution",
-                type_name(v)
-            ))
-        })?
-        .try_borrow()
-        .map_err(|_| {
-            err(
-                Kind::Root,
-                "this Evolution is running: it is busy until run() returns",
-            )
-        })
+fn evolution_arg<'a, 'py>(v: &'a Bound<'py, PyAny>) -> PyResult<&'a Bound<'py, PyEvolution>> {
+    v.cast::<PyEvolution>().map_err(|_| {
+        param(format!(
+            "invalid evolution {}: expected a twolink_ve.Evolution",
+            type_name(v)
+        ))
+    })
 }
 
 /// The fitness of `genomes` under `settings` on `threads` threads, the GIL released.
@@ -375,7 +395,7 @@ impl PyEvolution {
             apply(&mut s.learning.integrator, integrator.transpose()?);
             let threads = threads_arg(threads)?;
             let evo = py.detach(|| Evolution::new(s, threads)).py_err()?;
-            Ok(Self { evo })
+            Ok(Self::of(evo))
         })
     }
 
@@ -391,7 +411,7 @@ impl PyEvolution {
         guard(|| {
             let (s, threads) = (settings_arg(settings)?, threads_arg(threads)?);
             let evo = py.detach(|| Evolution::new(s, threads)).py_err()?;
-            Ok(Self { evo })
+            Ok(Self::of(evo))
         })
     }
 
@@ -410,21 +430,21 @@ impl PyEvolution {
                 .map_err(|m| param(format!("invalid evolve checkpoint: {m}")))?;
             let threads = threads_arg(threads)?;
             let evo = py.detach(|| Evolution::resume(cp, threads)).py_err()?;
-            Ok(Self { evo })
+            Ok(Self::of(evo))
         })
     }
 
     /// Pickles (and copies) the run as its checkpoint: the copy goes on exactly as the
     /// original, with one worker thread per core of the machine it runs on.
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
-        let text = slf.borrow().checkpoint()?;
+        let text = slf.get().checkpoint()?;
         Ok((slf.get_type().getattr("from_checkpoint")?, (text,)))
     }
 
     /// The genomes of the current generation whose fitness is not known yet, each once,
     /// learners first: `(n, 7)` uint8 (n = 0 when every genome is already known).
     fn ask<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u8>>> {
-        guard(|| genomes_array(py, &self.evo.ask()))
+        guard(|| genomes_array(py, &self.evo()?.ask()))
     }
 
     /// The fitness of `genomes` under this run's settings (`evaluate_genomes`): the
@@ -438,7 +458,8 @@ impl PyEvolution {
     ) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
             let (g, threads) = (genomes_from(genomes)?, threads_arg(threads)?);
-            let evals = evaluate_under(py, &g, *self.evo.settings(), threads)?;
+            let settings = *self.evo()?.settings();
+            let evals = evaluate_under(py, &g, settings, threads)?;
             evaluations_dict(py, &g, &evals)
         })
     }
@@ -449,7 +470,7 @@ impl PyEvolution {
     /// one's row of `generations.csv` as a dict. `seconds` is the generation's wall time.
     #[pyo3(signature = (evaluations, *, seconds=None))]
     fn tell<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         evaluations: &Bound<'py, PyAny>,
         seconds: Option<&Bound<'py, PyAny>>,
@@ -457,7 +478,7 @@ impl PyEvolution {
         guard(|| {
             let evaluations = evaluations_from(evaluations)?;
             let seconds = seconds.map_or(Ok(0.0), |v| real("seconds", v))?;
-            let row = self.evo.tell(evaluations, seconds).py_err()?.clone();
+            let row = self.evo()?.tell(evaluations, seconds).py_err()?.clone();
             row_dict(py, &row)
         })
     }
@@ -477,7 +498,7 @@ impl PyEvolution {
     /// unchanged, the run and its folder as after the last generation done.
     #[pyo3(signature = (evaluate=None, *, run_dir=None, on_generation=None, log=None))]
     fn run(
-        &mut self,
+        &self,
         py: Python<'_>,
         evaluate: Option<&Bound<'_, PyAny>>,
         run_dir: Option<&Bound<'_, PyAny>>,
@@ -503,11 +524,12 @@ impl PyEvolution {
                             type_name(v)
                         ))
                     })?;
-                    Some(r.borrow().run()?.clone())
+                    Some(r.get().run()?)
                 }
             };
-            let total = self.evo.settings().ga.generations;
-            let evo = &mut self.evo;
+            let mut held = self.evo()?;
+            let total = held.settings().ga.generations;
+            let evo = &mut *held;
             let mut elsewhere = |generation: usize, genomes: &[Genome]| {
                 Python::attach(|py| {
                     let f = evaluate.as_ref().expect("called only when given");
@@ -554,9 +576,10 @@ impl PyEvolution {
 
     /// Evaluates the current generation here (GIL released, `threads` threads) and breeds
     /// the next; returns the generation's row, as the `evolve` binary's step.
-    fn step<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn step<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
-            let evo = &mut self.evo;
+            let mut held = self.evo()?;
+            let evo = &mut *held;
             let row = py.detach(|| evo.step().cloned()).py_err()?;
             row_dict(py, &row)
         })
@@ -564,78 +587,84 @@ impl PyEvolution {
 
     /// The state to continue from: the JSON text of `checkpoint.json`.
     fn checkpoint(&self) -> PyResult<String> {
-        guard(|| Ok(output::checkpoint_json(&self.evo.checkpoint())))
+        guard(|| Ok(output::checkpoint_json(&self.evo()?.checkpoint())))
     }
 
     /// The run's settings as the text of its `config.toml` (what `evaluate_genomes` takes).
     #[getter]
-    fn settings_toml(&self) -> String {
-        output::settings_toml(self.evo.settings())
+    fn settings_toml(&self) -> PyResult<String> {
+        Ok(output::settings_toml(self.evo()?.settings()))
     }
 
     /// The generation to evaluate next, from 1.
     #[getter]
-    fn generation(&self) -> usize {
-        self.evo.ga().generation()
+    fn generation(&self) -> PyResult<usize> {
+        Ok(self.evo()?.ga().generation())
     }
 
     /// Generations of the run in all.
     #[getter]
-    fn generations(&self) -> usize {
-        self.evo.settings().ga.generations
+    fn generations(&self) -> PyResult<usize> {
+        Ok(self.evo()?.settings().ga.generations)
     }
 
     /// Individuals per generation.
     #[getter]
-    fn population_size(&self) -> usize {
-        self.evo.settings().ga.population
+    fn population_size(&self) -> PyResult<usize> {
+        Ok(self.evo()?.settings().ga.population)
     }
 
     /// Trials per learning run.
     #[getter]
-    fn trials(&self) -> u32 {
-        self.evo.settings().learning.trials
+    fn trials(&self) -> PyResult<u32> {
+        Ok(self.evo()?.settings().learning.trials)
     }
 
     /// The run's seed.
     #[getter]
-    fn seed(&self) -> u64 {
-        self.evo.settings().seed
+    fn seed(&self) -> PyResult<u64> {
+        Ok(self.evo()?.settings().seed)
     }
 
     /// Whether every generation is done.
     #[getter]
-    fn finished(&self) -> bool {
-        self.evo.finished()
+    fn finished(&self) -> PyResult<bool> {
+        Ok(self.evo()?.finished())
     }
 
     /// Worker threads of `step` and `run`.
     #[getter]
-    fn threads(&self) -> usize {
-        self.evo.threads()
+    fn threads(&self) -> PyResult<usize> {
+        Ok(self.evo()?.threads())
     }
 
     /// Genomes evaluated so far in the run (the cache).
     #[getter]
-    fn known(&self) -> usize {
-        self.evo.evaluator().known().len()
+    fn known(&self) -> PyResult<usize> {
+        Ok(self.evo()?.evaluator().known().len())
     }
 
     /// The current generation's genomes, `(population, 7)` uint8.
     fn population<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u8>>> {
-        guard(|| genomes_array(py, self.evo.ga().population()))
+        guard(|| genomes_array(py, self.evo()?.ga().population()))
     }
 
     /// The rows of the generations done, as dicts with the columns of `generations.csv`.
     fn history<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        guard(|| self.evo.history().iter().map(|r| row_dict(py, r)).collect())
+        guard(|| {
+            self.evo()?
+                .history()
+                .iter()
+                .map(|r| row_dict(py, r))
+                .collect()
+        })
     }
 
     /// The best individual of the last generation done (`genome`, `fitness`, `successes`,
     /// `failures`, `timeouts`, `steps`), or None before the first.
     fn best<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         guard(|| {
-            self.evo
+            self.evo()?
                 .best()
                 .map(|(g, e)| evaluation_dict(py, &g, &e))
                 .transpose()
@@ -653,15 +682,21 @@ impl PyEvolution {
 /// open or write the folder until `close()` (or the end of a `with` block, or of the
 /// process). It holds one run: an `Evolution` of other settings, or with fewer or other
 /// generations than the folder has, is refused (`InvalidParameterError`), nothing written.
-#[pyclass(module = "twolink_ve._core", name = "RunDir")]
+#[pyclass(module = "twolink_ve._core", name = "RunDir", frozen)]
 pub struct PyRunDir {
-    run: Option<RunDir>,
+    /// None once closed. A write works on its own handle (a clone sharing the lock), so a
+    /// `close()` meanwhile lets the write end and the lock go with it.
+    run: Mutex<Option<RunDir>>,
     path: std::path::PathBuf,
 }
 
 impl PyRunDir {
-    fn run(&self) -> PyResult<&RunDir> {
-        self.run.as_ref().ok_or_else(|| {
+    fn run(&self) -> PyResult<RunDir> {
+        let held = self
+            .run
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        held.clone().ok_or_else(|| {
             err(
                 Kind::Root,
                 format!(
@@ -675,7 +710,7 @@ impl PyRunDir {
     fn of(run: RunDir) -> Self {
         Self {
             path: run.path().to_owned(),
-            run: Some(run),
+            run: Mutex::new(Some(run)),
         }
     }
 }
@@ -694,8 +729,8 @@ impl PyRunDir {
     ) -> PyResult<Self> {
         guard(|| {
             let dir = crate::config::path("path", path)?;
-            let evolution = evolution_arg(evolution)?;
-            let settings = evolution.evo.settings();
+            let settings = *evolution_arg(evolution)?.get().evo()?.settings();
+            let settings = &settings;
             let run = if unique.map(|v| flag("unique", v)).transpose()? == Some(true) {
                 RunDir::create_unique(&dir, settings)
             } else {
@@ -721,7 +756,7 @@ impl PyRunDir {
             let (run, evo) = py
                 .detach(|| RunDir::resume(&dir, threads))
                 .map_err(|e| run_err(e, Kind::Parameter))?;
-            Ok((Self::of(run), PyEvolution { evo }))
+            Ok((Self::of(run), PyEvolution::of(evo)))
         })
     }
 
@@ -734,12 +769,18 @@ impl PyRunDir {
     /// Whether `close()` was called.
     #[getter]
     fn closed(&self) -> bool {
-        self.run.is_none()
+        self.run
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .is_none()
     }
 
     /// Releases the folder's lock; this object writes nothing more.
-    fn close(&mut self) {
-        self.run = None;
+    fn close(&self) {
+        *self
+            .run
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = None;
     }
 
     fn __enter__(slf: Bound<'_, Self>) -> Bound<'_, Self> {
@@ -747,7 +788,7 @@ impl PyRunDir {
     }
 
     #[pyo3(signature = (*_exc))]
-    fn __exit__(&mut self, _exc: &Bound<'_, pyo3::types::PyTuple>) {
+    fn __exit__(&self, _exc: &Bound<'_, pyo3::types::PyTuple>) {
         self.close();
     }
 
@@ -755,7 +796,8 @@ impl PyRunDir {
     fn save_generation(&self, py: Python<'_>, evolution: &Bound<'_, PyAny>) -> PyResult<()> {
         guard(|| {
             let (run, evolution) = (self.run()?, evolution_arg(evolution)?);
-            let evo = &evolution.evo;
+            let held = evolution.get().evo()?;
+            let evo = &*held;
             py.detach(|| run.save_generation(evo))
                 .map_err(|e| run_err(e, Kind::Root))
         })
@@ -770,7 +812,8 @@ impl PyRunDir {
     ) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
             let (run, evolution) = (self.run()?, evolution_arg(evolution)?);
-            let evo = &evolution.evo;
+            let held = evolution.get().evo()?;
+            let evo = &*held;
             let best = py
                 .detach(|| run.finish(evo))
                 .map_err(|e| run_err(e, Kind::Root))?;

@@ -321,18 +321,31 @@ impl CoreBatch {
         truncated: &Bound<'_, PyAny>,
     ) -> PyResult<()> {
         guard(|| {
-            let mut this = exclusive(slf)?;
-            let this = &mut *this;
             let bad_actions = |what: &str| {
                 err(
                     Kind::Action,
                     format!("invalid actions: expected {what} (got {})", repr(actions)),
                 )
             };
+            // Torques that are no float32 or float64 array are converted first, with no
+            // borrow held: the conversion may run Python code (a tensor's `__array__`) and,
+            // meanwhile, other threads.
+            let continuous = shared(slf)?.cfg.action_mode == ActionMode::Continuous;
+            let floats =
+                actions.cast::<PyArray2<f32>>().is_ok() || actions.cast::<PyArray2<f64>>().is_ok();
+            let converted = if continuous && !floats {
+                real_array(actions)?
+                    .map_err(|read| bad_actions(&format!("real torques (N·m), not {read}")))?
+            } else {
+                actions.clone()
+            };
+            let actions = &converted;
+            let mut this = exclusive(slf)?;
+            let this = &mut *this;
             // Keep the borrow guards alive for the duration of the step. An array in C order
             // is read in place; any other layout (Fortran order, a strided view) is read
             // element by element in index order, never by its memory order.
-            let (i_guard, f_guard, f32_guard, converted);
+            let (i_guard, f_guard, f32_guard);
             let (i_rows, f_rows, f32_rows);
             let acts = match this.cfg.action_mode {
                 ActionMode::Discrete(_) => {
@@ -352,18 +365,9 @@ impl CoreBatch {
                         f32_rows = in_index_order(f32_guard.as_array());
                         Actions::Continuous32(&f32_rows)
                     } else {
-                        // Anything else NumPy reads as real numbers is converted once.
-                        let a = match actions.cast::<PyArray2<f64>>() {
-                            Ok(a) => a,
-                            Err(_) => {
-                                converted = real_array(actions)?.map_err(|read| {
-                                    bad_actions(&format!("real torques (N·m), not {read}"))
-                                })?;
-                                converted.cast::<PyArray2<f64>>().map_err(|_| {
-                                    bad_actions("a (num_envs, 2) array of torques (N·m)")
-                                })?
-                            }
-                        };
+                        let a = actions
+                            .cast::<PyArray2<f64>>()
+                            .map_err(|_| bad_actions("a (num_envs, 2) array of torques (N·m)"))?;
                         f_guard = a.readonly();
                         if f_guard.shape()[1] != 2 {
                             return Err(bad_actions("shape (num_envs, 2)"));
