@@ -113,8 +113,22 @@ def test_bad_init_state(state: object) -> None:
 
 
 def test_unknown_reset_option() -> None:
-    with pytest.raises(InvalidParameterError, match="init_state"):
+    with pytest.raises(InvalidParameterError, match=r"\['start'\]: expected only 'init_state'$"):
         gym.make("TwoLinkVE-v0").reset(options={"start": 1})
+    envs = twolink_ve.TwoLinkVEVectorEnv(2)
+    envs.reset(seed=0)
+    mask = np.array([True, False])
+    for options in ({"start": 1}, {"start": 1, "reset_mask": mask}):
+        # The vector env takes both options, whichever kind of reset it is.
+        with pytest.raises(
+            InvalidParameterError,
+            match=r"\['start'\]: expected only 'init_state' and 'reset_mask'",
+        ):
+            envs.reset(options=options)
+    for env in (twolink_ve.TwoLinkVEEnv(), envs):
+        for options in ([1], "init_state", 3):
+            with pytest.raises(InvalidParameterError, match="expected a dict or None"):
+                env.reset(options=options)
 
 
 def test_step_before_reset_follows_gymnasium() -> None:

@@ -8,7 +8,7 @@ the core's default (:data:`DEFAULTS`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from numbers import Integral, Real
 from typing import Any
 
@@ -85,14 +85,20 @@ max_steps = _max_steps
 checked by the core."""
 
 
-def init_state(options: dict[str, Any] | None) -> Any:
-    """The ``init_state`` of ``reset(options=...)``, or None; any other option is refused."""
-    unknown = set(options or ()) - {"init_state"}
+def init_state(options: Any, taken: tuple[str, ...] = ("init_state",)) -> Any:
+    """The ``init_state`` of ``reset(options=...)``, or None: ``options`` is a dict of the
+    options ``taken`` (the single env's, or the vector env's with ``reset_mask``) or None."""
+    if options is None:
+        return None
+    if not isinstance(options, Mapping):
+        raise InvalidParameterError(f"invalid reset options {options!r}: expected a dict or None")
+    unknown = set(options) - set(taken)
     if unknown:
+        names = " and ".join(repr(t) for t in taken)
         raise InvalidParameterError(
-            f"unknown reset options {sorted(unknown)}: expected only 'init_state'"
+            f"unknown reset options {sorted(unknown)}: expected only {names}"
         )
-    return (options or {}).get("init_state")
+    return options.get("init_state")
 
 
 def learner(

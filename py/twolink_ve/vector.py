@@ -25,6 +25,8 @@ if TYPE_CHECKING:
     from twolink_ve._core import _Actions, _Integrator, _ObsMode
 
 _D = _args.DEFAULTS
+#: The options of ``reset(options=...)``.
+RESET_OPTIONS = ("init_state", "reset_mask")
 
 __all__ = ["TwoLinkVEVectorEnv"]
 
@@ -217,12 +219,13 @@ class TwoLinkVEVectorEnv(VectorEnv):
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
+        init = _args.init_state(options, RESET_OPTIONS)
         if options and "reset_mask" in options:
-            return self._reset_masked(seed, options)
+            return self._reset_masked(seed, options["reset_mask"], init)
         n = self.num_envs
         # Everything is checked before anything changes: a bad seed or start row leaves the
         # env as it was.
-        states = _start_rows(_args.init_state(options), n)
+        states = _start_rows(init, n)
         if states is not None:
             self._core.check_states(states)
         per = _per_env(seed, n)
@@ -332,12 +335,11 @@ class TwoLinkVEVectorEnv(VectorEnv):
         return infos
 
     def _reset_masked(
-        self, seed: int | list[int | None] | None, options: dict[str, Any]
+        self, seed: int | list[int | None] | None, mask: Any, init: Any
     ) -> tuple[Any, dict[str, Any]]:
-        """``reset(options={"reset_mask": mask, ...})``: resets the masked sub-envs only."""
+        """``reset(options={"reset_mask": mask, "init_state": init})``: resets the masked
+        sub-envs only."""
         n = self.num_envs
-        options = dict(options)
-        mask = options.pop("reset_mask")
         if (
             not isinstance(mask, np.ndarray)
             or mask.shape != (n,)
@@ -348,12 +350,6 @@ class TwoLinkVEVectorEnv(VectorEnv):
                 f"invalid reset_mask {mask!r}: expected a NumPy bool array of shape ({n},) "
                 "with at least one true entry"
             )
-        unknown = set(options) - {"init_state"}
-        if unknown:
-            raise InvalidParameterError(
-                f"unknown reset options {sorted(unknown)}: expected only 'init_state' "
-                "and 'reset_mask'"
-            )
         if not self._has_reset:
             raise ResetNeeded("Call `reset()` once without a reset_mask first.")
         # Everything is checked before anything changes, as in a full reset.
@@ -363,7 +359,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         for i in np.flatnonzero(mask):
             if per[i] is not None:
                 seeds[i] = _native_seed(per[i])
-        states = _start_rows(options.get("init_state"), n)
+        states = _start_rows(init, n)
         if states is not None:
             # Only the masked rows start a trial: check those (the others are not used).
             probe = states.copy()
