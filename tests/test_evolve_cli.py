@@ -140,8 +140,14 @@ def test_an_existing_run_folder_is_not_overwritten(
 ) -> None:
     (tmp_path / "keep.txt").write_text("mine")
     assert main([*SMALL, "--out", str(tmp_path)]) == 2
-    assert "not empty" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "not empty" in err and "--resume" not in err
     assert [p.name for p in tmp_path.iterdir()] == ["keep.txt"]
+    # A folder that holds a run: the message says how to continue it.
+    run = tmp_path / "run"
+    assert main([*SMALL, "--out", str(run), "--quiet"]) == 0
+    assert main([*SMALL, "--out", str(run)]) == 2
+    assert f"--resume {run}" in capsys.readouterr().err
 
 
 def test_without_ray_local_works_and_ray_says_how_to_install_it(tmp_path: Path) -> None:

@@ -148,7 +148,12 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 executor = LocalExecutor(flags["threads"])
             if flags["resume"] is None:
-                run = RunDir.create(out, evolution, unique=default)
+                try:
+                    run = RunDir.create(out, evolution, unique=default)
+                except TwoLinkError as e:
+                    if (Path(out) / "config.toml").exists():
+                        raise type(e)(f"{e}, or continue the run it holds with --resume {out}")
+                    raise
         except RayMissingError as e:
             _error(str(e))
             return 2

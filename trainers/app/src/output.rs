@@ -197,7 +197,7 @@ fn not_empty(dir: &Path) -> OutputError {
         path: dir.to_owned(),
         cause: std::io::Error::new(
             std::io::ErrorKind::AlreadyExists,
-            "the folder exists and is not empty; choose a new --out or --resume it",
+            "the folder exists and is not empty; choose another",
         ),
     }
 }

@@ -199,6 +199,39 @@ fn refused_once(args: &[&str], cause: &str) {
 }
 
 #[test]
+fn a_full_folder_is_refused_naming_resume_only_for_a_run_it_can_continue() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mine = tmp.path().join("mine");
+    fs::create_dir(&mine).unwrap();
+    fs::write(mine.join("keep.txt"), "mine").unwrap();
+    let m = path(&mine);
+    for args in [
+        vec!["--generations", "1", "--out", m],
+        vec!["landscape", "--out", m],
+        vec!["compare", "--trials", "1", "--out", m],
+        vec!["eval", "--genome", "0007845", "--trials", "1", "--out", m],
+    ] {
+        let err = refused(&args, "not empty");
+        assert!(!err.contains("--resume"), "evolve {args:?}: {err}");
+    }
+    let run = tmp.path().join("run");
+    let r = path(&run);
+    ok(&[
+        "--generations",
+        "1",
+        "--population",
+        "2",
+        "--trials",
+        "1",
+        "--out",
+        r,
+        "-q",
+    ]);
+    let err = refused(&["--generations", "1", "--out", r], "not empty");
+    assert!(err.contains(&format!("--resume {r}")), "{err}");
+}
+
+#[test]
 fn bad_input_is_refused_with_code_2_and_nothing_written() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
