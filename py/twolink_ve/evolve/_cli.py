@@ -152,7 +152,8 @@ def main(argv: list[str] | None = None) -> int:
                     run = RunDir.create(out, evolution, unique=default)
                 except TwoLinkError as e:
                     if (Path(out) / "config.toml").exists():
-                        raise type(e)(f"{e}, or continue the run it holds with --resume {out}")
+                        hint = f"{e}, or continue the run it holds with --resume {out}"
+                        raise type(e)(hint) from None
                     raise
         except RayMissingError as e:
             _error(str(e))
