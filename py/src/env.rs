@@ -14,7 +14,7 @@ use twolink_env_core::{
 };
 
 use crate::config::{Args, invalid, real_array, repr};
-use crate::errors::{IntoPy, Kind, err, exclusive, guard, shared};
+use crate::errors::{IntoPy, Kind, err, exclusive, guard};
 
 /// One simulated arm with the task, as the Gymnasium env drives it.
 #[pyclass(module = "twolink_ve._core", name = "CoreEnv")]
@@ -305,24 +305,25 @@ impl CoreEnv {
         action: &Bound<'py, PyAny>,
     ) -> PyResult<StepResult<'py>> {
         guard(|| {
-            // The action is read with no borrow held: reading it may run Python code (a
-            // tensor's or an object's `__array__`) and, meanwhile, other threads.
-            let mode = {
-                let this = shared(slf)?;
-                this.ready(py)?;
-                this.action_mode
-            };
-            let tau = match mode {
+            let mut this = exclusive(slf)?;
+            this.ready(py)?;
+            let tau = match this.action_mode {
                 ActionMode::Discrete(set) => {
                     let a = action_index(action, set.len())?;
                     set.torque(a).py_err()?
                 }
-                ActionMode::Continuous => clip_torque(torque_pair(action)?).py_err()?,
+                ActionMode::Continuous => {
+                    // Torques are read with no borrow held: reading them may run Python code
+                    // (a tensor's or an object's `__array__`) and, meanwhile, other threads,
+                    // one of which may end the trial.
+                    drop(this);
+                    let tau = clip_torque(torque_pair(action)?).py_err()?;
+                    this = exclusive(slf)?;
+                    this.ready(py)?;
+                    tau
+                }
             };
-            let mut this = exclusive(slf)?;
             let this = &mut *this;
-            // Again: another thread may have ended the trial meanwhile.
-            this.ready(py)?;
             let Step {
                 outcome,
                 reward,

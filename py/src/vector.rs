@@ -331,9 +331,10 @@ impl CoreBatch {
             // borrow held: the conversion may run Python code (a tensor's `__array__`) and,
             // meanwhile, other threads.
             let continuous = shared(slf)?.cfg.action_mode == ActionMode::Continuous;
-            let floats =
-                actions.cast::<PyArray2<f32>>().is_ok() || actions.cast::<PyArray2<f64>>().is_ok();
-            let converted = if continuous && !floats {
+            let floats = || {
+                actions.cast::<PyArray2<f32>>().is_ok() || actions.cast::<PyArray2<f64>>().is_ok()
+            };
+            let converted = if continuous && !floats() {
                 real_array(actions)?
                     .map_err(|read| bad_actions(&format!("real torques (N·m), not {read}")))?
             } else {
