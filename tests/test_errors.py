@@ -86,6 +86,8 @@ def test_bad_genomes(genome: object, match: str) -> None:
         ("continuous", np.array([np.inf, 0.0], dtype=np.float32)),
         ("continuous", "ab"),
         ("continuous", np.zeros(3)),
+        ("continuous", [10**400, 0.0]),
+        ("continuous", 10**400),
     ],
 )
 def test_bad_actions(actions: str, bad: object) -> None:

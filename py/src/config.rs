@@ -120,10 +120,11 @@ pub fn real_array<'py>(v: &Bound<'py, PyAny>) -> PyResult<Result<Bound<'py, PyAn
     if !real {
         return Ok(Err(format!("a {dtype} array")));
     }
-    Ok(Ok(a.call_method1(
-        intern!(py, "astype"),
-        (intern!(py, "float64"),),
-    )?))
+    // An integer beyond the float range (10**400) is real but no float.
+    Ok(
+        a.call_method1(intern!(py, "astype"), (intern!(py, "float64"),))
+            .map_err(|e| format!("numbers beyond the float range ({e})")),
+    )
 }
 
 /// Two numbers, as `stiffness=(k1, k2)` is given.
