@@ -33,17 +33,13 @@ pub struct CoreEnv {
 /// of, shape (2,): a float32/float64 array (any strides), a sequence, a torch tensor…
 pub fn torque_pair(action: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
     let bad = |expected: &str| invalid(Kind::Action, "action", action, expected);
-    let two = |v: &[f64]| match *v {
-        [x, y] => Ok([x, y]),
-        _ => Err(bad("two finite torques (N·m), shape (2,)")),
-    };
+    let shape = || bad("two finite torques (N·m), shape (2,)");
     // The common cases first, without a call into NumPy; views honour the strides.
     if let Ok(a) = action.cast::<PyArray1<f32>>() {
-        let v: Vec<f64> = a.readonly().as_array().iter().map(|&x| x.into()).collect();
-        return two(&v);
+        return pair_of(a.readonly().as_array()).ok_or_else(shape);
     }
     if let Ok(a) = action.cast::<PyArray1<f64>>() {
-        return two(&a.readonly().as_array().to_vec());
+        return pair_of(a.readonly().as_array()).ok_or_else(shape);
     }
     if let Ok([x, y]) = action.extract::<[Bound<'_, PyAny>; 2]>()
         && let (Ok(x), Ok(y)) = (x.cast::<PyFloat>(), y.cast::<PyFloat>())
@@ -54,13 +50,18 @@ pub fn torque_pair(action: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
     // or bool array; not complex numbers (the imaginary part would be lost), text or dates.
     match real_array(action)? {
         Ok(a) => match a.cast::<PyArray1<f64>>() {
-            Ok(a) => two(&a.readonly().as_array().to_vec()),
-            Err(_) => two(&[]),
+            Ok(a) => pair_of(a.readonly().as_array()).ok_or_else(shape),
+            Err(_) => Err(shape()),
         },
         Err(read) => Err(bad(&format!(
             "two finite torques (N·m) as real numbers, not {read}"
         ))),
     }
+}
+
+/// The two values of a 1-d array of length 2, as floats.
+fn pair_of<T: Copy + Into<f64>>(v: numpy::ndarray::ArrayView1<'_, T>) -> Option<[f64; 2]> {
+    (v.len() == 2).then(|| [v[0].into(), v[1].into()])
 }
 
 /// A discrete action: a Python or NumPy integer (or a 0-d integer array).
