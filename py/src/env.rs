@@ -7,7 +7,7 @@ use pyo3::IntoPyObjectExt;
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyDict, PyFloat, PyString, PyTuple};
+use pyo3::types::{PyDict, PyFloat, PyInt, PyString, PyTuple};
 use twolink_env_core::{
     ActionMode, ArmState, Env, EnvConfig, FAILURE_REWARD, ObsMode, Outcome, SUCCESS_REWARD, Step,
     clip_torque, render,
@@ -41,10 +41,16 @@ pub fn torque_pair(action: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
     if let Ok(a) = action.cast::<PyArray1<f64>>() {
         return pair_of(a.readonly().as_array()).ok_or_else(shape);
     }
+    // A pair of Python floats or ints (bools included), as `[0.5, 0]` is written.
+    let number = |v: &Bound<'_, PyAny>| {
+        (v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>())
+            .then(|| v.extract::<f64>().ok())
+            .flatten()
+    };
     if let Ok([x, y]) = action.extract::<[Bound<'_, PyAny>; 2]>()
-        && let (Ok(x), Ok(y)) = (x.cast::<PyFloat>(), y.cast::<PyFloat>())
+        && let (Some(x), Some(y)) = (number(&x), number(&y))
     {
-        return Ok([x.value(), y.value()]);
+        return Ok([x, y]);
     }
     // Anything else NumPy reads as real numbers: a list, a torch tensor, a float16, integer
     // or bool array; not complex numbers (the imaginary part would be lost), text or dates.
