@@ -63,6 +63,8 @@ def test_bad_arguments(kwargs: dict, match: str) -> None:
         ("2007845", r"gene 1 = 2.*from 0 to 1"),
         ([0, 0, 0, 7, 8, 4, 10], r"gene 7 = 10"),
         (3.5, r"invalid genome"),
+        (b"0007845", r"invalid genome b'0007845': expected a string"),
+        (bytearray(b"0007845"), r"invalid genome bytearray.*expected a string"),
     ],
 )
 def test_bad_genomes(genome: object, match: str) -> None:

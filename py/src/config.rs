@@ -10,7 +10,7 @@ use numpy::{PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyBool, PyDict, PyString};
+use pyo3::types::{PyBool, PyByteArray, PyBytes, PyDict, PyString};
 use twolink_env_core::{ArmState, EnvConfig, EnvError, IMAGE_SIDE, Observed, TaskParams};
 use twolink_trainers::{Genome, LearnConfig};
 
@@ -328,7 +328,10 @@ pub fn parse_genome(genome: &Bound<'_, PyAny>) -> PyResult<Genome> {
     if let Ok(genes) = genome.getattr("genes") {
         return parse_genome(&genes);
     }
-    if let Ok(items) = genome.extract::<Vec<Bound<'_, PyAny>>>() {
+    // Bytes are a sequence of integers too, but never genes: `b"0007845"` is refused as
+    // no string rather than read as genes 48, 48, ...
+    let bytes = genome.is_instance_of::<PyBytes>() || genome.is_instance_of::<PyByteArray>();
+    if !bytes && let Ok(items) = genome.extract::<Vec<Bound<'_, PyAny>>>() {
         let ints: Option<Vec<i128>> = items
             .iter()
             .map(|g| (!g.is_instance_of::<PyBool>()).then(|| g.extract::<i128>().ok())?)
