@@ -38,8 +38,11 @@ fn run_err(e: RunError, kind: Kind) -> PyErr {
     match e {
         RunError::Train(t) => CoreError::from(t).0,
         RunError::Output(o) => output_err(o, kind),
-        // Another run's state given to a folder: bad input, whenever it is written.
-        e @ RunError::OtherRun { .. } => err(Kind::Parameter, e.to_string()),
+        // Another run's state given to a folder, or a folder that holds a run given to a new
+        // one: bad input, whenever it is written.
+        e @ (RunError::OtherRun { .. } | RunError::HoldsRun { .. }) => {
+            err(Kind::Parameter, e.to_string())
+        }
     }
 }
 
@@ -691,12 +694,16 @@ pub struct PyRunDir {
 }
 
 impl PyRunDir {
-    fn run(&self) -> PyResult<RunDir> {
-        let held = self
-            .run
+    /// The handle, or None once closed. Setting or cloning it cannot leave it half-done, so
+    /// a lock poisoned by a panic elsewhere is read as it is.
+    fn held(&self) -> MutexGuard<'_, Option<RunDir>> {
+        self.run
             .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        held.clone().ok_or_else(|| {
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    fn run(&self) -> PyResult<RunDir> {
+        self.held().clone().ok_or_else(|| {
             err(
                 Kind::Root,
                 format!(
@@ -730,11 +737,10 @@ impl PyRunDir {
         guard(|| {
             let dir = crate::config::path("path", path)?;
             let settings = *evolution_arg(evolution)?.get().evo()?.settings();
-            let settings = &settings;
             let run = if unique.map(|v| flag("unique", v)).transpose()? == Some(true) {
-                RunDir::create_unique(&dir, settings)
+                RunDir::create_unique(&dir, &settings)
             } else {
-                RunDir::create(&dir, settings)
+                RunDir::create(&dir, &settings)
             }
             .map_err(|e| run_err(e, Kind::Parameter))?;
             Ok(Self::of(run))
@@ -769,18 +775,12 @@ impl PyRunDir {
     /// Whether `close()` was called.
     #[getter]
     fn closed(&self) -> bool {
-        self.run
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner)
-            .is_none()
+        self.held().is_none()
     }
 
     /// Releases the folder's lock; this object writes nothing more.
     fn close(&self) {
-        *self
-            .run
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner) = None;
+        *self.held() = None;
     }
 
     fn __enter__(slf: Bound<'_, Self>) -> Bound<'_, Self> {

@@ -148,13 +148,7 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 executor = LocalExecutor(flags["threads"])
             if flags["resume"] is None:
-                try:
-                    run = RunDir.create(out, evolution, unique=default)
-                except TwoLinkError as e:
-                    if (Path(out) / "config.toml").exists():
-                        hint = f"{e}, or continue the run it holds with --resume {out}"
-                        raise type(e)(hint) from None
-                    raise
+                run = RunDir.create(out, evolution, unique=default)
         except RayMissingError as e:
             _error(str(e))
             return 2

@@ -36,6 +36,14 @@ pub enum RunError {
         /// How the state given differs from the folder's run.
         problem: String,
     },
+    /// The folder to create is not empty: it holds a run, which can be continued.
+    #[error(
+        "cannot use `{dir}`: the folder is not empty, it holds a run; choose another, or continue the run with --resume {dir} (RunDir.open from Python)"
+    )]
+    HoldsRun {
+        /// The folder.
+        dir: PathBuf,
+    },
 }
 
 /// The folder of one run, and its lock: while a `RunDir` (or a clone of it) lives, no other
@@ -90,7 +98,15 @@ impl RunDir {
     /// generation resumes).
     pub fn create(dir: &Path, settings: &EvolveSettings) -> Result<Self, RunError> {
         settings.validate()?;
-        output::create_run_dir(dir)?;
+        output::create_run_dir(dir).map_err(|e| {
+            if dir.join(CONFIG_FILE).exists() {
+                RunError::HoldsRun {
+                    dir: dir.to_owned(),
+                }
+            } else {
+                e.into()
+            }
+        })?;
         Self::start(dir, settings)
     }
 

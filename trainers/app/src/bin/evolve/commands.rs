@@ -75,21 +75,10 @@ fn evolve(args: &RunArgs) -> Result<(), Failure> {
         RunRequest::New { settings, out } => {
             let evo = Evolution::new(settings, args.threads).map_err(bad_input)?;
             let run = match &out {
-                Some(dir) => RunDir::create(dir, &settings).map_err(|e| {
-                    // A folder that holds a run: say how to continue it.
-                    if dir.join("config.toml").exists() {
-                        bad_input(anyhow::anyhow!(
-                            "{e}, or continue the run it holds with --resume {}",
-                            dir.display()
-                        ))
-                    } else {
-                        bad_input(e)
-                    }
-                }),
-                None => RunDir::create_unique(&default_base("evolve", settings.seed), &settings)
-                    .map_err(bad_input),
+                Some(dir) => RunDir::create(dir, &settings),
+                None => RunDir::create_unique(&default_base("evolve", settings.seed), &settings),
             };
-            (evo, run?)
+            (evo, run.map_err(bad_input)?)
         }
     };
     let total = evo.settings().ga.generations;
