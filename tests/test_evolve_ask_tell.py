@@ -230,7 +230,7 @@ def test_an_evolution_running_in_another_thread_is_busy_not_broken(tmp_path) -> 
         "run": evo.run,
         "save": lambda: run_dir.save_generation(evo),
     }
-    tried = 0
+    tried = busy = 0
     while worker.is_alive() and tried < 200:
         for name, call in calls.items():
             try:
@@ -238,10 +238,11 @@ def test_an_evolution_running_in_another_thread_is_busy_not_broken(tmp_path) -> 
             except TwoLinkError as e:
                 # Busy while the run goes on; a step after its end is refused as ever.
                 assert "busy" in str(e) or "finished" in str(e), (name, e)
+                busy += "busy" in str(e)
             tried += 1
     run_dir.close()  # while the run may still write: its own handle keeps the folder
     worker.join()
-    assert tried > 0 and evo.finished
+    assert busy > 0 and evo.finished
     assert pickle.loads(pickle.dumps(evo)).history() == evo.history()
     assert len((tmp_path / "run" / "generations.csv").read_text().splitlines()) == 5
 
