@@ -111,6 +111,8 @@ def test_bad_arguments_are_argparse_errors(
         ("td3", ["genome:0017845"], "genome '0017845' sets the actions"),
         ("ppo", ["obs_mode:pixels"], "obs_mode"),
         ("ppo", ["stiffness:(-1,0)"], "k1"),
+        ("ppo", ["stifness:(1,1)"], "unknown env kwargs ['stifness']"),
+        ("ppo", ["render_mode:rgb_array"], "render_mode is not a training argument"),
     ],
 )
 def test_unusable_action_sets_and_bad_env_kwargs_fail_before_work(

@@ -80,10 +80,16 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--timesteps", type=cli_positive, help="env-step budget (default: the file's)")
     t.add_argument("--seed", type=cli_integer, default=0)
     t.add_argument("--out", default="runs", help="parent of the run folder (default: runs)")
-    t.add_argument("--body", help="body name: selects a TwoLinkVE-v0:<body> section")
+    t.add_argument(
+        "--body",
+        help="the body's name, kept with the run; selects the TwoLinkVE-v0:<body> section "
+        "of the hyperparameters if the file has one",
+    )
     t.add_argument("--hyperparams", metavar="DIR", help="folder of <algo>.yml files")
     t.add_argument("--n-envs", type=cli_positive, help="sub-envs (default: the file's n_envs)")
-    t.add_argument("--eval-freq", type=cli_integer, default=50_000, help="env steps")
+    t.add_argument(
+        "--eval-freq", type=cli_integer, default=50_000, help="env steps (0: at the end only)"
+    )
     t.add_argument("--eval-episodes", type=cli_positive, default=1)
     t.add_argument("--tensorboard", action="store_true", help="TensorBoard logs in RUN/tb")
     t.add_argument("--vec-env", choices=("native", "dummy"), default="native")

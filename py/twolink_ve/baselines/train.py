@@ -97,6 +97,23 @@ def merge_env_kwargs(file_kwargs: dict[str, Any], cli_kwargs: dict[str, Any]) ->
     return {**base, **cli_kwargs}
 
 
+def check_env_keys(env_kwargs: dict[str, Any]) -> None:
+    """Refuses a key that ``TwoLinkVE-v0`` does not take (a misspelt one would otherwise
+    end the run with a ``TypeError`` from Gymnasium), naming the keys it does take. The
+    episode's length is ``max_time``; ``max_episode_steps`` is not one of them."""
+    import inspect
+
+    from twolink_ve.env import TwoLinkVEEnv
+
+    taken = set(inspect.signature(TwoLinkVEEnv.__init__).parameters) - {"self", "render_mode"}
+    unknown = sorted(set(env_kwargs) - taken)
+    if unknown:
+        raise InvalidParameterError(
+            f"unknown env kwargs {unknown} for {ENV_ID}: expected some of "
+            + ", ".join(sorted(taken))
+        )
+
+
 def check_actions(algo: str, action_space: Any, env_kwargs: dict[str, Any]) -> None:
     from gymnasium import spaces
 
@@ -144,6 +161,7 @@ def prepare(cfg: TrainConfig) -> Prepared:
     )
     n_envs = _int("n_envs", cfg.n_envs if cfg.n_envs is not None else params.get("n_envs", 1), 1)
     env_kwargs = merge_env_kwargs(params.get("env_kwargs", {}), cfg.env_kwargs)
+    check_env_keys(env_kwargs)
     if cfg.algo in hp.CONTINUOUS_ONLY and env_kwargs.get("genome") is None:
         env_kwargs.setdefault("actions", "continuous")
     probe = gym.make(ENV_ID, **env_kwargs)  # validates every env argument natively
