@@ -77,6 +77,35 @@ def test_same_seed_same_result(hyperparams: str, tmp_path: Path) -> None:
     assert (a / "episodes.csv").read_text() == (b / "episodes.csv").read_text()
 
 
+def test_runs_named_alike_get_a_folder_each(
+    hyperparams: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Two runs of one algorithm and seed started in the same second have the same name:
+    each gets a folder of its own (`_2`), whether the first finished before the second was
+    prepared or both were prepared before either wrote."""
+    monkeypatch.setattr(train, "run_name", lambda algo, seed: f"{ENV_ID}__{algo}__{seed}__1")
+    out = tmp_path / "runs"
+
+    def config(body: str) -> train.TrainConfig:
+        return train.TrainConfig(
+            algo="ppo", timesteps=200, seed=3, out=str(out), body=body, hyperparams=hyperparams,
+            eval_freq=0, env_kwargs={"max_time": 0.05},
+        )  # fmt: skip
+
+    train.run(train.prepare(config("first")), quiet=True)
+    second, third = train.prepare(config("second")), train.prepare(config("third"))
+    train.run(second, quiet=True)
+    train.run(third, quiet=True)
+    import yaml
+
+    bodies = {
+        d.name: yaml.safe_load((d / "config.yml").read_text())["body"] for d in out.iterdir()
+    }
+    stem = f"{ENV_ID}__ppo__3__1"
+    assert bodies == {stem: "first", f"{stem}_2": "second", f"{stem}_3": "third"}
+    assert all((out / d / "summary.json").is_file() for d in bodies)
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [

@@ -178,9 +178,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "train":
             from twolink_ve.baselines.train import TrainConfig, prepare, run
 
-            p = prepare(_config(TrainConfig, args))
-            print(f"run folder: {p.run_dir}", file=sys.stderr)
-            run(p)
+            run(prepare(_config(TrainConfig, args)))
         elif args.command == "compare":
             from twolink_ve.baselines.compare import CompareConfig, prepare, run
 

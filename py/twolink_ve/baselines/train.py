@@ -1,6 +1,7 @@
 """``train``: one Stable-Baselines3 agent on ``TwoLinkVE-v0``.
 
-A run folder ``{out}/{env_id}__{algo}__{seed}__{timestamp}`` receives:
+A run folder ``{out}/{env_id}__{algo}__{seed}__{timestamp}`` (then ``…_2``, ``…_3`` for
+runs of the same name, started in the same second) receives:
 
 * ``config.yml`` — everything the run was made from: algorithm, hyperparameters (as
   loaded), env kwargs, seed, budget, evaluation settings, versions, machine, command;
@@ -18,8 +19,11 @@ Every argument is checked before any work starts (:func:`prepare`).
 from __future__ import annotations
 
 import csv
+import itertools
 import json
+import sys
 import time
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -77,6 +81,8 @@ class Prepared:
     timesteps: int
     n_envs: int
     run_dir: Path
+    stem: Path | None = None
+    """The time-stamped name of an unnamed run, which ``run_dir`` numbers if it is taken."""
 
 
 def run_name(algo: str, seed: int, timestamp: int | None = None) -> str:
@@ -175,12 +181,39 @@ def prepare(cfg: TrainConfig) -> Prepared:
             raise InvalidParameterError(
                 "--tensorboard needs the tensorboard package (pip install tensorboard)"
             ) from None
-    name = cfg.run_name or run_name(cfg.algo, seed)
     check_folder(cfg.out, "--out")
-    run_dir = Path(cfg.out) / name
-    if run_dir.exists() and any(run_dir.iterdir()):
+    stem = None if cfg.run_name else Path(cfg.out) / run_name(cfg.algo, seed)
+    run_dir = next(_numbered(stem)) if stem else Path(cfg.out) / str(cfg.run_name)
+    if _taken(run_dir):
         raise InvalidParameterError(f"run folder {run_dir} exists and is not empty")
-    return Prepared(cfg, params, env_kwargs, timesteps, n_envs, run_dir)
+    return Prepared(cfg, params, env_kwargs, timesteps, n_envs, run_dir, stem)
+
+
+def _taken(d: Path) -> bool:
+    return d.exists() and any(d.iterdir())
+
+
+def _numbered(first: Path) -> Iterator[Path]:
+    """``first`` and then ``first_2``, ``first_3`` …, those not taken."""
+    for k in itertools.count(1):
+        d = first if k == 1 else first.with_name(f"{first.name}_{k}")
+        if not _taken(d):
+            yield d
+
+
+def _claim(p: Prepared) -> Path:
+    """The run folder made this run's alone by creating its ``config.yml`` exclusively, so
+    that two runs never write into one. A run named by time (two of one algorithm and seed
+    may start in the same second) moves on to the next free name; a named one is refused."""
+    for d in _numbered(p.stem) if p.stem else [p.run_dir]:
+        d.mkdir(parents=True, exist_ok=True)
+        try:
+            if not _taken(d):
+                (d / "config.yml").open("x").close()
+                return d
+        except FileExistsError:
+            pass
+    raise InvalidParameterError(f"run folder {p.run_dir} exists and is not empty")
 
 
 def _model(algo: str, params: dict[str, Any], venv: Any, **kwargs: Any) -> Any:
@@ -296,7 +329,9 @@ def run(p: Prepared, *, quiet: bool = False) -> dict[str, Any]:
 
     cfg = p.cfg
     torch.set_num_threads(cfg.torch_threads)
-    p.run_dir.mkdir(parents=True, exist_ok=True)
+    p.run_dir = _claim(p)
+    if not quiet:
+        print(f"run folder: {p.run_dir}", file=sys.stderr)
     config = {
         "env_id": ENV_ID,
         "algo": cfg.algo,
