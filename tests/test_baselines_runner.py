@@ -81,7 +81,7 @@ def test_runs_named_alike_get_a_folder_each(
     hyperparams: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """Two runs of one algorithm and seed started in the same second have the same name:
-    each gets a folder of its own (`_2`), whether the first finished before the second was
+    each gets a folder of its own (`-2`), whether the first finished before the second was
     prepared or both were prepared before either wrote."""
     monkeypatch.setattr(train, "run_name", lambda algo, seed: f"{ENV_ID}__{algo}__{seed}__1")
     out = tmp_path / "runs"
@@ -102,7 +102,7 @@ def test_runs_named_alike_get_a_folder_each(
         d.name: yaml.safe_load((d / "config.yml").read_text())["body"] for d in out.iterdir()
     }
     stem = f"{ENV_ID}__ppo__3__1"
-    assert bodies == {stem: "first", f"{stem}_2": "second", f"{stem}_3": "third"}
+    assert bodies == {stem: "first", f"{stem}-2": "second", f"{stem}-3": "third"}
     assert all((out / d / "summary.json").is_file() for d in bodies)
 
 

@@ -1,6 +1,6 @@
 """``train``: one Stable-Baselines3 agent on ``TwoLinkVE-v0``.
 
-A run folder ``{out}/{env_id}__{algo}__{seed}__{timestamp}`` (then ``…_2``, ``…_3`` for
+A run folder ``{out}/{env_id}__{algo}__{seed}__{timestamp}`` (then ``…-2``, ``…-3`` for
 runs of the same name, started in the same second) receives:
 
 * ``config.yml`` — everything the run was made from: algorithm, hyperparameters (as
@@ -194,9 +194,10 @@ def _taken(d: Path) -> bool:
 
 
 def _numbered(first: Path) -> Iterator[Path]:
-    """``first`` and then ``first_2``, ``first_3`` …, those not taken."""
+    """``first`` and then ``first-2``, ``first-3`` … (as the evolve binary numbers its
+    runs), those not taken."""
     for k in itertools.count(1):
-        d = first if k == 1 else first.with_name(f"{first.name}_{k}")
+        d = first if k == 1 else first.with_name(f"{first.name}-{k}")
         if not _taken(d):
             yield d
 
