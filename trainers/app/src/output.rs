@@ -578,9 +578,24 @@ pub fn parse_settings(text: &str) -> Result<EvolveSettings, String> {
     let table: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
     let given = serde_json::to_value(&table).map_err(|e| e.to_string())?;
     check_keys(&given, &settings_shape(), "", false)?;
-    let s: EvolveSettings = toml::from_str(text).map_err(|e| e.to_string())?;
+    let s: EvolveSettings = toml::from_str(text).map_err(|e| in_words(&e.to_string()))?;
     s.validate().map_err(|e| e.to_string())?;
     Ok(s)
+}
+
+/// The parser's message with the Rust type it expected (`expected u32`) said in words.
+fn in_words(message: &str) -> String {
+    let whole = |max: u64| format!("expected a whole number from 0 to {max}");
+    [
+        ("expected u32", whole(u32::MAX.into())),
+        ("expected u64", whole(u64::MAX)),
+        ("expected usize", whole(usize::MAX as u64)),
+        ("expected f64", "expected a number".to_owned()),
+    ]
+    .iter()
+    .fold(message.to_owned(), |m, (rust, words)| {
+        m.replace(rust, words)
+    })
 }
 
 /// The first setting in which two runs' settings differ, as `section.key` with both

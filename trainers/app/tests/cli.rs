@@ -430,7 +430,9 @@ fn capped(args: &[&str], secs: u64) -> (Option<i32>, String) {
 }
 
 /// [`capped`] must exit 2 and say `needle`.
-fn refused_capped(args: &[&str], needle: &str) {
+/// Runs `evolve args`, which must refuse them (exit 2) with `needle` in its error; returns
+/// the error.
+fn refused_capped(args: &[&str], needle: &str) -> String {
     let (code, err) = capped(args, 20);
     assert_eq!(code, Some(2), "evolve {args:?}: {err}");
     assert!(
@@ -438,6 +440,7 @@ fn refused_capped(args: &[&str], needle: &str) {
         "evolve {args:?}: `{needle}` not in {err}"
     );
     assert!(!err.contains("panicked"), "evolve {args:?}: {err}");
+    err
 }
 
 /// Every file of a run folder, by name (the wall-time column of generations.csv and the
@@ -789,6 +792,33 @@ fn the_config_parser_refuses_what_it_does_not_know() {
     )
     .unwrap();
     refused_capped(&["--config", path(&cfg), "--out", o], "allowed box");
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_config_value_of_the_wrong_type_is_refused_in_words() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let cfg = tmp.path().join("c.toml");
+    let cases = [
+        ("[ga]\npopulation = -1\n", "`-1`, expected a whole number"),
+        (
+            "[learning]\nmax_steps = 4294967296\n",
+            "from 0 to 4294967295",
+        ),
+        (
+            "[learning]\ntrials = 1.5\n",
+            "`1.5`, expected a whole number",
+        ),
+        ("[learning]\nalpha = \"half\"\n", "expected a number"),
+    ];
+    for (text, needle) in cases {
+        fs::write(&cfg, text).unwrap();
+        let err = refused_capped(&["--config", path(&cfg), "--out", path(&out)], needle);
+        for rust in ["usize", "u32", "u64", "f64"] {
+            assert!(!err.contains(&format!("expected {rust}")), "{err}");
+        }
+    }
     assert!(!out.exists());
 }
 
