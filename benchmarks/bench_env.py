@@ -10,12 +10,14 @@ warm-up; actions come from a fixed, pre-drawn sequence so that sampling is not t
 
 Single env, through ``gym.make`` (TimeLimit, OrderEnforcing, PassiveEnvChecker):
 ``TwoLinkVE-v0`` against ``Acrobot-v1`` (also a two-link arm) and against a no-op env with
-the same spaces and wrappers (the floor any Python env pays).
+the same spaces and wrappers (the floor any Python env pays); with continuous torques and
+state (what SAC and TD3 use) against ``Pendulum-v1``.
 
 Vector env, 1 … 65 536 sub-envs: the native vector env (``copy=False``: preallocated arrays;
 ``copy=True``: Gymnasium's default; ``infos=False``: without the ``state``/``time``/``outcome``
-info arrays, the A/B of their cost in the same run) against ``SyncVectorEnv`` of
-``Acrobot-v1``, CartPole-v1's own NumPy vector env and EnvPool's ``Acrobot-v1`` (if installed).
+info arrays, the A/B of their cost in the same run; continuous torques and state) against
+``SyncVectorEnv`` of ``Acrobot-v1``, CartPole-v1's own NumPy vector env and EnvPool's
+``Acrobot-v1`` (if installed).
 """
 
 from __future__ import annotations
@@ -39,6 +41,9 @@ from machine import cpu_model
 import twolink_ve
 
 SIZES = [1, 4, 16, 64, 256, 1024, 4096, 16384, 65536]
+CONTINUOUS = {"actions": "continuous", "obs_mode": "continuous"}
+"""Torques and state as SAC or TD3 use them; Pendulum-v1 is their classic anchor."""
+CONT = "TwoLinkVE-v0 (continuous torques and state)"
 RESULTS = pathlib.Path(__file__).parent / "results"
 
 
@@ -99,8 +104,14 @@ def timed(step: Callable[[int], None], batch: int, seconds: float, repeats: int)
 def single(env_id: str, seconds: float, repeats: int, **kw: Any) -> float:
     env = gym.make(env_id, **kw)
     env.reset(seed=0)
-    n_actions = int(env.action_space.n)
-    actions = [int(a) for a in np.random.default_rng(0).integers(0, n_actions, 4096)]
+    rng = np.random.default_rng(0)
+    space = env.action_space
+    if isinstance(space, gym.spaces.Box):  # torques as a policy gives them: float32 arrays
+        actions = list(
+            rng.uniform(space.low, space.high, (4096, *space.shape)).astype(space.dtype)
+        )
+    else:
+        actions = [int(a) for a in rng.integers(0, int(space.n), 4096)]
 
     def step(i: int) -> None:
         _, _, term, trunc, _ = env.step(actions[i & 4095])
@@ -121,7 +132,11 @@ def vector(
     envs = make(n)
     envs.reset(seed=0)
     rng = np.random.default_rng(0)
-    acts = [rng.integers(0, n_actions, n).astype(dtype) for _ in range(8)]
+    space = envs.action_space
+    if isinstance(space, gym.spaces.Box):
+        acts = [rng.uniform(space.low, space.high).astype(space.dtype) for _ in range(8)]
+    else:
+        acts = [rng.integers(0, n_actions, n).astype(dtype) for _ in range(8)]
 
     def step(i: int) -> None:
         envs.step(acts[i & 7])
@@ -219,14 +234,17 @@ def main() -> None:
     )
     add("single", "Acrobot-v1", 1, single("Acrobot-v1", a.seconds, a.repeats))
     add("single", "no-op env, same wrappers", 1, single("BenchNoOp-v0", a.seconds, a.repeats))
+    add("single", CONT, 1, single("TwoLinkVE-v0", a.seconds, a.repeats, **CONTINUOUS))
+    add("single", "Pendulum-v1", 1, single("Pendulum-v1", a.seconds, a.repeats))
 
-    def native(copy: bool, infos: bool = True) -> Callable[[int], Any]:
+    def native(copy: bool, infos: bool = True, **kw: Any) -> Callable[[int], Any]:
         return lambda n: gym.make_vec(
             "TwoLinkVE-v0",
             num_envs=n,
             vectorization_mode="vector_entry_point",
             copy=copy,
             infos=infos,
+            **kw,
         )
 
     try:
@@ -253,6 +271,12 @@ def main() -> None:
             vector(native(False, infos=False), n, 9, *s),
         )
         add("vector", "TwoLinkVE-v0 native (copy=True)", n, vector(native(True), n, 9, *s))
+        add(
+            "vector",
+            "TwoLinkVE-v0 native (copy=False, continuous)",
+            n,
+            vector(native(False, **CONTINUOUS), n, 0, *s),
+        )
         if n <= a.max_sync:
             add("vector", "Acrobot-v1 SyncVectorEnv", n, vector(sync, n, 3, *s))
         add("vector", "CartPole-v1 NumPy vector env", n, vector(cart, n, 2, *s))
@@ -308,6 +332,11 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
     one, acro, noop = get("TwoLinkVE-v0"), get("Acrobot-v1"), get("no-op env, same wrappers")
     target("single env ≥ 25× Acrobot-v1", one / acro if one and acro else None, 25, ".1f")
     target("single env ≥ 0.5× the no-op floor", one / noop if one and noop else None, 0.5, ".2f")
+    cont, pend = get(CONT), get("Pendulum-v1")
+    if cont and pend:
+        lines.append(
+            f"| continuous torques and state: single env ÷ Pendulum-v1 | {cont / pend:.1f} | – |"
+        )
     v4096 = get(fast, 4096)
     target(
         "vector env ≥ 50 M steps/s at 4 096 sub-envs", v4096 / 1e6 if v4096 else None, 50, ".1f"
