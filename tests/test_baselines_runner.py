@@ -4,6 +4,7 @@ arguments refused before any work starts."""
 
 from __future__ import annotations
 
+import io
 import json
 from importlib import resources
 from pathlib import Path
@@ -15,6 +16,7 @@ pytest.importorskip("stable_baselines3")
 pytest.importorskip("yaml")
 
 from twolink_ve import ENV_ID
+from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import compare, train
 from twolink_ve.baselines import hyperparams as hp
 from twolink_ve.baselines.__main__ import main
@@ -540,6 +542,56 @@ def test_report_of_a_folder_that_holds_no_compare_is_refused(
     assert not (tmp_path / "none").exists() and not any(empty.iterdir())
     for name in ("bad", "list", "other"):
         assert [p.name for p in (tmp_path / name).iterdir()] == ["compare.json"]
+
+
+def test_a_damaged_or_foreign_cell_is_refused_with_its_file_named(
+    hyperparams: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A cell file that is not whole JSON, not a cell, another cell's, or not one of the
+    compare's cells: `report` and a resumed `compare` exit 2 naming the file and leave the
+    report as it was; they never fold it into the report."""
+    import shutil
+
+    done = tmp_path / "done"
+    compare.run(_compare(done, hyperparams, learners=("qlearning", "passive")), log=io.StringIO())
+    good = json.loads((done / "cells" / "bare__qlearning__0.json").read_text())
+    damage = {
+        "bare__qlearning__0.json": ['{"body": "ba', "", "[1, 2]", "{}"],
+        "bare__passive__0.json": [json.dumps(good)],  # another cell's contents
+        "zzz__qlearning__9.json": [json.dumps({**good, "body": "zzz", "seed": 9})],
+    }
+    for name, texts in damage.items():
+        for text in texts:
+            out = tmp_path / "copy"
+            shutil.rmtree(out, ignore_errors=True)
+            shutil.copytree(done, out)
+            (out / "cells" / name).write_text(text)
+            before = (out / "report.md").read_bytes()
+            for argv in (["report", str(out)], None):
+                if argv is None:
+                    plan = _compare(out, hyperparams, learners=("qlearning", "passive"))
+                    with pytest.raises(InvalidParameterError) as e:
+                        compare.run(plan, log=io.StringIO())
+                    err = str(e.value)
+                else:
+                    assert main(argv) == 2, text
+                    err = capsys.readouterr().err
+                assert str(out / "cells" / name) in err and "Traceback" not in err, err
+            assert (out / "report.md").read_bytes() == before
+
+
+def test_the_report_of_a_compare_with_no_cell_done_says_so(
+    hyperparams: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "started"
+    plan = _compare(out, hyperparams, learners=("qlearning", "passive"))
+    compare.run(plan, stop_after=1, log=io.StringIO())
+    for p in (out / "cells").iterdir():
+        p.unlink()
+    assert main(["report", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "no cell of the compare" in err and "0 of 4" in err, err
+    assert not (out / "report.md").exists()
 
 
 def test_a_report_killed_at_any_write_leaves_each_file_whole(

@@ -352,11 +352,7 @@ def prepare(cfg: CompareConfig) -> Plan:
         )
     if seeds_for:
         plan.settings["seeds_for"] = seeds_for  # only then: older folders resume as they were
-    for seed in range(max(seeds_of(plan.settings, b.name, r) for b in plan.bodies for r in rows)):
-        for b in plan.bodies:
-            for row in rows:
-                if seed < seeds_of(plan.settings, b.name, row):
-                    plan.cells.append((b.name, row, seed))
+    plan.cells = cells_of(plan.settings)
     saved = plan.out / "compare.json"
     if saved.exists():
         old = read_meta(plan.out)["settings"]
@@ -519,7 +515,9 @@ def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = 
     log = sys.stderr if log is None else log
     out = plan.out
     with _Lock(out):
-        (out / "cells").mkdir(parents=True, exist_ok=True)
+        if not (out / "cells").exists():
+            (out / "cells").mkdir(parents=True)
+        load_cells(out, plan.settings)  # a damaged cell is refused now, not after the rest ran
         saved = out / "compare.json"
         if not saved.exists():
             _write_json(saved, {"settings": plan.settings, **provenance()})
@@ -575,8 +573,53 @@ def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = 
         return report.write(out)
 
 
-def load_cells(out: Path) -> list[dict[str, Any]]:
-    return [json.loads(p.read_text()) for p in sorted((out / "cells").glob("*.json"))]
+def cells_of(settings: dict[str, Any]) -> list[tuple[str, str, int]]:
+    """The cells (body, row, seed) of a compare's settings in the order they run: seed by
+    seed, then body by body and row by row."""
+    from twolink_ve.baselines.report import rows
+
+    bodies, rs = [b["name"] for b in settings["bodies"]], rows(settings)
+    most = max(seeds_of(settings, b, r) for b in bodies for r in rs)
+    return [
+        (b, r, seed)
+        for seed in range(most)
+        for b in bodies
+        for r in rs
+        if seed < seeds_of(settings, b, r)
+    ]
+
+
+def load_cells(out: Path, settings: dict[str, Any]) -> list[dict[str, Any]]:
+    """The finished cells of the compare in ``out`` (in the order of their file names). A
+    cell file that cannot be read, that is not the cell its name says, or that is not one
+    of the compare's cells is refused, named, with what to do: it is never counted."""
+    folder = out / "cells"
+    if not folder.is_dir():
+        raise InvalidParameterError(f"{folder} is not a folder: expected the compare's cells")
+    planned = {cell_path(out, *c).name: c for c in cells_of(settings)}
+    redo = "delete it and run the compare again to redo the cell"
+    cells = []
+    for p in sorted(folder.glob("*.json")):
+        if p.name not in planned:
+            raise InvalidParameterError(
+                f"{p} is not a cell of the compare in {out} (its settings have no such body, "
+                f"row or seed): move it out of {folder}"
+            )
+        try:
+            cell = json.loads(p.read_text())
+        except (OSError, ValueError) as e:
+            raise InvalidParameterError(f"cannot read the cell {p}: {e}; {redo}") from None
+        body, row, seed = planned[p.name]
+        if not isinstance(cell, dict) or [cell.get(k) for k in KEYS] != [body, row, seed]:
+            raise InvalidParameterError(
+                f"{p} is not the cell its name says ({body}, {row}, seed {seed}); {redo}"
+            )
+        cells.append(cell)
+    return cells
+
+
+KEYS = ("body", "learner", "seed")
+"""What names a cell, in its file and its file's name."""
 
 
 def read_meta(out: Path) -> dict[str, Any]:

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import stats
 from twolink_ve.baselines.files import write_file
 
@@ -563,16 +564,19 @@ def _versions(meta: dict[str, Any]) -> str:
 
 
 def write(out: Path) -> Path:
-    from twolink_ve.baselines.compare import load_cells, read_meta, seeds_of
+    from twolink_ve.baselines.compare import cells_of, load_cells, read_meta
 
     out = Path(out)
     meta = read_meta(out)
     settings = meta["settings"]
-    cells = load_cells(out)
+    cells = load_cells(out, settings)
+    expected = len(cells_of(settings))
+    if not cells:
+        raise InvalidParameterError(
+            f"no cell of the compare in {out} is finished (0 of {expected}): run the compare "
+            "again, with the same settings, to run them"
+        )
     agg = aggregate(cells)
-    expected = sum(
-        seeds_of(settings, b["name"], r) for b in settings["bodies"] for r in rows(settings)
-    )
     with io.StringIO(newline="") as f:
         keys = [
             "body", "learner", "seed", "success_rate", "eval_success_rate",
