@@ -79,3 +79,12 @@ def test_a_run_is_deterministic_on_any_threads_and_its_fitness_is_evaluate_genom
     assert best is not None
     again = twolink_ve.evaluate_genome(best["genome"], run_seed=4, trials=15)
     assert again["fitness"] == best["fitness"]
+
+
+def test_a_trial_count_too_large_to_keep_is_refused_not_an_abort() -> None:
+    """Without a budget a run keeps every trial's outcome: more than 10⁷ trials would ask for
+    gigabytes at once and abort the process. With a budget the count is only a ceiling."""
+    with pytest.raises(twolink_ve.InvalidParameterError, match="from 1 to 10000000"):
+        twolink_ve.learn(trials=2**32 - 1)
+    r = twolink_ve.learn(trials=2**32 - 1, budget=50)
+    assert r["steps"] == 50

@@ -209,13 +209,15 @@ pub(crate) fn epsilon_threshold(epsilon: f64) -> u64 {
 /// Each step: choose ε-greedily (greedy ties broken uniformly), integrate one `dt`,
 /// observe, update Q(s, a) towards `r` at a success or failure and towards
 /// `r + γ·max Q(s′, ·)` otherwise (a truncation bootstraps as usual). With `record`, the
-/// last trial is kept step by step.
+/// last trial is kept step by step. More than [`MAX_TRIALS`](crate::MAX_TRIALS) trials are
+/// refused: the report keeps an outcome and a length per trial.
 pub fn learn(
     learner: &Learner,
     cfg: &LearnConfig,
     seed: u64,
     record: bool,
 ) -> Result<LearnReport, TrainError> {
+    crate::fitness::check_trials(cfg.trials)?;
     learn_on_path(simd::chosen(), learner, cfg, seed, record)
 }
 
