@@ -405,3 +405,40 @@ def test_a_machine_with_more_cpus_than_the_thread_cap_still_makes_the_env() -> N
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["True", "True"]
+
+
+def _sync(n: int, autoreset_mode: AutoresetMode = AutoresetMode.NEXT_STEP, **kw) -> VectorEnv:
+    fns = [lambda: gym.make("TwoLinkVE-v0", **kw) for _ in range(n)]
+    return gym.vector.SyncVectorEnv(fns, autoreset_mode=autoreset_mode)
+
+
+def test_a_seed_list_entry_of_none_continues_that_sub_envs_generator() -> None:
+    """`reset(seed=[1, None])` after a seeded reset: the second sub-env goes on with its own
+    generator, as a single env reset with seed=None does, the same on every run."""
+
+    def second_start(envs: VectorEnv) -> np.ndarray:
+        envs.reset(seed=5)
+        return envs.reset(seed=[1, None])[1]["state"][1]
+
+    native = [second_start(make_vec(2, start_noise=0.1)) for _ in range(2)]
+    np.testing.assert_array_equal(native[0], native[1])
+    np.testing.assert_array_equal(native[0], second_start(_sync(2, start_noise=0.1)))
+
+
+@pytest.mark.parametrize("masked", [False, True])
+def test_a_reset_to_a_given_state_draws_no_start_noise(masked: bool) -> None:
+    """After `init_state` the next noisy starts are those of single envs: the given start
+    used no draw of the sub-env's generator."""
+    kw = {"start_noise": 0.1}
+    native = gym.make_vec(
+        "TwoLinkVE-v0", num_envs=2, vectorization_mode="vector_entry_point",
+        autoreset_mode=AutoresetMode.DISABLED, **kw,
+    )  # fmt: skip
+    oracle = _sync(2, autoreset_mode=AutoresetMode.DISABLED, **kw)
+    init = {"init_state": [0.1, 0.2, 0.0, 0.0]}
+    mask = {"reset_mask": np.array([True, False])} if masked else {}
+    for envs in (native, oracle):
+        envs.reset(seed=0)
+        envs.reset(options={**init, **mask})
+    np.testing.assert_array_equal(native.reset(options=mask or None)[1]["state"],
+                                  oracle.reset(options=mask or None)[1]["state"])  # fmt: skip

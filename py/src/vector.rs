@@ -406,24 +406,6 @@ impl CoreBatch {
         })
     }
 
-    /// Starts every sub-env from its row of `states` (shape `(num_envs, 4)`) and writes the
-    /// observations into `obs`.
-    fn reset_states(
-        slf: &Bound<'_, Self>,
-        states: PyReadonlyArray2<'_, f64>,
-        obs: &Bound<'_, PyAny>,
-    ) -> PyResult<()> {
-        guard(|| {
-            let mut this = exclusive(slf)?;
-            let n = this.batch.len();
-            // Every row is checked before any is applied: a bad row changes nothing.
-            for (i, s) in start_states(&states, n)?.into_iter().enumerate() {
-                this.batch.reset_to(i, s).py_err()?;
-            }
-            this.write_obs(obs)
-        })
-    }
-
     /// Checks every row of `states` (shape `(num_envs, 4)`) as a start, changing nothing:
     /// what `reset_states` would refuse.
     fn check_states(slf: &Bound<'_, Self>, states: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
@@ -507,20 +489,18 @@ impl CoreBatch {
         })
     }
 
-    /// Writes every sub-env's current observation into `obs` without stepping.
-    fn observe(slf: &Bound<'_, Self>, obs: &Bound<'_, PyAny>) -> PyResult<()> {
-        guard(|| shared(slf)?.write_obs(obs))
-    }
-
     /// Starts a new trial now in every sub-env whose entry of `mask` is true, reseeding it
-    /// first with its entry of `seeds` if given (as `TwoLinkVEEnv.reset` would), and writes
-    /// every sub-env's current observation into `obs`.
-    #[pyo3(signature = (mask, seeds, obs))]
+    /// first with its entry of `seeds` if given (as `TwoLinkVEEnv.reset` would), from its
+    /// row of `states` if given (shape `(num_envs, 4)`, every row a valid start; no start
+    /// noise is drawn, as the single env's `init_state`), and writes every sub-env's
+    /// current observation into `obs`.
+    #[pyo3(signature = (mask, seeds, obs, states=None))]
     fn reset_some(
         slf: &Bound<'_, Self>,
         mask: PyReadonlyArray1<'_, bool>,
         seeds: Option<PyReadonlyArray1<'_, u64>>,
         obs: &Bound<'_, PyAny>,
+        states: Option<PyReadonlyArray2<'_, f64>>,
     ) -> PyResult<()> {
         guard(|| {
             let mut this = exclusive(slf)?;
@@ -534,6 +514,8 @@ impl CoreBatch {
                     "invalid reset_mask or seeds: expected one entry per sub-env, {n} in all"
                 )));
             }
+            // Every row is checked before any is applied: a bad row changes nothing.
+            let starts = states.map(|s| start_states(&s, n)).transpose()?;
             for i in (0..n).filter(|&i| mask[i]) {
                 if let Some(seeds) = seeds {
                     let (s, steps, _, pending) = this.batch.snapshot(i).unwrap_or_default();
@@ -541,7 +523,10 @@ impl CoreBatch {
                         .restore(i, (s, steps, seeds[i], pending))
                         .py_err()?;
                 }
-                this.batch.reset_one(i).py_err()?;
+                match &starts {
+                    Some(starts) => this.batch.reset_to(i, starts[i]).py_err()?,
+                    None => this.batch.reset_one(i).py_err()?,
+                }
             }
             this.write_obs(obs)
         })

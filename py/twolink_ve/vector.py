@@ -232,14 +232,20 @@ class TwoLinkVEVectorEnv(VectorEnv):
         if seed is None and self._seeded:
             native = None
         else:
-            native = np.array([_native_seed(s) for s in per], dtype=np.uint64)
+            # A sub-env given None keeps its own generator once it has one, as a single env
+            # reset with seed=None does.
+            native = self._core.snapshot()[2] if self._seeded else np.zeros(n, np.uint64)
+            for i, s in enumerate(per):
+                if s is not None or not self._seeded:
+                    native[i] = _native_seed(s)
         super().reset(seed=per[0] if isinstance(seed, Integral) else None)
         if native is not None:
             self._seeded = True
-        self._core.reset(native, self._obs)
+        if states is None:
+            self._core.reset(native, self._obs)
+        else:
+            self._core.reset_some(np.ones(n, np.bool_), native, self._obs, states)
         self._has_reset = True
-        if states is not None:
-            self._core.reset_states(states, self._obs)
         self._ended[:] = False
         self._frames = None
         obs = self._obs.copy() if self.copy else self._obs
@@ -362,14 +368,10 @@ class TwoLinkVEVectorEnv(VectorEnv):
         states = _start_rows(init, n)
         if states is not None:
             # Only the masked rows start a trial: check those (the others are not used).
-            probe = states.copy()
-            probe[~mask] = states[np.flatnonzero(mask)[0]]
-            self._core.check_states(probe)
-        self._core.reset_some(mask, seeds, self._obs)
-        if states is not None:
-            for i in np.flatnonzero(mask):
-                self._core.reset_to(int(i), states[i])
-            self._core.observe(self._obs)
+            states = states.copy()
+            states[~mask] = states[np.flatnonzero(mask)[0]]
+            self._core.check_states(states)
+        self._core.reset_some(mask, seeds, self._obs, states)
         self._ended[mask] = False
         obs = self._obs.copy() if self.copy else self._obs
         return obs, self._masked_infos(None, mask)
