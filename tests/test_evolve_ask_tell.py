@@ -283,6 +283,8 @@ def test_a_run_folder_refuses_another_runs_state(tmp_path) -> None:
         ({"elitism": 11, "population": 10}, r"`elitism` = 11"),
         ({"trials": 0}, r"`trials` = 0"),
         ({"seed": 2**64}, r"`seed`"),
+        ({"seed": 2**63}, r"`seed` = 9223372036854775808.*0 to 9223372036854775807"),
+        ({"generations": 2**63}, r"`generations` = 9223372036854775808.*9223372036854775807"),
         ({"integrator": "leapfrog"}, r"`integrator` = 'leapfrog'"),
         ({"config": "/nonexistent/paper.toml"}, r"/nonexistent/paper.toml"),
         ({"config": 3}, r"config 3"),
@@ -291,6 +293,17 @@ def test_a_run_folder_refuses_another_runs_state(tmp_path) -> None:
 def test_bad_settings_are_named(kwargs: dict, match: str) -> None:
     with pytest.raises(InvalidParameterError, match=match):
         Evolution(**kwargs)
+
+
+def test_the_largest_seed_and_generations_round_trip_through_a_run_folder(tmp_path) -> None:
+    """config.toml holds integers up to 2⁶³ − 1: a run with more could never be reopened."""
+    big = 2**63 - 1
+    evo = Evolution(seed=big, generations=big, population=4, trials=2, threads=1)
+    RunDir.create(tmp_path / "run", evo).close()
+    run, again = RunDir.open(tmp_path / "run")
+    run.close()
+    assert (again.seed, again.generations) == (big, big)
+    assert Evolution.from_settings(evo.settings_toml).seed == big
 
 
 def test_a_bad_config_file_is_named(tmp_path) -> None:
@@ -338,6 +351,9 @@ def test_tell_refuses_evaluations_that_do_not_answer_ask() -> None:
             evo.tell(answer, seconds=seconds)
     with pytest.raises(InvalidParameterError, match=r"100 × \(successes − failures\)"):
         evo.tell(dict(answer, fitness=answer["fitness"] + 100))
+    # More steps than the trials can take (the generation's total would wrap around).
+    with pytest.raises(InvalidParameterError, match=r"`steps`.*at most"):
+        evo.tell(dict(answer, steps=np.full(len(answer["steps"]), 2**64 - 1, np.uint64)))
     # Nothing was consumed by the refusals.
     assert evo.generation == 1
     evo.tell(answer, seconds=0.5)
@@ -403,3 +419,61 @@ def test_evaluations_as_plain_lists_tell_what_arrays_tell() -> None:
     assert [line.split(":")[0] for line in lines] == ["generation 2/3", "generation 3/3"]
     with pytest.raises(InvalidParameterError, match="the run is finished"):
         a.step()
+
+
+def test_a_checkpoint_whose_population_does_not_replay_is_refused(tmp_path) -> None:
+    """An edited genome of the population passes every count, but the run's seed does not
+    breed it: the folder is refused when opened, not half-written at the next save."""
+    evo = Evolution(seed=1, population=6, generations=3, trials=5, threads=1)
+    with RunDir.create(tmp_path / "run", evo) as run:
+        evo.step()
+        run.save_generation(evo)
+    cp = json.loads((tmp_path / "run" / "checkpoint.json").read_text())
+    cp["population"][0] = [1, 1, 1, 9, 9, 9, 9]
+    (tmp_path / "run" / "checkpoint.json").write_text(json.dumps(cp))
+    before = {p.name: p.read_bytes() for p in (tmp_path / "run").iterdir()}
+    with pytest.raises(InvalidParameterError, match="replay"):
+        RunDir.open(tmp_path / "run")
+    with pytest.raises(InvalidParameterError, match="replay"):
+        Evolution.from_checkpoint(json.dumps(cp))
+    assert {p.name: p.read_bytes() for p in (tmp_path / "run").iterdir()} == before
+
+
+def test_a_checkpoint_of_the_wrong_type_names_its_field_in_words() -> None:
+    cp = json.loads(Evolution(**SMALL, trials=TRIALS, threads=1).checkpoint())
+    cp["settings"]["learning"]["trials"] = 4294967296
+    with pytest.raises(InvalidParameterError, match=r"`settings.learning.trials`.*whole number"):
+        Evolution.from_checkpoint(json.dumps(cp))
+
+
+def test_a_run_folder_agrees_with_the_run_however_it_was_driven(tmp_path) -> None:
+    """A folder made for a run that has begun holds its generations; `finish` after a
+    `step` saves that generation first; the folder resumes to the run."""
+    evo = Evolution(seed=1, population=4, generations=3, trials=5, threads=1)
+    evo.step()
+    run = RunDir.create(tmp_path / "begun", evo)
+    evo.step()
+    run.finish(evo)
+    run.close()
+    best = json.loads((tmp_path / "begun" / "best.json").read_text())
+    run, again = RunDir.open(tmp_path / "begun")
+    run.close()
+    assert again.generation == evo.generation == best["generation"] + 1 == 3
+    assert without_seconds(again.history()) == without_seconds(evo.history())
+    rows = (tmp_path / "begun" / "generations.csv").read_text().splitlines()
+    assert len(rows) == 1 + 2
+
+
+def test_another_runs_folder_is_refused_before_a_generation_is_learned(tmp_path) -> None:
+    other = Evolution(seed=9, population=4, generations=3, trials=5, threads=1)
+    run = RunDir.create(tmp_path / "other", other)
+    evo = Evolution(seed=1, population=4, generations=3, trials=5, threads=1)
+    with pytest.raises(InvalidParameterError, match="another run"):
+        evo.run(run_dir=run)
+    assert evo.generation == 1
+
+
+def test_a_finished_run_asks_for_nothing() -> None:
+    evo = Evolution(seed=1, population=4, generations=1, trials=5, threads=1)
+    evo.run()
+    assert evo.finished and evo.ask().shape == (0, 7)

@@ -531,6 +531,11 @@ impl PyEvolution {
                 }
             };
             let mut held = self.evo()?;
+            if let Some(run) = &run {
+                // Another run's folder is refused before a generation is learned for it.
+                run.check_run(&held)
+                    .map_err(|e| run_err(e, Kind::Parameter))?;
+            }
             let total = held.settings().ga.generations;
             let evo = &mut *held;
             let mut elsewhere = |generation: usize, genomes: &[Genome]| {
@@ -725,7 +730,7 @@ impl PyRunDir {
 #[pymethods]
 impl PyRunDir {
     /// Creates the folder (it must not exist, or be empty), its `config.toml` and its first
-    /// checkpoint, for `evolution`'s run. With `unique`, `path` is a base name: the folder
+    /// checkpoint, for `evolution`'s run (with the generations it has done, if any). With `unique`, `path` is a base name: the folder
     /// is the first of `path`, `path-2`, `path-3`, … that no other run has taken.
     #[staticmethod]
     #[pyo3(signature = (path, evolution, *, unique=None))]
@@ -743,6 +748,12 @@ impl PyRunDir {
                 RunDir::create(&dir, &settings)
             }
             .map_err(|e| run_err(e, Kind::Parameter))?;
+            // A run that has begun is the folder's from the start: its generations so far.
+            let evo = evolution_arg(evolution)?.get().evo()?;
+            if !evo.history().is_empty() {
+                run.save_generation(&evo)
+                    .map_err(|e| run_err(e, Kind::Root))?;
+            }
             Ok(Self::of(run))
         })
     }

@@ -26,6 +26,14 @@ pub struct EvolveSettings {
 impl EvolveSettings {
     /// Checks every section.
     pub fn validate(&self) -> Result<(), TrainError> {
+        if self.seed > crate::ga::MAX_SETTING {
+            return Err(TrainError::InvalidSetting {
+                name: "seed",
+                value: self.seed.to_string(),
+                expected: "a whole number from 0 to 9223372036854775807 (the largest integer a \
+                           TOML file holds)",
+            });
+        }
         self.ga.validate()?;
         self.learning.validate()?;
         crate::fitness::check_trials(self.learning.trials)?;
@@ -164,15 +172,19 @@ fn inconsistent(field: impl Into<String>, problem: impl Into<String>) -> TrainEr
     }
 }
 
-/// Checks that an evaluation's figures fit a run of `trials` trials: the outcomes add up to
-/// the trials and the fitness is 100·(successes − failures), equation (4).
-fn check_counts(e: &Evaluation, trials: u32) -> Result<(), &'static str> {
+/// Checks that an evaluation's figures fit a learning run of `cfg`: the outcomes add up to
+/// the trials, the fitness is 100·(successes − failures), equation (4), and the steps are
+/// no more than the trials can take.
+fn check_counts(e: &Evaluation, cfg: &LearnConfig) -> Result<(), &'static str> {
     let total = u64::from(e.successes) + u64::from(e.failures) + u64::from(e.timeouts);
-    if total != u64::from(trials) {
+    if total != u64::from(cfg.trials) {
         return Err("successes + failures + timeouts equal to the run's trials");
     }
     if e.fitness != 100 * (i64::from(e.successes) - i64::from(e.failures)) {
         return Err("a fitness of 100 × (successes − failures)");
+    }
+    if e.steps > u64::from(cfg.trials) * u64::from(cfg.task.max_steps) {
+        return Err("`steps` of at most trials × max_steps (a trial ends at max_steps)");
     }
     Ok(())
 }
@@ -246,7 +258,7 @@ impl Checkpoint {
                     format!("repeats genome {g}: expected each genome once"),
                 ));
             }
-            check_counts(e, trials).map_err(|expected| {
+            check_counts(e, &self.settings.learning).map_err(|expected| {
                 inconsistent(
                     format!("known[{i}]"),
                     format!(
@@ -337,6 +349,14 @@ impl Checkpoint {
                 ),
             ));
         }
+        // The populations must be those the run's seed breeds from the known fitness: an
+        // edited genome, figure or seed replays to other ones.
+        crate::genes::replay_populations(
+            &self.settings,
+            &self.history,
+            Some(&self.population),
+            |g| known.get(g).map(|e| e.fitness),
+        )?;
         Ok(())
     }
 }
@@ -460,8 +480,11 @@ impl Evolution {
 
     /// The genomes of the current generation whose fitness is not known yet, each once,
     /// learners first: what a driver evaluating elsewhere must compute before
-    /// [`Evolution::tell`]. Empty when every genome is in the cache.
+    /// [`Evolution::tell`]. Empty when every genome is in the cache, or the run is finished.
     pub fn ask(&self) -> Vec<Genome> {
+        if self.finished() {
+            return Vec::new();
+        }
         self.evaluator.pending(self.ga.population())
     }
 
@@ -501,9 +524,9 @@ impl Evolution {
                 expected: "an evaluation of every genome that ask() returned",
             });
         }
-        let trials = self.settings.learning.trials;
         for (g, e) in &evaluations {
-            check_counts(e, trials).map_err(|expected| bad_evaluation(*g, expected))?;
+            check_counts(e, &self.settings.learning)
+                .map_err(|expected| bad_evaluation(*g, expected))?;
         }
         let cost = BatchCost::of(&evaluations);
         self.step_with(evaluations, cost)?;

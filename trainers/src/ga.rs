@@ -18,6 +18,10 @@ use crate::seeds::mix;
 /// several times over, and a larger one would not fit a common machine.
 pub const MAX_POPULATION: usize = 1 << 20;
 
+/// The largest seed or generation count a run takes (2^63 − 1): the largest integer a TOML
+/// file holds, so that a run's `config.toml` reads back as the run.
+pub const MAX_SETTING: u64 = i64::MAX as u64;
+
 /// Settings of the GA (Table 6; mutation and roulette as docs/MODEL.md words them).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -113,7 +117,8 @@ impl Default for GaConfig {
 }
 
 impl GaConfig {
-    /// Checks population from 1 to [`MAX_POPULATION`], generations ≥ 1, probabilities in
+    /// Checks population from 1 to [`MAX_POPULATION`], generations from 1 to
+    /// [`MAX_SETTING`], probabilities in
     /// [0, 1] and elitism ≤ population.
     pub fn validate(&self) -> Result<(), TrainError> {
         if self.population == 0 || self.population > MAX_POPULATION {
@@ -123,11 +128,12 @@ impl GaConfig {
                 expected: "a whole number from 1 to 1048576",
             });
         }
-        if self.generations == 0 {
+        if self.generations == 0 || self.generations as u64 > MAX_SETTING {
             return Err(TrainError::InvalidSetting {
                 name: "generations",
-                value: "0".into(),
-                expected: "an integer >= 1",
+                value: self.generations.to_string(),
+                expected: "a whole number from 1 to 9223372036854775807 (the largest integer a TOML \
+                           file holds)",
             });
         }
         in_range(

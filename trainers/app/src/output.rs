@@ -591,6 +591,13 @@ fn in_words(message: &str) -> String {
         ("expected u64", whole(u64::MAX)),
         ("expected usize", whole(usize::MAX as u64)),
         ("expected f64", "expected a number".to_owned()),
+        ("expected i64", "expected a whole number".to_owned()),
+        (
+            "u64 value was too large",
+            "expected a whole number no larger than 9223372036854775807 (the largest integer a \
+             TOML file holds)"
+                .to_owned(),
+        ),
     ]
     .iter()
     .fold(message.to_owned(), |m, (rust, words)| {
@@ -651,7 +658,10 @@ pub fn parse_checkpoint(text: &[u8]) -> Result<Checkpoint, String> {
         .get("settings")
         .ok_or_else(|| "missing key `settings`".to_owned())?;
     check_keys(settings, &settings_shape(), "settings", true)?;
-    serde_json::from_value(value).map_err(|e| e.to_string())
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let at = e.path().to_string();
+        format!("`{at}`: {}", in_words(&e.into_inner().to_string()))
+    })
 }
 
 /// Saves a checkpoint atomically.

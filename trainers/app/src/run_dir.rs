@@ -210,8 +210,8 @@ impl RunDir {
     }
 
     /// `Ok` when `evo` is the folder's run: its settings, and every generation the folder
-    /// holds among its own.
-    fn check_run(&self, evo: &Evolution) -> Result<(), RunError> {
+    /// holds among its own. Every write checks it; a driver checks it before a run, too.
+    pub fn check_run(&self, evo: &Evolution) -> Result<(), RunError> {
         let other = |problem: String| RunError::OtherRun {
             dir: self.dir.clone(),
             problem,
@@ -291,9 +291,13 @@ impl RunDir {
 
     /// The final files: `best.json`, `response.csv` / `response.png` of the best
     /// individual's last trial, and `fitness.png`. The best genome is learned once more
-    /// with its own seed — the same run, this time keeping its last trial.
+    /// with its own seed — the same run, this time keeping its last trial. Generations of
+    /// `evo` the folder does not hold yet are saved first, so that its files agree.
     pub fn finish(&self, evo: &Evolution) -> Result<BestFile, RunError> {
         self.check_run(evo)?;
+        if self.saved().len() != evo.history().len() {
+            self.save_generation(evo)?;
+        }
         let s = evo.settings();
         let Some((best, _)) = evo.best() else {
             return Err(TrainError::InvalidSetting {
