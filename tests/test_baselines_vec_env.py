@@ -172,3 +172,15 @@ def test_a_copy_continues_exactly_and_alone(how: str) -> None:
             assert_same_info(ia, ib)
     # The start-state generators were copied too: the same new starts.
     np.testing.assert_array_equal(twin.reset(), venv.reset())
+
+
+def test_get_attr_gives_each_sub_envs_own_attributes_as_dummy_does() -> None:
+    """The spaces and generators a Gymnasium vector env holds batched are each sub-env's
+    own, one per index, as DummyVecEnv gives them."""
+    kw = {"obs_mode": "continuous"}
+    native, dummy = NativeVecEnv(2, kw), make_dummy_vec_env(2, kw)
+    for name in ("observation_space", "action_space"):
+        assert native.get_attr(name) == dummy.get_attr(name)
+    a, b = native.get_attr("np_random")
+    assert a is not b
+    assert native.get_attr("obs_mode") == ["continuous", "continuous"]

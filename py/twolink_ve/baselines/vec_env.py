@@ -46,6 +46,10 @@ def _max_episode_steps() -> int:
     return int(gym.spec(ENV_ID).max_episode_steps or 10_000)
 
 
+PER_SUB_ENV = ("observation_space", "action_space", "np_random", "np_random_seed", "unwrapped")
+"""Attributes a Gymnasium vector env holds for the batch that ``get_attr`` gives per sub-env."""
+
+
 class NativeVecEnv(VecEnv):
     """``n_envs`` sub-envs of ``TwoLinkVE-v0`` with the keyword arguments ``env_kwargs``
     (those of :class:`twolink_ve.TwoLinkVEEnv`), as one SB3 ``VecEnv``.
@@ -177,9 +181,10 @@ class NativeVecEnv(VecEnv):
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         """Batch-wide attributes (``render_mode``, ``dt``, ``genome``, ``obs_mode``, …) of the
-        native vector env, else those of the single envs that draw the start states."""
+        native vector env; the spaces and generators, which a vector env holds batched, and
+        anything else of the single envs that draw the start states."""
         idx = list(self._get_indices(indices))
-        if hasattr(self._vec, attr_name):
+        if attr_name not in PER_SUB_ENV and hasattr(self._vec, attr_name):
             value = getattr(self._vec, attr_name)
             return [value for _ in idx]
         return [getattr(self._starters[i], attr_name) for i in idx]
