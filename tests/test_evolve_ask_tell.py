@@ -477,3 +477,22 @@ def test_a_finished_run_asks_for_nothing() -> None:
     evo = Evolution(seed=1, population=4, generations=1, trials=5, threads=1)
     evo.run()
     assert evo.finished and evo.ask().shape == (0, 7)
+
+
+def test_merge_evaluations_takes_every_form_tell_takes_and_names_a_bad_part() -> None:
+    evo = Evolution(**SMALL, trials=TRIALS, threads=1)
+    answer = evo.evaluate(evo.ask())
+    as_strings = {**answer, "genomes": as_text(answer["genomes"][:2])}
+    as_strings = {k: (v if k == "genomes" else v[:2]) for k, v in as_strings.items()}
+    rest = {k: v[2:] for k, v in answer.items()}
+    merged = merge_evaluations([as_strings, rest])
+    assert merged["genomes"].shape == (len(answer["genomes"]), 7)
+    evo.tell(merged)
+    for parts, match in [
+        (None, "expected a sequence"),
+        ([answer, {**answer, "fitness": 3}], r"evaluations\[1\]\['fitness'\]"),
+        ([{**answer, "steps": answer["steps"][:1]}], r"evaluations\[0\]\['steps'\]"),
+        ([{**answer, "genomes": answer["genomes"][:, :6]}], r"shape \(10, 6\)"),
+    ]:
+        with pytest.raises(TwoLinkError, match=match):
+            merge_evaluations(parts)
