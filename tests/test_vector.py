@@ -386,6 +386,28 @@ def test_a_tampered_vector_pickle_is_refused(row: str, change) -> None:
         fresh.__setstate__(d)
 
 
+@pytest.mark.parametrize(
+    "change",
+    [
+        lambda b, s: (b, (s[0], s[1].astype(np.int64), *s[2:])),
+        lambda b, s: (b, (s[0].tolist(), *s[1:])),
+        lambda b, s: (b.tolist(), s),
+        lambda b, s: (b, s[:3]),
+        lambda b, s: (b, None),
+    ],
+)
+def test_a_vector_pickle_of_other_types_is_an_invalid_state(change) -> None:
+    from twolink_ve.vector import TwoLinkVEVectorEnv
+
+    envs = TwoLinkVEVectorEnv(num_envs=2)
+    envs.reset(seed=0)
+    d = envs.__getstate__()
+    d["_core"] = change(*d["_core"])
+    fresh = TwoLinkVEVectorEnv.__new__(TwoLinkVEVectorEnv)
+    with pytest.raises(twolink_ve.InvalidStateError, match=r"steps \(uint32\)"):
+        fresh.__setstate__(d)
+
+
 def test_a_machine_with_more_cpus_than_the_thread_cap_still_makes_the_env() -> None:
     # The default was one thread per CPU this process may use, which the native batch
     # refused above 256: on a 512-CPU machine TwoLinkVEVectorEnv(8) raised.

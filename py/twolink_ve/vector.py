@@ -47,6 +47,17 @@ def _per_env(seed: Any, n: int) -> list[int | None]:
     return per
 
 
+SNAPSHOT = (
+    ("bodies", np.float64),
+    ("states", np.float64),
+    ("steps", np.uint32),
+    ("rngs", np.uint64),
+    ("pending", np.bool_),
+)
+"""The arrays of a pickled vector env beside its Python attributes: each sub-env's body and
+what it needs to continue exactly (the core checks their values)."""
+
+
 def _native_seed(seed: int | None) -> int:
     """The core's generator seed drawn from Gymnasium's generator for ``seed``."""
     return int(seeding.np_random(seed)[0].integers(0, 2**63))
@@ -385,6 +396,15 @@ class TwoLinkVEVectorEnv(VectorEnv):
 
     def __setstate__(self, d: dict[str, Any]) -> None:
         bodies, snapshot = d.pop("_core")
+        parts = (bodies, *snapshot) if isinstance(snapshot, tuple) else ()
+        if len(parts) != len(SNAPSHOT) or any(
+            not isinstance(a, np.ndarray) or a.dtype != t
+            for a, (_, t) in zip(parts, SNAPSHOT, strict=True)
+        ):
+            raise InvalidStateError(
+                "invalid vector env state: expected the arrays that pickling writes, "
+                + ", ".join(f"{name} ({np.dtype(t)})" for name, t in SNAPSHOT)
+            )
         self.__dict__.update(d)
         kwargs = dict(self._core_kwargs)
         kwargs["stiffness"] = np.ascontiguousarray(bodies[:, :2])
