@@ -464,3 +464,15 @@ def test_a_reset_to_a_given_state_draws_no_start_noise(masked: bool) -> None:
         envs.reset(options={**init, **mask})
     np.testing.assert_array_equal(native.reset(options=mask or None)[1]["state"],
                                   oracle.reset(options=mask or None)[1]["state"])  # fmt: skip
+
+
+def test_a_new_body_that_would_leave_the_observation_space_is_refused() -> None:
+    most = {"stiffness": (0.9, 0.9), "damping": (0.9, 0.9)}  # the largest genes' body
+    envs = twolink_ve.TwoLinkVEVectorEnv(2, obs_mode="continuous", **most)
+    envs.reset(seed=0)
+    before = envs.bodies()
+    with pytest.raises(twolink_ve.InvalidParameterError, match="observation space"):
+        envs.set_body(0, (100.0, 100.0), (0.0, 0.0))
+    np.testing.assert_array_equal(envs.bodies(), before)
+    envs.set_body(1, (0.0, 0.7), (0.5, 0.0))  # a body of the genome grid is taken
+    assert envs.bodies()[1].tolist() == [0.0, 0.7, 0.5, 0.0]

@@ -464,5 +464,22 @@ class TwoLinkVEVectorEnv(VectorEnv):
     def set_body(
         self, index: int, stiffness: tuple[float, float], damping: tuple[float, float]
     ) -> None:
-        """Gives sub-env ``index`` new springs and dampers, keeping its state."""
+        """Gives sub-env ``index`` new springs and dampers, keeping its state. With
+        continuous observations the body must keep them inside the observation space that
+        was fixed when the env was made: its bounds grow with the gains, so make the env with
+        the largest gains it is to hold."""
+        before = self._core.bodies()
         self._core.set_body(index, stiffness, damping)
+        space = self.single_observation_space
+        if self._core.obs_mode == "continuous":
+            new = make_spaces(self._core, "continuous")[0]
+            if (new.low < space.low).any() or (new.high > space.high).any():
+                old = before[int(index)]
+                self._core.set_body(index, (old[0], old[1]), (old[2], old[3]))
+                raise InvalidParameterError(
+                    f"invalid body stiffness={tuple(stiffness)}, damping={tuple(damping)} for "
+                    f"sub-env {index}: its observations could leave the observation space "
+                    f"(high {space.high.tolist()}); make the env with the stiffest, most "
+                    "damped body it is to hold (stiffness=(0.9, 0.9), damping=(0.9, 0.9) "
+                    "covers every genome's)"
+                )
