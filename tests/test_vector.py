@@ -476,3 +476,30 @@ def test_a_new_body_that_would_leave_the_observation_space_is_refused() -> None:
     np.testing.assert_array_equal(envs.bodies(), before)
     envs.set_body(1, (0.0, 0.7), (0.5, 0.0))  # a body of the genome grid is taken
     assert envs.bodies()[1].tolist() == [0.0, 0.7, 0.5, 0.0]
+
+
+@pytest.mark.parametrize("frame_skip", [1, 3])
+def test_a_trial_that_terminates_on_its_last_step_is_truncated_too_as_time_limit_says(
+    frame_skip: int,
+) -> None:
+    """Gymnasium's TimeLimit flags truncated on the step the limit is reached even when the
+    env terminated on it; the vector env with max_episode_steps does the same."""
+    kw = {"genome": "0000008", "frame_skip": frame_skip}
+    single = gym.make("TwoLinkVE-v0", **kw)
+    single.reset(seed=0)
+    length = 0
+    while True:
+        length += 1
+        _, _, term, trunc, _ = single.step(0)
+        if term or trunc:
+            break
+    assert term  # this body reaches the target by itself
+    for limit in (length, length + 1):
+        single = gym.make("TwoLinkVE-v0", max_episode_steps=limit, **kw)
+        native = make_vec(1, max_episode_steps=limit, **kw)
+        single.reset(seed=0)
+        native.reset(seed=0)
+        for _ in range(length):
+            one = single.step(0)
+            many = native.step(np.zeros(1, dtype=np.int64))
+        assert (one[2], one[3]) == (bool(many[2][0]), bool(many[3][0])) == (True, limit == length)
