@@ -225,6 +225,7 @@ impl Batch {
             integrator: first.integrator,
             dt: first.task.dt,
             max_steps: first.task.max_steps,
+            time_limit_after: u32::MAX,
             frame_skip: e0.frame_skip(),
             start: first.task.start,
             start_noise: e0.start_noise(),
@@ -246,6 +247,14 @@ impl Batch {
             threads,
             workers,
         })
+    }
+
+    /// Flags a trial that ends after more than `steps` simulation steps as truncated even on
+    /// the step it terminates, as Gymnasium's `TimeLimit` flags it over an env; `None`, the
+    /// default: only a trial that reaches `max_steps` without ending is, as [`Env::step`]
+    /// says.
+    pub fn truncate_terminal_after(&mut self, steps: Option<u32>) {
+        self.shared.time_limit_after = steps.unwrap_or(u32::MAX);
     }
 
     /// Number of sub-envs.

@@ -24,10 +24,6 @@ use crate::errors::{IntoPy, Kind, err, exclusive, guard, shared};
 pub struct CoreBatch {
     batch: Batch,
     cfg: EnvConfig,
-    /// With `max_episode_steps` E, as Gymnasium's `TimeLimit` over `gym.make`'s env: a
-    /// trial that ends after more than (E − 1)·frame_skip simulation steps is truncated,
-    /// even on the step it terminates.
-    time_limit_after: Option<u64>,
 }
 
 /// One pair per sub-env, `stiffness` or `damping`: the core's default body (None), one pair
@@ -279,7 +275,9 @@ impl CoreBatch {
                     .task
                     .max_steps
                     .min(limit.saturating_mul(base.frame_skip));
-                time_limit_after = Some(u64::from(limit - 1) * u64::from(base.frame_skip));
+                // As Gymnasium's `TimeLimit` over `gym.make`'s env: the step that reaches the
+                // limit is truncated even when it terminates.
+                time_limit_after = Some((limit - 1).saturating_mul(base.frame_skip));
             }
             let configs: Vec<EnvConfig> = ks
                 .iter()
@@ -291,12 +289,9 @@ impl CoreBatch {
                     ..base
                 })
                 .collect();
-            let batch = Batch::new(&configs, threads).py_err()?;
-            Ok(Self {
-                batch,
-                cfg: base,
-                time_limit_after,
-            })
+            let mut batch = Batch::new(&configs, threads).py_err()?;
+            batch.truncate_terminal_after(time_limit_after);
+            Ok(Self { batch, cfg: base })
         })
     }
 
@@ -403,23 +398,15 @@ impl CoreBatch {
             let reward = contiguous(rg.as_slice_mut(), "reward")?;
             let terminated = contiguous(teg.as_slice_mut(), "terminated")?;
             let truncated = contiguous(trg.as_slice_mut(), "truncated")?;
-            let (batch, limit) = (&mut this.batch, this.time_limit_after);
+            let batch = &mut this.batch;
             with_obs(this.cfg.obs_mode.is_integer(), obs, |obs| {
                 let out = Outputs {
                     obs,
-                    reward: &mut *reward,
-                    terminated: &mut *terminated,
-                    truncated: &mut *truncated,
+                    reward,
+                    terminated,
+                    truncated,
                 };
-                py.detach(|| batch.step(acts, out)).py_err()?;
-                if let Some(after) = limit {
-                    for (i, (te, tr)) in terminated.iter().zip(truncated.iter_mut()).enumerate() {
-                        if *te && batch.snapshot(i).is_some_and(|s| u64::from(s.1) > after) {
-                            *tr = true;
-                        }
-                    }
-                }
-                Ok(())
+                py.detach(|| batch.step(acts, out)).py_err()
             })
         })
     }

@@ -68,6 +68,9 @@ pub(super) struct SharedSettings {
     pub dt: f64,
     /// Steps after which a trial is truncated.
     pub max_steps: u32,
+    /// Steps after which a trial that terminates is flagged truncated too (Gymnasium's
+    /// `TimeLimit`; `u32::MAX`: never).
+    pub time_limit_after: u32,
     /// Simulation steps per env step.
     pub frame_skip: u32,
     /// The start of every trial, before noise.
@@ -98,7 +101,12 @@ fn advance<const PLAIN: bool, S: Isa>(
     while held.wants_more(frame_skip) {
         held.add(simulate::<PLAIN, S>(isa, h, d, shared, tau));
     }
-    held.step()
+    let mut step = held.step();
+    if step.outcome.is_terminal() {
+        // Rare: a trial ends. Gymnasium's `TimeLimit` flags the limit's step truncated too.
+        step.truncated = h.steps > shared.time_limit_after;
+    }
+    step
 }
 
 /// One simulation step of body `d`, then the classification of the new state:
