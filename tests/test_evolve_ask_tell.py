@@ -8,6 +8,7 @@ import copy
 import json
 import pickle
 import random
+import re
 import threading
 
 import numpy as np
@@ -496,3 +497,17 @@ def test_merge_evaluations_takes_every_form_tell_takes_and_names_a_bad_part() ->
     ]:
         with pytest.raises(TwoLinkError, match=match):
             merge_evaluations(parts)
+
+
+def test_a_checkpoint_key_it_does_not_know_is_refused_by_name() -> None:
+    evo = Evolution(**SMALL, trials=TRIALS, threads=1)
+    evo.step()
+    cp = json.loads(evo.checkpoint())
+    for edit, name in [
+        (lambda c: c.update(generatoins=2), "generatoins"),
+        (lambda c: c["history"][0].update(colour=1), "history[0].colour"),
+    ]:
+        bad = copy.deepcopy(cp)
+        edit(bad)
+        with pytest.raises(InvalidParameterError, match=re.escape(name)):
+            Evolution.from_checkpoint(json.dumps(bad))

@@ -147,6 +147,7 @@ impl GenerationRecord {
 
 /// Everything needed to continue a run exactly where it stopped.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Checkpoint {
     /// Format version of this file.
     pub version: u32,

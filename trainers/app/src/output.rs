@@ -658,6 +658,21 @@ pub fn parse_checkpoint(text: &[u8]) -> Result<Checkpoint, String> {
         .get("settings")
         .ok_or_else(|| "missing key `settings`".to_owned())?;
     check_keys(settings, &settings_shape(), "settings", true)?;
+    // A history row's keys are the columns of generations.csv (serde cannot refuse others
+    // in a flattened struct).
+    let rows = value.get("history").and_then(|h| h.as_array());
+    for (i, row) in rows.into_iter().flatten().enumerate() {
+        let keys = row.as_object().into_iter().flat_map(|m| m.keys());
+        if let Some(k) = keys
+            .into_iter()
+            .find(|k| !GenerationRecord::COLUMNS.contains(&k.as_str()))
+        {
+            return Err(format!(
+                "unknown key `history[{i}].{k}`: expected one of {}",
+                GenerationRecord::COLUMNS.join(", ")
+            ));
+        }
+    }
     serde_path_to_error::deserialize(value).map_err(|e| {
         let at = e.path().to_string();
         format!("`{at}`: {}", in_words(&e.into_inner().to_string()))
