@@ -337,6 +337,8 @@ def test_tell_refuses_evaluations_that_do_not_answer_ask() -> None:
         evo.tell(dict(answer, fitness=answer["fitness"][:2]))
     with pytest.raises(InvalidParameterError, match="`successes`"):
         evo.tell(dict(answer, successes=answer["successes"] * 0.5))
+    with pytest.raises(InvalidParameterError, match=r"`fitness` 'abc'"):
+        evo.tell(dict(answer, fitness="abc"))  # not read letter by letter
     with pytest.raises(InvalidParameterError, match=r"`failures\[0\]` = -1"):
         evo.tell(dict(answer, failures=np.r_[-1, answer["failures"][1:]]))
     with pytest.raises(InvalidGenomeError, match=r"shape \(10, 6\)"):
@@ -373,6 +375,9 @@ def test_bad_genomes_are_named() -> None:
         evaluate_genomes([[2, 0, 0, 0, 0, 0, 0]], settings)
     with pytest.raises(InvalidGenomeError, match="does not fit"):
         evaluate_genomes([[2**70, 0, 0, 0, 0, 0, 0]], settings)
+    for raw in (b"0007845", bytearray(b"0007845")):  # not read as the codes 48, 48, …
+        with pytest.raises(InvalidGenomeError, match=re.escape(repr(raw))):
+            evaluate_genomes(raw, settings)
     with pytest.raises(InvalidParameterError, match="TOML"):
         evaluate_genomes(["0007845"], None)  # type: ignore[arg-type]
     with pytest.raises(InvalidParameterError, match="invalid evolve settings"):

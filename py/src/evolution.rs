@@ -12,7 +12,7 @@ use numpy::{
     PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyMapping, PyString};
+use pyo3::types::{PyByteArray, PyBytes, PyDict, PyMapping, PyString};
 use twolink_env_core::Integrator;
 use twolink_trainers::{
     Column, Evaluate, Evaluation, Evaluator, Evolution, EvolveSettings, GENOME_LEN,
@@ -73,7 +73,11 @@ fn shape(a: &Bound<'_, PyUntypedArray>) -> String {
 /// (strings such as "0007845", rows of seven ints, `Genome`s), or one genome string; every
 /// gene checked by the genome's parser.
 fn genomes_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<Genome>> {
-    if v.is_instance_of::<PyString>() {
+    // Bytes are one genome (that the parser refuses), not a sequence of genes 48, 48, ...
+    if v.is_instance_of::<PyString>()
+        || v.is_instance_of::<PyBytes>()
+        || v.is_instance_of::<PyByteArray>()
+    {
         return Ok(vec![parse_genome(v)?]);
     }
     if let Ok(a) = v.cast::<PyUntypedArray>() {
@@ -126,6 +130,13 @@ fn column<T: TryFrom<i128>>(
                  genome",
                 shape(a),
                 a.dtype()
+            )));
+        }
+        // Text is no column of figures, though Python iterates it letter by letter.
+        Err(_) if v.is_instance_of::<PyString>() => {
+            return Err(param(format!(
+                "invalid `{name}` {}: expected {n} integers, one per genome",
+                repr(v)
             )));
         }
         Err(_) => v.clone(),
