@@ -584,8 +584,19 @@ pub fn parse_settings(text: &str) -> Result<EvolveSettings, String> {
 }
 
 /// The parser's message with the Rust type it expected (`expected u32`) said in words.
+/// The range is the type's only for a number too large for it; a negative one or another
+/// kind of value is told what kind of value the setting takes (its own range is checked
+/// once it is one).
 fn in_words(message: &str) -> String {
-    let whole = |max: u64| format!("expected a whole number from 0 to {max}");
+    let whole = |max: u64| {
+        if message.contains("invalid value: integer `-") {
+            "expected a whole number, 0 or more".to_owned()
+        } else if message.contains("invalid value: integer") {
+            format!("expected a whole number of at most {max}")
+        } else {
+            "expected a whole number".to_owned()
+        }
+    };
     [
         ("expected u32", whole(u32::MAX.into())),
         ("expected u64", whole(u64::MAX)),

@@ -801,10 +801,13 @@ fn a_config_value_of_the_wrong_type_is_refused_in_words() {
     let out = tmp.path().join("run");
     let cfg = tmp.path().join("c.toml");
     let cases = [
-        ("[ga]\npopulation = -1\n", "`-1`, expected a whole number"),
+        (
+            "[ga]\npopulation = -1\n",
+            "`-1`, expected a whole number, 0 or more",
+        ),
         (
             "[learning]\nmax_steps = 4294967296\n",
-            "from 0 to 4294967295",
+            "of at most 4294967295",
         ),
         (
             "[learning]\ntrials = 1.5\n",
@@ -815,6 +818,8 @@ fn a_config_value_of_the_wrong_type_is_refused_in_words() {
     for (text, needle) in cases {
         fs::write(&cfg, text).unwrap();
         let err = refused_capped(&["--config", path(&cfg), "--out", path(&out)], needle);
+        // Not the type's range where the setting has its own (population: 1 to 1048576).
+        assert!(!err.contains("18446744073709551615"), "{err}");
         for rust in ["usize", "u32", "u64", "f64"] {
             assert!(!err.contains(&format!("expected {rust}")), "{err}");
         }
