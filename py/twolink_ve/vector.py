@@ -106,7 +106,9 @@ class TwoLinkVEVectorEnv(VectorEnv):
       vector envs do). With ``copy=False`` the same preallocated arrays are returned and
       overwritten by the next call: fastest, but keep a copy of anything you store;
     * ``max_episode_steps``: env steps before truncation (set by ``make_vec`` from the
-      registration, 10 000); the sub-envs truncate at the earlier of this and ``max_time``.
+      registration, 10 000); the sub-envs truncate at the earlier of this and ``max_time``,
+      and, as Gymnasium's ``TimeLimit``, flag the limit's step truncated even when it
+      terminates.
 
     * ``autoreset_mode``: what happens to a sub-env whose trial ended, one of Gymnasium's
       :class:`gymnasium.vector.AutoresetMode` (or its value): ``"NextStep"`` (the default)
