@@ -191,8 +191,9 @@ def test_run_dir_writes_the_folder_of_the_binary(tmp_path) -> None:
     evo.step()
     run.save_generation(evo)
     # The folder is locked while a RunDir holds it.
-    with pytest.raises(InvalidParameterError, match="in use by another evolve run"):
+    with pytest.raises(InvalidParameterError, match="in use by another evolve run") as e:
         RunDir.open(tmp_path / "run", threads=1)
+    assert "--out" not in str(e.value)  # words for the API as much as for the binary
     run.close()
     reopened, again = RunDir.open(tmp_path / "run", threads=1)
     assert again.generation == 2

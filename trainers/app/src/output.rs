@@ -42,7 +42,7 @@ pub enum OutputError {
     },
     /// Another process writes the run folder.
     #[error(
-        "`{path}` is in use by another evolve run (a run folder has one writer at a time): wait for it to end, or choose another --out"
+        "`{path}` is in use by another evolve run (a run folder has one writer at a time): wait for it to end, or choose another folder"
     )]
     Busy {
         /// The folder.

@@ -156,7 +156,8 @@ impl RunDir {
                     path: checkpoint,
                     cause: std::io::Error::new(
                         std::io::ErrorKind::NotFound,
-                        "the run was stopped before it wrote any file; start it again with --out and the same folder",
+                        "the run was stopped before it wrote any file; start it again in the same folder \
+                         (`evolve --out DIR`, or `RunDir.create` from Python)",
                     ),
                 }
                 .into());
