@@ -741,8 +741,9 @@ impl PyRunDir {
 #[pymethods]
 impl PyRunDir {
     /// Creates the folder (it must not exist, or be empty), its `config.toml` and its first
-    /// checkpoint, for `evolution`'s run (with the generations it has done, if any). With `unique`, `path` is a base name: the folder
-    /// is the first of `path`, `path-2`, `path-3`, … that no other run has taken.
+    /// checkpoint, for `evolution`'s run (with the generations it has done, if any). With
+    /// `unique`, `path` is a base name: the folder is the first of `path`, `path-2`,
+    /// `path-3`, … that no other run has taken.
     #[staticmethod]
     #[pyo3(signature = (path, evolution, *, unique=None))]
     fn create(

@@ -470,10 +470,11 @@ class TwoLinkVEVectorEnv(VectorEnv):
         continuous observations the body must keep them inside the observation space that
         was fixed when the env was made: its bounds grow with the gains, so make the env with
         the largest gains it is to hold."""
-        before = self._core.bodies()
+        continuous = self._core.obs_mode == "continuous"
+        before = self._core.bodies() if continuous else None
         self._core.set_body(index, stiffness, damping)
-        space = self.single_observation_space
-        if self._core.obs_mode == "continuous":
+        if before is not None:
+            space = self.single_observation_space
             new = make_spaces(self._core, "continuous")[0]
             if (new.low < space.low).any() or (new.high > space.high).any():
                 old = before[int(index)]

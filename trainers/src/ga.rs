@@ -20,7 +20,7 @@ pub const MAX_POPULATION: usize = 1 << 20;
 
 /// The largest seed or generation count a run takes (2^63 − 1): the largest integer a TOML
 /// file holds, so that a run's `config.toml` reads back as the run.
-pub const MAX_SETTING: u64 = i64::MAX as u64;
+pub(crate) const MAX_SETTING: u64 = i64::MAX as u64;
 
 /// Settings of the GA (Table 6; mutation and roulette as docs/MODEL.md words them).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -117,8 +117,8 @@ impl Default for GaConfig {
 }
 
 impl GaConfig {
-    /// Checks population from 1 to [`MAX_POPULATION`], generations from 1 to
-    /// [`MAX_SETTING`], probabilities in
+    /// Checks population from 1 to [`MAX_POPULATION`], generations from 1 to 2⁶³ − 1 (what
+    /// a TOML file holds), probabilities in
     /// [0, 1] and elitism ≤ population.
     pub fn validate(&self) -> Result<(), TrainError> {
         if self.population == 0 || self.population > MAX_POPULATION {
