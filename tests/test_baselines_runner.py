@@ -73,6 +73,20 @@ def test_train_every_algorithm(hyperparams: str, tmp_path: Path, algo: str) -> N
     assert json.loads((run / "summary.json").read_text())["env_steps"] >= 1000
 
 
+def test_a_run_leaves_no_log_folder_in_the_temp_directory(
+    hyperparams: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """SB3's default logger makes an empty folder in the temp directory per agent; a grid of
+    runs would leave hundreds. (PyTorch's one compiler cache of the user is its own.)"""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setenv("TMPDIR", str(tmp))
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
+    monkeypatch.setattr("tempfile.tempdir", None)
+    _train(hyperparams, tmp_path / "runs", "ppo", "--env-kwargs", "max_time:0.1")
+    assert [p.name for p in tmp.iterdir() if p.name.startswith("SB3-")] == []
+
+
 def test_same_seed_same_result(hyperparams: str, tmp_path: Path) -> None:
     a = _train(hyperparams, tmp_path / "a", "ppo", "--env-kwargs", "max_time:0.1")
     b = _train(hyperparams, tmp_path / "b", "ppo", "--env-kwargs", "max_time:0.1")

@@ -19,6 +19,7 @@ import numpy as np
 from twolink_ve import ENV_ID
 from twolink_ve.baselines import hyperparams as hp
 from twolink_ve.baselines.provenance import command, provenance
+from twolink_ve.baselines.train import make_agent
 from twolink_ve.baselines.vec_env import NativeVecEnv, make_dummy_vec_env
 
 KWARGS = {"obs_mode": "continuous"}
@@ -44,10 +45,7 @@ def train_rate(kind: str, algo: str, n: int, steps: int) -> float:
     import torch
 
     torch.set_num_threads(1)
-    params = hp.load(algo, ENV_ID)
-    kwargs = hp.constructor_kwargs(params, None)
-    venv = _make(kind, n)
-    model = hp.algo_class(algo)(params["policy"], venv, seed=0, device="cpu", **kwargs)
+    model = make_agent(algo, hp.load(algo, ENV_ID), _make(kind, n), seed=0)
     t0 = time.perf_counter()
     model.learn(steps)
     return model.num_timesteps / (time.perf_counter() - t0)

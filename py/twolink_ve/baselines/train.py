@@ -217,10 +217,14 @@ def _claim(p: Prepared) -> Path:
     raise InvalidParameterError(f"run folder {p.run_dir} exists and is not empty")
 
 
-def _model(algo: str, params: dict[str, Any], venv: Any, **kwargs: Any) -> Any:
-    """The SB3 agent of ``algo`` on ``venv``, with the section's hyperparameters."""
+def make_agent(algo: str, params: dict[str, Any], venv: Any, **kwargs: Any) -> Any:
+    """The SB3 agent of ``algo`` on ``venv``, with the section's hyperparameters. Without
+    TensorBoard it logs nowhere: SB3's default logger would make an empty folder in the temp
+    directory for every agent."""
+    from stable_baselines3.common.logger import Logger
+
     n_actions = int(np.prod(venv.action_space.shape)) if venv.action_space.shape else None
-    return hp.algo_class(algo)(
+    model = hp.algo_class(algo)(
         params.get("policy", "MlpPolicy"),
         venv,
         verbose=0,
@@ -228,6 +232,9 @@ def _model(algo: str, params: dict[str, Any], venv: Any, **kwargs: Any) -> Any:
         **kwargs,
         **hp.constructor_kwargs(params, n_actions),
     )
+    if kwargs.get("tensorboard_log") is None:
+        model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
 
 
 def _check_model(
@@ -245,7 +252,7 @@ def _check_model(
     venv = _make_vec(cfg.vec_env, n_envs, env_kwargs)  # a TwoLinkError names the bad value
     try:
         with torch.random.fork_rng(devices=[]):  # the caller's torch RNG is left as it was
-            _model(cfg.algo, params, venv)
+            make_agent(cfg.algo, params, venv)
     except (AssertionError, ValueError, TypeError) as e:
         path = hp.file_of(cfg.algo, directory)
         raise InvalidParameterError(
@@ -355,7 +362,7 @@ def run(p: Prepared, *, quiet: bool = False) -> dict[str, Any]:
     )
     eval_env = _make_vec(cfg.vec_env, 1, p.env_kwargs)
     eval_env.seed(cfg.seed + 1_000_000)
-    model = _model(
+    model = make_agent(
         cfg.algo,
         p.params,
         venv,
