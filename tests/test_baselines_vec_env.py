@@ -184,3 +184,31 @@ def test_get_attr_gives_each_sub_envs_own_attributes_as_dummy_does() -> None:
     a, b = native.get_attr("np_random")
     assert a is not b
     assert native.get_attr("obs_mode") == ["continuous", "continuous"]
+
+
+def _same(a: object, b: object) -> bool:
+    if isinstance(a, np.random.Generator) and isinstance(b, np.random.Generator):
+        return a.bit_generator.state == b.bit_generator.state
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(a, b)
+    return a == b
+
+
+def test_get_attr_gives_what_dummy_gives_for_every_attribute_of_the_env() -> None:
+    """Mid-episode, after some trials ended: the live state, not the start state drawn for
+    a sub-env; the spec and time limit that gym.make gives each env."""
+    kw = {"obs_mode": "continuous", "max_time": 0.05, "start_noise": 0.1}
+    native, dummy = NativeVecEnv(2, kw), make_dummy_vec_env(2, kw)
+    for v in (native, dummy):
+        v.seed(4)
+        v.reset()
+        for a in np.random.default_rng(0).integers(0, 9, size=(80, 2)):
+            v.step(a)
+    env = dummy.envs[0].unwrapped
+    names = [n for n in dir(env) if not n.startswith("_") and not callable(getattr(env, n))]
+    names.remove("unwrapped")
+    assert "state" in names
+    for name in [*names, "_max_episode_steps"]:
+        got, want = native.get_attr(name), dummy.get_attr(name)
+        assert all(_same(a, b) for a, b in zip(got, want, strict=True)), (name, got, want)
+    assert native.get_attr("state", [1])[0].tolist() == native.states()[1].tolist()

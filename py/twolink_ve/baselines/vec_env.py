@@ -23,6 +23,7 @@ continues exactly as the original would.
 from __future__ import annotations
 
 import copy
+import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
@@ -44,10 +45,6 @@ __all__ = ["NativeVecEnv", "make_dummy_vec_env"]
 
 def _max_episode_steps() -> int:
     return int(gym.spec(ENV_ID).max_episode_steps or 10_000)
-
-
-PER_SUB_ENV = ("observation_space", "action_space", "np_random", "np_random_seed", "unwrapped")
-"""Attributes a Gymnasium vector env holds for the batch that ``get_attr`` gives per sub-env."""
 
 
 class NativeVecEnv(VecEnv):
@@ -84,6 +81,10 @@ class NativeVecEnv(VecEnv):
         # One single env per sub-env, only to draw start states (and their observations)
         # with the same seeds and the same native noise generator as DummyVecEnv would.
         self._starters = [TwoLinkVEEnv(**single) for _ in range(n_envs)]
+        # The spec each env of `gym.make(ENV_ID, **env_kwargs)` carries.
+        self._spec = dataclasses.replace(
+            gym.spec(ENV_ID), kwargs=dict(kwargs), max_episode_steps=limit
+        )
         self.env_kwargs = kwargs
         self._actions: np.ndarray | None = None
         super().__init__(n_envs, self._vec.single_observation_space, self._vec.single_action_space)
@@ -180,12 +181,20 @@ class NativeVecEnv(VecEnv):
         return list(images) if images is not None else [None] * self.num_envs
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        """Batch-wide attributes (``render_mode``, ``dt``, ``genome``, ``obs_mode``, …) of the
-        native vector env; the spaces and generators, which a vector env holds batched, and
-        anything else of the single envs that draw the start states."""
+        """What ``DummyVecEnv`` over ``gym.make`` gives: each sub-env's live ``state``, the
+        ``render_mode``, the ``spec`` and ``_max_episode_steps`` of ``gym.make``, and
+        everything else (spaces, generators, body, ``dt``, ``metadata``, …) of the single env
+        that draws the sub-env's start states, which holds the same settings."""
         idx = list(self._get_indices(indices))
-        if attr_name not in PER_SUB_ENV and hasattr(self._vec, attr_name):
-            value = getattr(self._vec, attr_name)
+        if attr_name == "state":
+            states = self._vec.states()
+            return [states[i] for i in idx]
+        if attr_name in ("render_mode", "spec", "_max_episode_steps"):
+            value = {
+                "render_mode": self._vec.render_mode,
+                "spec": self._spec,
+                "_max_episode_steps": self._spec.max_episode_steps,
+            }[attr_name]
             return [value for _ in idx]
         return [getattr(self._starters[i], attr_name) for i in idx]
 
