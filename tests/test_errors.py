@@ -640,3 +640,126 @@ def test_one_argument_states_one_range_whatever_the_bad_value(
         assert f"`{name}` = {v}" in msg, msg
         expected.add(msg.split("expected", 1)[1])
     assert len(expected) == 1, expected
+
+
+@pytest.mark.parametrize(
+    "state",
+    [
+        [10**400, 0, 0, 0],
+        ["0.1", "0", "0", "0"],
+        np.array(["0.1", "0", "0", "0"]),
+        np.array([0.1 + 5j, 0, 0, 0]),
+        np.array(["0.1", 0, 0, 0], dtype=object),
+    ],
+    ids=["beyond-float", "text", "text-array", "complex", "object-text"],
+)
+def test_a_start_that_is_no_four_real_numbers_is_refused_by_both_envs(state: object) -> None:
+    """The vector env reads a start as the single env does: text is no number, an imaginary
+    part is not dropped, an integer beyond the float range is named."""
+    env = twolink_ve.TwoLinkVEEnv()
+    env.reset(seed=0)
+    with pytest.raises(InvalidStateError, match="init_state|state"):
+        env.reset(options={"init_state": state})
+    envs = vec(2)
+    envs.reset(seed=0)
+    with pytest.raises(InvalidStateError, match="init_state"):
+        envs.reset(options={"init_state": state})
+    with pytest.raises(InvalidStateError, match="init_state"):
+        envs.reset(options={"init_state": state, "reset_mask": np.array([True, False])})
+
+
+@pytest.mark.parametrize("body", [["0.5", "0"], np.array(["0.5", "0"]), [0.5 + 1j, 0]])
+def test_a_body_that_is_no_real_numbers_is_refused_by_both_envs(body: object) -> None:
+    with pytest.raises(InvalidParameterError, match="stiffness"):
+        twolink_ve.TwoLinkVEEnv(stiffness=body)
+    with pytest.raises(InvalidParameterError, match="stiffness"):
+        vec(2, stiffness=body)
+
+
+@pytest.mark.parametrize("name", ["copy", "infos"])
+@pytest.mark.parametrize("value", ["no", "False", 1, np.zeros((3, 2)), None])
+def test_the_vector_env_switches_take_a_bool(name: str, value: object) -> None:
+    with pytest.raises(InvalidParameterError, match=f"(?s)`{name}`.*expected True or False"):
+        vec(2, **{name: value})
+    assert getattr(vec(2, **{name: np.bool_(False)}), name) is False
+
+
+def test_a_render_mode_that_is_no_string_is_refused_in_words() -> None:
+    for env in (twolink_ve.TwoLinkVEEnv, vec):
+        with pytest.raises(InvalidParameterError, match="render_mode"):
+            env(render_mode=np.array(["a", "b"]))
+
+
+def test_a_refused_reset_changes_nothing_on_the_single_env() -> None:
+    """As on the vector env: a refused reset with a seed leaves the generator as it was, so
+    that the next reset is the one it would have been."""
+    a, b = twolink_ve.TwoLinkVEEnv(start_noise=0.1), twolink_ve.TwoLinkVEEnv(start_noise=0.1)
+    a.reset(seed=0)
+    b.reset(seed=0)
+    with pytest.raises(InvalidStateError):
+        a.reset(seed=5, options={"init_state": [0.9, 0, 0, 0]})
+    with pytest.raises(InvalidParameterError):
+        a.reset(seed=5, options={"start": 1})
+    assert a.np_random_seed == 0
+    np.testing.assert_array_equal(a.reset()[0], b.reset()[0])
+    np.testing.assert_array_equal(a.state, b.state)
+
+
+def test_a_malformed_vector_env_pickle_is_an_invalid_state() -> None:
+    envs = vec(3)
+    envs.reset(seed=0)
+    good = envs.__getstate__()
+    bad = [
+        {k: v for k, v in good.items() if k != "_core"},
+        {k: v for k, v in good.items() if k != "_core_kwargs"},
+        dict(good, _core=None),
+        dict(good, _core_kwargs={**good["_core_kwargs"], "speed": 3}),
+        dict(good, _core_kwargs=None),
+        None,
+    ]
+    for d in bad:
+        blank = object.__new__(twolink_ve.TwoLinkVEVectorEnv)
+        with pytest.raises(InvalidStateError, match="vector env"):
+            blank.__setstate__(d)  # type: ignore[arg-type]
+
+
+def test_a_vector_call_between_the_native_calls_of_another_is_refused() -> None:
+    """A step is several native calls (the step, its infos, a same-step reset): another
+    thread's call must not land between them, where each native call alone would let it."""
+    import threading
+
+    envs = vec(2, autoreset_mode="Disabled", max_time=0.002)
+    envs.reset(seed=0)
+    core, inside, go_on = envs._core, threading.Event(), threading.Event()
+
+    class Paused:
+        def __getattr__(self, name: str) -> object:
+            return getattr(core, name)
+
+        def fill_info(self, *args: object) -> object:
+            inside.set()
+            go_on.wait(10)
+            return core.fill_info(*args)
+
+    envs._core = Paused()
+    actions = np.zeros(2, dtype=np.int64)
+    first = threading.Thread(target=lambda: envs.step(actions))
+    first.start()
+    try:
+        assert inside.wait(10)
+        for call in (
+            lambda: envs.step(actions),
+            lambda: envs.reset(seed=1),
+            lambda: envs.reset_to(0, [0.1, 0.1, 0.0, 0.0]),
+            lambda: envs.set_body(0, (0.1, 0.1), (0.1, 0.1)),
+            envs.render,
+            envs.__getstate__,
+        ):
+            with pytest.raises(TwoLinkError, match="not shared between threads"):
+                call()
+    finally:
+        go_on.set()
+        first.join()
+    envs._core = core
+    assert envs.times().tolist() == [0.001, 0.001]
+    envs.step(actions)

@@ -512,14 +512,19 @@ pub fn image<'py>(
 
 /// A state from a length-4 sequence or array of numbers.
 pub fn state_of(state: &Bound<'_, PyAny>) -> PyResult<ArmState> {
-    match state.extract::<Vec<f64>>() {
-        Ok(v) if v.len() == 4 => Ok(ArmState::from_array([v[0], v[1], v[2], v[3]])),
-        _ => Err(err(
+    let bad = |read: String| {
+        err(
             Kind::State,
             format!(
-                "invalid state {}: expected four numbers [q1, q2, dq1, dq2] (rad, rad/s)",
-                state.repr()?
+                "invalid state {}: expected four real numbers [q1, q2, dq1, dq2] (rad, \
+                 rad/s){read}",
+                repr(state)
             ),
-        )),
+        )
+    };
+    let a = real_array(state)?.map_err(|read| bad(format!(", not {read}")))?;
+    match a.extract::<Vec<f64>>() {
+        Ok(v) if v.len() == 4 => Ok(ArmState::from_array([v[0], v[1], v[2], v[3]])),
+        _ => Err(bad(String::new())),
     }
 }

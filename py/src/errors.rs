@@ -230,10 +230,12 @@ pub fn shared<'py, T: PyClass>(slf: &Bound<'py, T>) -> PyResult<PyRef<'py, T>> {
     slf.try_borrow().map_err(|_| in_use())
 }
 
+/// What a call on an env that another thread is inside gets (the Python vector env's
+/// methods of several native calls say it too).
+pub const IN_USE: &str = "this env is in use by another thread: an env is not shared between \
+                          threads (give each thread its own env, or hold a lock around every \
+                          call)";
+
 fn in_use() -> PyErr {
-    err(
-        Kind::Root,
-        "this env is in use by another thread: an env is not shared between threads \
-         (give each thread its own env, or hold a lock around every call)",
-    )
+    err(Kind::Root, IN_USE)
 }

@@ -37,6 +37,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TORQUE_LIMIT", twolink_env_core::TORQUE_LIMIT)?;
     m.add("BIN_EDGES", twolink_env_core::BIN_EDGES.to_vec())?;
     m.add("PARALLEL_MIN", twolink_env_core::PARALLEL_MIN)?;
+    m.add("IN_USE", errors::IN_USE)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -27,8 +27,8 @@ pub struct CoreBatch {
 }
 
 /// One pair per sub-env, `stiffness` or `damping`: the core's default body (None), one pair
-/// for every sub-env, or an array of shape `(n, 2)` — anything `numpy.asarray` reads as
-/// float64 of those shapes. The core checks the values.
+/// for every sub-env, or an array of shape `(n, 2)` — real numbers NumPy reads in those
+/// shapes (not text, not complex). The core checks the values.
 fn per_env(
     name: &str,
     v: Option<&Bound<'_, PyAny>>,
@@ -38,7 +38,13 @@ fn per_env(
     let Some(v) = v else {
         return Ok(vec![default; n]);
     };
-    let py = v.py();
+    let a = real_array(v)?.map_err(|read| {
+        bad_arg(
+            name,
+            v,
+            format_args!("a pair or an array of shape ({n}, 2) of real numbers, not {read}"),
+        )
+    })?;
     let bad = || {
         bad_arg(
             name,
@@ -46,12 +52,6 @@ fn per_env(
             format_args!("a pair or an array of shape ({n}, 2)"),
         )
     };
-    let asarray = py
-        .import(intern!(py, "numpy"))?
-        .getattr(intern!(py, "asarray"))?;
-    let a = asarray
-        .call1((v, intern!(py, "float64")))
-        .map_err(|_| bad())?;
     let shape = a
         .cast::<PyUntypedArray>()
         .map_err(|_| bad())?
@@ -408,6 +408,36 @@ impl CoreBatch {
                 };
                 py.detach(|| batch.step(acts, out)).py_err()
             })
+        })
+    }
+
+    /// `init_state` as one start row per sub-env: real numbers NumPy reads in shape `(4,)`
+    /// (the row of every sub-env) or `(num_envs, 4)`, as a C-contiguous float64 array.
+    /// `check_states` checks the values.
+    fn start_rows<'py>(
+        slf: &Bound<'py, Self>,
+        init: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        guard(|| {
+            let (py, n) = (slf.py(), shared(slf)?.batch.len());
+            let bad = |read: &str| {
+                err(
+                    Kind::State,
+                    format!(
+                        "invalid init_state {}: expected real numbers of shape (4,) or ({n}, \
+                         4){read}",
+                        repr(init)
+                    ),
+                )
+            };
+            let a = real_array(init)?.map_err(|read| bad(&format!(", not {read}")))?;
+            let numpy = py.import(intern!(py, "numpy"))?;
+            let rows = numpy
+                .call_method1(intern!(py, "broadcast_to"), (a, (n, 4)))
+                .map_err(|_| bad(""))?;
+            Ok(numpy
+                .call_method1(intern!(py, "ascontiguousarray"), (rows,))?
+                .cast_into::<PyArray2<f64>>()?)
         })
     }
 

@@ -12,6 +12,8 @@ from collections.abc import Mapping, Sequence
 from numbers import Integral, Real
 from typing import Any
 
+import numpy as np
+
 from twolink_ve._core import InvalidParameterError, defaults, genome_phenotype, image_size
 from twolink_ve._core import max_steps as _max_steps
 
@@ -51,6 +53,13 @@ def choice(name: str, value: Any, allowed: Sequence[str]) -> str:
         names = ", ".join(repr(a) for a in allowed)
         raise InvalidParameterError(f"invalid {name} {value!r}: expected one of {names}")
     return value
+
+
+def flag(name: str, value: Any) -> bool:
+    """True or False (a NumPy bool too); anything else, even 1 or "no", is refused."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise InvalidParameterError(f"invalid parameter `{name}` = {value!r}: expected True or False")
 
 
 def real(name: str, value: Any) -> float:

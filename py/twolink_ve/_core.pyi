@@ -11,6 +11,8 @@ import numpy.typing as npt
 __version__: str
 TORQUE_LIMIT: float
 BIN_EDGES: list[float]
+IN_USE: str
+"""The message of a call on an env that another thread is inside."""
 PARALLEL_MIN: int
 
 class TwoLinkError(Exception): ...
@@ -149,6 +151,7 @@ class CoreBatch:
         terminated: npt.NDArray[np.bool_],
         truncated: npt.NDArray[np.bool_],
     ) -> None: ...
+    def start_rows(self, init: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
     def check_states(self, states: npt.NDArray[np.float64]) -> None: ...
     def reset_to(self, index: int, state: Sequence[float] | npt.ArrayLike) -> None: ...
     def set_body(

@@ -246,7 +246,7 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
         render_size: tuple[int, int] = (500, 500),
         render_fps: float | None = None,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+        if render_mode is not None:
             _args.choice("render_mode", render_mode, self.metadata["render_modes"])
         kwargs, genes = _args.learner(
             stiffness=stiffness, damping=damping, genome=genome, observe=observe, actions=actions
@@ -290,13 +290,16 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
+        # Everything is checked before anything changes: a refused reset leaves the env, and
+        # its generator, as they were. A start given draws no noise, so it may come first.
         seed = _args.seed(seed)
+        init = _args.init_state(options)
+        started = None if init is None else self._core.reset_to(init)
         super().reset(seed=seed)
         if seed is not None or not self._seeded:
             self._core.seed(int(self.np_random.integers(0, 2**63)))
             self._seeded = True
-        init = _args.init_state(options)
-        obs, info = self._core.reset() if init is None else self._core.reset_to(init)
+        obs, info = self._core.reset() if started is None else started
         self._since_frame = 0
         self._frame = None
         if self.render_mode == "human":

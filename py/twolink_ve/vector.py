@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+import functools
+import threading
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from numbers import Integral
 from typing import TYPE_CHECKING, Any
 
@@ -14,10 +16,12 @@ from gymnasium.vector.utils import batch_space
 
 from twolink_ve import _args
 from twolink_ve._core import (
+    IN_USE,
     CoreBatch,
     InvalidActionError,
     InvalidParameterError,
     InvalidStateError,
+    TwoLinkError,
 )
 from twolink_ve.env import frame_due, frame_period, make_spaces
 
@@ -63,17 +67,21 @@ def _native_seed(seed: int | None) -> int:
     return int(seeding.np_random(seed)[0].integers(0, 2**63))
 
 
-def _start_rows(init: Any, n: int) -> np.ndarray | None:
-    """``init_state`` as ``n`` start rows, a C-contiguous float64 ``(n, 4)`` array: one
-    row for every sub-env or each its own (None: none given). The core checks the values."""
-    if init is None:
-        return None
-    try:
-        return np.ascontiguousarray(np.broadcast_to(np.asarray(init, dtype=np.float64), (n, 4)))
-    except (TypeError, ValueError):
-        raise InvalidStateError(
-            f"invalid init_state {init!r}: expected numbers of shape (4,) or ({n}, 4)"
-        ) from None
+def _alone(method: Callable[..., Any]) -> Callable[..., Any]:
+    """``method``, which makes several native calls, with the env to itself: a call while
+    another thread is inside one is refused, as each native call refuses it, so that no
+    other call lands between them."""
+
+    @functools.wraps(method)
+    def call(self: TwoLinkVEVectorEnv, *args: Any, **kwargs: Any) -> Any:
+        if not self._lock.acquire(False):
+            raise TwoLinkError(IN_USE)
+        try:
+            return method(self, *args, **kwargs)
+        finally:
+            self._lock.release()
+
+    return call
 
 
 def _autoreset_mode(value: Any) -> AutoresetMode:
@@ -190,11 +198,12 @@ class TwoLinkVEVectorEnv(VectorEnv):
         )
         self._core = CoreBatch(num_envs, **kwargs)
         self._core_kwargs = kwargs
+        self._lock = threading.Lock()
         self.num_envs = n = self._core.num_envs
         self.genome = genes
         self.obs_mode = self._core.obs_mode
         self.render_mode = render_mode
-        self.copy = bool(copy)
+        self.copy = _args.flag("copy", copy)
         self._render_size = _args.size(render_size)
         self._frame_period = frame_period(render_fps)
         self._frames: list[np.ndarray] | None = None
@@ -220,7 +229,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
             "render_fps": 1.0 / self.dt,
             "autoreset_mode": mode,
         }
-        self.infos = bool(infos)
+        self.infos = _args.flag("infos", infos)
         self._ended = np.zeros(n, dtype=np.bool_)  # sub-envs waiting for a masked reset
         self._info_buffers = (
             np.zeros((n, 4), dtype=np.float64),
@@ -229,6 +238,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
             np.ones(n, dtype=np.bool_),
         )
 
+    @_alone
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
@@ -238,7 +248,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         n = self.num_envs
         # Everything is checked before anything changes: a bad seed or start row leaves the
         # env as it was.
-        states = _start_rows(init, n)
+        states = None if init is None else self._core.start_rows(init)
         if states is not None:
             self._core.check_states(states)
         per = _per_env(seed, n)
@@ -265,41 +275,47 @@ class TwoLinkVEVectorEnv(VectorEnv):
         return obs, self._infos(None, fresh=self.copy)
 
     def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        if not self._has_reset:
-            raise ResetNeeded("Cannot call `step` before `reset`.")
-        a = actions
-        # Any layout of an array is read in index order by the core (Fortran order and
-        # strided views included); anything else NumPy reads is converted once: integer
-        # actions here, torques by the binding, which refuses what is no real number.
-        if not self._continuous and (type(a) is not np.ndarray or a.dtype != np.int64):
-            try:
-                a = np.asarray(a)
-            except (TypeError, ValueError, OverflowError):
-                a = np.asarray(None)
-            if a.dtype.kind not in "iu":
-                raise InvalidActionError(
-                    f"invalid actions {actions!r}: expected integers, one per sub-env"
+        # Inline, not `@_alone`: the wrapper would cost a tenth of a small batch's step.
+        if not self._lock.acquire(False):
+            raise TwoLinkError(IN_USE)
+        try:
+            if not self._has_reset:
+                raise ResetNeeded("Cannot call `step` before `reset`.")
+            a = actions
+            # Any layout of an array is read in index order by the core (Fortran order and
+            # strided views included); anything else NumPy reads is converted once: integer
+            # actions here, torques by the binding, which refuses what is no real number.
+            if not self._continuous and (type(a) is not np.ndarray or a.dtype != np.int64):
+                try:
+                    a = np.asarray(a)
+                except (TypeError, ValueError, OverflowError):
+                    a = np.asarray(None)
+                if a.dtype.kind not in "iu":
+                    raise InvalidActionError(
+                        f"invalid actions {actions!r}: expected integers, one per sub-env"
+                    )
+                a = a.astype(np.int64)
+            if self.copy:
+                # Fresh arrays written by the core directly: no copy of the shared ones.
+                obs, rew = np.empty_like(self._obs), np.empty_like(self._rew)
+                term, trunc = np.empty_like(self._term), np.empty_like(self._trunc)
+            else:
+                obs, rew, term, trunc = self._obs, self._rew, self._term, self._trunc
+            if self.autoreset_mode is AutoresetMode.DISABLED and self._ended.any():
+                ended = np.flatnonzero(self._ended).tolist()
+                raise ResetNeeded(
+                    f"sub-envs {ended} ended and autoreset is disabled: reset them with "
+                    "reset(options={'reset_mask': mask}) before the next step"
                 )
-            a = a.astype(np.int64)
-        if self.copy:
-            # Fresh arrays written by the core directly: no copy of the shared ones.
-            obs, rew = np.empty_like(self._obs), np.empty_like(self._rew)
-            term, trunc = np.empty_like(self._term), np.empty_like(self._trunc)
-        else:
-            obs, rew, term, trunc = self._obs, self._rew, self._term, self._trunc
-        if self.autoreset_mode is AutoresetMode.DISABLED and self._ended.any():
-            ended = np.flatnonzero(self._ended).tolist()
-            raise ResetNeeded(
-                f"sub-envs {ended} ended and autoreset is disabled: reset them with "
-                "reset(options={'reset_mask': mask}) before the next step"
-            )
-        self._core.step(a, obs, rew, term, trunc)
-        if self.autoreset_mode is AutoresetMode.NEXT_STEP:
-            return obs, rew, term, trunc, self._infos(term, fresh=self.copy)
-        if self.autoreset_mode is AutoresetMode.DISABLED:
-            np.logical_or(term, trunc, out=self._ended)
-            return obs, rew, term, trunc, self._infos(term, fresh=self.copy)
-        return (obs, rew, term, trunc, self._same_step(obs, term, trunc))
+            self._core.step(a, obs, rew, term, trunc)
+            if self.autoreset_mode is AutoresetMode.NEXT_STEP:
+                return obs, rew, term, trunc, self._infos(term, fresh=self.copy)
+            if self.autoreset_mode is AutoresetMode.DISABLED:
+                np.logical_or(term, trunc, out=self._ended)
+                return obs, rew, term, trunc, self._infos(term, fresh=self.copy)
+            return (obs, rew, term, trunc, self._same_step(obs, term, trunc))
+        finally:
+            self._lock.release()
 
     # -- autoreset and infos ------------------------------------------------------------
 
@@ -378,7 +394,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         for i in np.flatnonzero(mask):
             if per[i] is not None:
                 seeds[i] = _native_seed(per[i])
-        states = _start_rows(init, n)
+        states = None if init is None else self._core.start_rows(init)
         if states is not None:
             # Only the masked rows start a trial: check those (the others are not used).
             states = states.copy()
@@ -391,28 +407,42 @@ class TwoLinkVEVectorEnv(VectorEnv):
 
     # -- pickling and copies ----------------------------------------------------------
 
+    @_alone
     def __getstate__(self) -> dict[str, Any]:
         d = self.__dict__.copy()
         d["_core"] = (self._core.bodies(), self._core.snapshot())
+        del d["_lock"]
         return d
 
     def __setstate__(self, d: dict[str, Any]) -> None:
-        bodies, snapshot = d.pop("_core")
+        # A pickle comes from outside: its arrays and settings are checked as a new env's
+        # arguments and a reset's states are, before anything is set.
+        d = dict(d) if isinstance(d, dict) else {}
+        core, kwargs = d.pop("_core", None), d.get("_core_kwargs")
+        bodies, snapshot = core if isinstance(core, tuple) and len(core) == 2 else (None, None)
         parts = (bodies, *snapshot) if isinstance(snapshot, tuple) else ()
-        if len(parts) != len(SNAPSHOT) or any(
-            not isinstance(a, np.ndarray) or a.dtype != t
-            for a, (_, t) in zip(parts, SNAPSHOT, strict=True)
+        if (
+            not isinstance(kwargs, dict)
+            or len(parts) != len(SNAPSHOT)
+            or any(
+                not isinstance(a, np.ndarray) or a.dtype != t
+                for a, (_, t) in zip(parts, SNAPSHOT, strict=True)
+            )
+            or bodies.shape != (d.get("num_envs"), 4)
         ):
             raise InvalidStateError(
-                "invalid vector env state: expected the arrays that pickling writes, "
-                + ", ".join(f"{name} ({np.dtype(t)})" for name, t in SNAPSHOT)
+                "invalid pickled vector env: expected its settings and the arrays that "
+                "pickling writes, " + ", ".join(f"{name} ({np.dtype(t)})" for name, t in SNAPSHOT)
             )
+        kwargs = dict(kwargs, stiffness=bodies[:, :2], damping=bodies[:, 2:])
+        try:
+            restored = CoreBatch(len(bodies), **kwargs)
+        except TypeError as e:
+            raise InvalidStateError(f"invalid pickled vector env settings: {e}") from None
+        restored.restore(*snapshot)
         self.__dict__.update(d)
-        kwargs = dict(self._core_kwargs)
-        kwargs["stiffness"] = np.ascontiguousarray(bodies[:, :2])
-        kwargs["damping"] = np.ascontiguousarray(bodies[:, 2:])
-        self._core = CoreBatch(self.num_envs, **kwargs)
-        self._core.restore(*snapshot)
+        self._core = restored
+        self._lock = threading.Lock()
         # A shallow copy must not write into the original's arrays either.
         for name in ("_obs", "_rew", "_term", "_trunc", "_ended"):
             setattr(self, name, getattr(self, name).copy())
@@ -420,6 +450,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         self._frame_times = self._frame_times.copy()
         self._frames = None if self._frames is None else list(self._frames)
 
+    @_alone
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One RGB image per sub-env (``render_mode="rgb_array"``). With ``render_fps=f``,
         a sub-env's image is drawn anew only once 1/f simulated seconds have passed since its
@@ -457,12 +488,14 @@ class TwoLinkVEVectorEnv(VectorEnv):
         """Per sub-env k1, k2 (N·m/rad), c1, c2 (N·m·s/rad), shape ``(num_envs, 4)``."""
         return self._core.bodies()
 
+    @_alone
     def reset_to(self, index: int, state: Sequence[float] | np.ndarray) -> None:
         """Starts sub-env ``index`` afresh from ``state`` = [q1, q2, q̇1, q̇2] (rad, rad/s) at
         once, at step 0; a pending next-step autoreset of that sub-env is dropped. For
         wrappers that reset a finished sub-env in the same step (SB3's convention)."""
         self._core.reset_to(index, state)
 
+    @_alone
     def set_body(
         self, index: int, stiffness: tuple[float, float], damping: tuple[float, float]
     ) -> None:
