@@ -212,3 +212,20 @@ def test_get_attr_gives_what_dummy_gives_for_every_attribute_of_the_env() -> Non
         got, want = native.get_attr(name), dummy.get_attr(name)
         assert all(_same(a, b) for a, b in zip(got, want, strict=True)), (name, got, want)
     assert native.get_attr("state", [1])[0].tolist() == native.states()[1].tolist()
+
+
+@pytest.mark.parametrize(
+    ("env_kwargs", "match"),
+    [
+        ({"threads": 2}, r"unknown env kwargs \['threads'\]"),
+        ({"copy": False, "num_envs": 3}, r"unknown env kwargs \['copy', 'num_envs'\]"),
+        ({"max_episode_steps": 5}, r"\['max_episode_steps'\].*max_time"),
+        ({"autoreset_mode": "SameStep"}, r"\['autoreset_mode'\]"),
+        ([1, 2], r"invalid env_kwargs \[1, 2\]: expected a dict"),
+    ],
+)
+def test_env_kwargs_that_are_no_arguments_of_the_env_are_refused_in_words(
+    env_kwargs: object, match: str
+) -> None:
+    with pytest.raises(twolink_ve.InvalidParameterError, match=match):
+        NativeVecEnv(2, env_kwargs)  # type: ignore[arg-type]

@@ -105,19 +105,10 @@ def merge_env_kwargs(file_kwargs: dict[str, Any], cli_kwargs: dict[str, Any]) ->
 
 def check_env_keys(env_kwargs: dict[str, Any]) -> None:
     """Refuses a key that ``TwoLinkVE-v0`` does not take (a misspelt one would otherwise
-    end the run with a ``TypeError`` from Gymnasium), naming the keys it does take. The
-    episode's length is ``max_time``; ``max_episode_steps`` is not one of them."""
-    import inspect
+    end the run with a ``TypeError`` from Gymnasium); the render mode is not the run's."""
+    from twolink_ve.baselines.vec_env import check_env_kwargs
 
-    from twolink_ve.env import TwoLinkVEEnv
-
-    taken = set(inspect.signature(TwoLinkVEEnv.__init__).parameters) - {"self", "render_mode"}
-    unknown = sorted(set(env_kwargs) - taken)
-    if unknown:
-        raise InvalidParameterError(
-            f"unknown env kwargs {unknown} for {ENV_ID}: expected some of "
-            + ", ".join(sorted(taken))
-        )
+    check_env_kwargs(env_kwargs, exclude=("render_mode",))
 
 
 def check_actions(algo: str, action_space: Any, env_kwargs: dict[str, Any]) -> None:

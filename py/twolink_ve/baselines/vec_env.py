@@ -24,7 +24,8 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-from collections.abc import Sequence
+import inspect
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -40,7 +41,33 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 from twolink_ve import ENV_ID, TwoLinkVEEnv, TwoLinkVEVectorEnv
 from twolink_ve._core import InvalidParameterError
 
-__all__ = ["NativeVecEnv", "make_dummy_vec_env"]
+__all__ = ["NativeVecEnv", "check_env_kwargs", "make_dummy_vec_env"]
+
+
+def check_env_kwargs(env_kwargs: Any, exclude: tuple[str, ...] = ()) -> dict[str, Any]:
+    """``env_kwargs`` (None: none) as a dict of keyword arguments of ``TwoLinkVE-v0``, those
+    of :class:`TwoLinkVEEnv` but ``exclude``; another key (a misspelt one, or one of the
+    vector env's, such as ``threads``) is refused with the keys it takes named. The
+    episode's length is ``max_time``; ``max_episode_steps`` is not one of them."""
+    if env_kwargs is None:
+        return {}
+    if not isinstance(env_kwargs, Mapping):
+        raise InvalidParameterError(
+            f"invalid env_kwargs {env_kwargs!r}: expected a dict of keyword arguments of {ENV_ID}"
+        )
+    taken = set(inspect.signature(TwoLinkVEEnv.__init__).parameters) - {"self", *exclude}
+    unknown = sorted(set(env_kwargs) - taken)
+    if unknown:
+        raise InvalidParameterError(
+            f"unknown env kwargs {unknown} for {ENV_ID}: expected some of "
+            + ", ".join(sorted(taken))
+            + (
+                " (the episode's length is max_time, in s)"
+                if "max_episode_steps" in unknown
+                else ""
+            )
+        )
+    return dict(env_kwargs)
 
 
 def _max_episode_steps() -> int:
@@ -64,7 +91,7 @@ class NativeVecEnv(VecEnv):
         threads: int = 1,
         max_episode_steps: int | None = None,
     ) -> None:
-        kwargs = dict(env_kwargs or {})
+        kwargs = check_env_kwargs(env_kwargs)
         if "render_mode" in kwargs and kwargs["render_mode"] not in (None, "rgb_array"):
             raise InvalidParameterError(
                 f"invalid render_mode {kwargs['render_mode']!r} for NativeVecEnv: "
