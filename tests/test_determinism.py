@@ -49,6 +49,22 @@ def test_noise_is_drawn_from_np_random_and_bounded() -> None:
     assert np.array_equal(env.reset()[1]["state"], first)
 
 
+def test_a_generator_given_to_np_random_draws_the_next_start() -> None:
+    """As Gymnasium's own envs: after ``env.np_random = rng`` the starts come from ``rng``
+    (a fresh env given the same generator starts the same), and a copy keeps its own."""
+    from twolink_ve import TwoLinkVEEnv
+
+    used, fresh = TwoLinkVEEnv(start_noise=0.1), TwoLinkVEEnv(start_noise=0.1)
+    used.reset(seed=0)
+    used.step(3)
+    used.np_random = np.random.default_rng(123)
+    fresh.np_random = np.random.default_rng(123)
+    assert used.reset()[1]["state"].tolist() == fresh.reset()[1]["state"].tolist()
+    assert used.reset()[1]["state"].tolist() == fresh.reset()[1]["state"].tolist()
+    twin = pickle.loads(pickle.dumps(used))
+    assert twin.reset()[1]["state"].tolist() == used.reset()[1]["state"].tolist()
+
+
 def test_init_state_option() -> None:
     env = gym.make("TwoLinkVE-v0", obs_mode="index")
     obs, info = env.reset(seed=0, options={"init_state": [0.0, 0.0, 0.05, -0.05]})

@@ -658,7 +658,7 @@ def test_a_start_that_is_no_four_real_numbers_is_refused_by_both_envs(state: obj
     part is not dropped, an integer beyond the float range is named."""
     env = twolink_ve.TwoLinkVEEnv()
     env.reset(seed=0)
-    with pytest.raises(InvalidStateError, match="init_state|state"):
+    with pytest.raises(InvalidStateError, match="invalid state"):
         env.reset(options={"init_state": state})
     envs = vec(2)
     envs.reset(seed=0)

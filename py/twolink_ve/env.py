@@ -131,7 +131,8 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
 
     q1 = q2 = π/6 rad, q̇1 = q̇2 = 0 (Table 2). ``start_noise`` = w adds uniform noise in
     [−w, w] (rad, rad/s) to each of the four, drawn from a native SplitMix64 generator seeded
-    from ``self.np_random``. ``reset(options={"init_state": [q1, q2, q̇1, q̇2]})`` starts from
+    from ``self.np_random`` whenever that is new (a seeded or first reset, or a generator
+    given to ``env.np_random``). ``reset(options={"init_state": [q1, q2, q̇1, q̇2]})`` starts from
     a given state instead (finite, inside the allowed box −0.9 ≤ x < 0.7; else
     :class:`twolink_ve.InvalidStateError`).
 
@@ -267,7 +268,7 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
         self.render_mode = render_mode
         self.observation_space, self.action_space = make_spaces(self._core, self.obs_mode)
         self.dt = self._core.dt
-        self._seeded = False
+        self._noise_from: np.random.Generator | None = None  # what seeded the start noise
         self._renderer: Any = None
         self.metadata = {**type(self).metadata, "render_fps": 1.0 / self.dt}
         self._frame_period = frame_period(render_fps)
@@ -296,9 +297,11 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
         init = _args.init_state(options)
         started = None if init is None else self._core.reset_to(init)
         super().reset(seed=seed)
-        if seed is not None or not self._seeded:
+        # The native generator is seeded from `np_random` when that is new: a seed, the
+        # first reset, or a generator given to `env.np_random`.
+        if self._noise_from is not self.np_random:
             self._core.seed(int(self.np_random.integers(0, 2**63)))
-            self._seeded = True
+            self._noise_from = self.np_random
         obs, info = self._core.reset() if started is None else started
         self._since_frame = 0
         self._frame = None
