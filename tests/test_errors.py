@@ -763,3 +763,13 @@ def test_a_vector_call_between_the_native_calls_of_another_is_refused() -> None:
     envs._core = core
     assert envs.times().tolist() == [0.001, 0.001]
     envs.step(actions)
+
+
+def test_the_envs_own_buffer_given_back_as_actions_is_refused_in_words() -> None:
+    """With ``copy=False`` the returned arrays are the env's own: given back as the actions
+    they would be written while read."""
+    envs = vec(2, obs_mode="index", observe="none", copy=False)
+    obs, _ = envs.reset(seed=0)
+    with pytest.raises(InvalidActionError, match=r"copy=False.*obs\.copy\(\)"):
+        envs.step(obs)
+    envs.step(obs.copy())

@@ -132,7 +132,19 @@ macro_rules! slice_mut {
                 stringify!($ty)
             ))
         })?;
-        let mut $guard = arr.try_readwrite().map_err(|e| param(e.to_string()))?;
+        let mut $guard = arr.try_readwrite().map_err(|e| match e {
+            // The env's own buffer, borrowed already: the caller gave it as the actions.
+            numpy::BorrowError::AlreadyBorrowed => err(
+                Kind::Action,
+                format!(
+                    "invalid actions: they are the env's own `{}` array, which the step \
+                     writes (with copy=False the arrays returned are the env's buffers): \
+                     pass a copy, e.g. obs.copy()",
+                    $what
+                ),
+            ),
+            e => param(e.to_string()),
+        })?;
     };
 }
 
