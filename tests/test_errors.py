@@ -773,3 +773,12 @@ def test_the_envs_own_buffer_given_back_as_actions_is_refused_in_words() -> None
     with pytest.raises(InvalidActionError, match=r"copy=False.*obs\.copy\(\)"):
         envs.step(obs)
     envs.step(obs.copy())
+
+
+def test_an_unsigned_action_beyond_int64_is_named_as_given() -> None:
+    envs = vec(2)
+    envs.reset(seed=0)
+    for big in (2**63, 2**64 - 1):
+        with pytest.raises(InvalidActionError, match=str(big)):
+            envs.step(np.array([big, 0], dtype=np.uint64))
+    envs.step(np.array([8, 0], dtype=np.uint64))

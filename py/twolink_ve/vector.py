@@ -294,6 +294,12 @@ class TwoLinkVEVectorEnv(VectorEnv):
                     raise InvalidActionError(
                         f"invalid actions {actions!r}: expected integers, one per sub-env"
                     )
+                if a.dtype.kind == "u" and a.size and a.max() > np.iinfo(np.int64).max:
+                    # Named as given, not as the negative int64 it would wrap to.
+                    raise InvalidActionError(
+                        f"invalid actions {actions!r}: expected integers from 0 to "
+                        f"{self.single_action_space.n - 1}, one per sub-env"
+                    )
                 a = a.astype(np.int64)
             if self.copy:
                 # Fresh arrays written by the core directly: no copy of the shared ones.
