@@ -118,7 +118,7 @@ def test_resume_continues_an_interrupted_run(tmp_path: Path) -> None:
         (["--seed", str(2**64)], 2, "for '--seed <S>'"),
         (["--config", "/nonexistent.toml"], 2, "/nonexistent.toml"),
         (["--executor", "slurm"], 2, "invalid choice: 'slurm'"),
-        (["--address", "auto"], 2, "--address only apply to --executor ray"),
+        (["--address", "auto"], 2, "--address applies only to --executor ray"),
         (["--executor", "ray", "--threads", "2"], 2, "--threads is for --executor local"),
         (["--resume", "/nonexistent-run"], 2, "checkpoint.json"),
         (["--resume", "x", "--seed", "1"], 2, "drop --trials, --seed and --integrator"),
@@ -280,3 +280,13 @@ def test_a_bad_count_is_refused_before_the_folder_exists(
     assert main(["--seed", "3", "--generations", "1", *args, "--out", str(out)]) == 2
     assert needle in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_closed_stderr_loses_the_progress_not_the_run(tmp_path: Path) -> None:
+    """``... 2>&1 | head -1``: the progress has nowhere to go, and the run goes on."""
+    out = tmp_path / "run"
+    p = _driver(*SMALL, "--threads", "1", "--out", str(out))
+    assert p.stderr is not None
+    p.stderr.close()
+    assert p.wait(timeout=120) == 0
+    assert (out / "best.json").is_file()

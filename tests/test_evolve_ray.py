@@ -210,3 +210,16 @@ def test_a_generation_given_up_on_a_joined_cluster_cancels_its_tasks(
     assert [kw for _ref, kw in cancelled] == [{"force": True}] * 2
     executor.close()
     assert ray.is_initialized(), "a Ray session the driver did not start is left running"
+
+
+def test_an_unreachable_cluster_in_ray_address_is_named_quickly(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Ray reads ``RAY_ADDRESS`` when no ``--address`` is given, and retried it for minutes."""
+    monkeypatch.setenv("RAY_ADDRESS", "127.0.0.1:1")
+    out = tmp_path / "ray"
+    start = time.monotonic()
+    assert main([*SMALL, "--executor", "ray", "--out", str(out)]) == 2
+    assert time.monotonic() - start < 30
+    assert "cannot reach the Ray cluster at RAY_ADDRESS=127.0.0.1:1" in capsys.readouterr().err
+    assert not out.exists()

@@ -5,6 +5,7 @@ the fitness evaluations done here or on a Ray cluster."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -88,8 +89,15 @@ def _given(args: argparse.Namespace, names: tuple[str, ...]) -> list[str]:
     return ["--" + n.replace("_", "-") for n in names if getattr(args, n) is not None]
 
 
+def _note(msg: str) -> None:
+    """A line for the user on stderr: a closed or full stderr (``2>&1 | head``) loses the
+    line, never the run."""
+    with contextlib.suppress(OSError):
+        print(msg, file=sys.stderr, flush=True)
+
+
 def _error(msg: str) -> None:
-    print(f"Error: {msg}", file=sys.stderr)
+    _note(f"Error: {msg}")
 
 
 def _report_retries(executor: Any, say: Any) -> None:
@@ -117,13 +125,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.executor == "local":
         clash = _given(args, RAY_ONLY)
         if clash:
-            _error(f"{', '.join(clash)} only apply to --executor ray")
+            verb = "applies" if len(clash) == 1 else "apply"
+            _error(f"{' and '.join(clash)} {verb} only to --executor ray")
             return 2
     elif flags["threads"]:
         _error("--threads is for --executor local; a Ray task has the threads of --task-cpus")
         return 2
     quiet = flags["quiet"]
-    say = (lambda _msg: None) if quiet else (lambda msg: print(msg, file=sys.stderr))
+    say = (lambda _msg: None) if quiet else _note
     executor = None
     run = None
     try:
@@ -174,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             best = drive(evolution, run, executor, log=say)
         except (BatchLostError, TwoLinkError, OSError) as e:
-            _report_retries(executor, lambda msg: print(msg, file=sys.stderr))
+            _report_retries(executor, _note)
             _error(f"{e}")
             _error(
                 f"the run stopped after generation {evolution.generation - 1}; "

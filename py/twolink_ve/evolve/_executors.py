@@ -46,10 +46,13 @@ CONNECT_TIMEOUT = 10.0
 """Seconds to wait for the head of a Ray cluster named by ``--address`` to answer."""
 
 
-def check_reachable(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+def check_reachable(
+    address: str, timeout: float = CONNECT_TIMEOUT, given_as: str = "--address "
+) -> None:
     """Raises :class:`RayUnreachableError` naming ``address`` (``HOST:PORT`` or
-    ``ray://HOST:PORT``) when no connection to it opens within ``timeout`` seconds, instead
-    of Ray's own retries, which take minutes. ``auto`` and other forms are left to Ray."""
+    ``ray://HOST:PORT``) as it was given (``given_as``: the flag, or ``RAY_ADDRESS=``) when
+    no connection to it opens within ``timeout`` seconds, instead of Ray's own retries,
+    which take minutes. ``auto`` and other forms are left to Ray."""
     import socket
 
     hostport = address.removeprefix("ray://")
@@ -62,7 +65,7 @@ def check_reachable(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
     except OSError as e:
         reason = "no answer" if isinstance(e, TimeoutError) else (e.strerror or str(e))
         raise RayUnreachableError(
-            f"cannot reach the Ray cluster at --address {address}: {reason} "
+            f"cannot reach the Ray cluster at {given_as}{address}: {reason} "
             f"(waited up to {timeout:g} s); check the address, or start the cluster with "
             "`ray start --head`"
         ) from None
@@ -211,6 +214,8 @@ class RayExecutor:
         start_local = address is None and not os.environ.get("RAY_ADDRESS")
         if address is not None:
             check_reachable(address)
+        elif not start_local:
+            check_reachable(os.environ["RAY_ADDRESS"], given_as="RAY_ADDRESS=")
         ray = import_ray(start_local)
         self._ray = ray
         self._log = log or (lambda _msg: None)
@@ -317,7 +322,8 @@ class RayExecutor:
             if attempt >= self.max_retries:
                 raise BatchLostError(
                     f"generation {generation}: batch {i + 1} of {len(parts)} "
-                    f"({len(parts[i])} genomes) lost its worker {attempt + 1} times "
+                    f"({len(parts[i])} genomes) lost its worker "
+                    f"{'once' if attempt == 0 else f'{attempt + 1} times'} "
                     f"({reason}), more than --max-retries {self.max_retries} allows"
                 ) from None
             attempt += 1

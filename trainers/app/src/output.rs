@@ -243,6 +243,25 @@ pub fn create_run_dir(dir: &Path) -> Result<(), OutputError> {
     }
 }
 
+/// Creates the folder `dir` (it must not exist, or be empty) and takes its lock, which the
+/// returned [`DirLock`] holds: of the runs started at once into one folder, one writes it,
+/// the others are refused before they write anything.
+pub fn claim_dir(dir: &Path) -> Result<DirLock, OutputError> {
+    create_run_dir(dir)?;
+    let lock = lock_dir(dir)?;
+    // Checked again under the lock: another writer may have come and gone meanwhile.
+    ensure_empty(dir)?;
+    Ok(lock)
+}
+
+/// [`claim_dir`] of a new folder named `base`, `base-2`, … (see [`create_unique_dir`]).
+pub fn claim_unique_dir(base: &Path) -> Result<(PathBuf, DirLock), OutputError> {
+    let dir = create_unique_dir(base)?;
+    let lock = lock_dir(&dir)?;
+    ensure_empty(&dir)?;
+    Ok((dir, lock))
+}
+
 /// Refuses a folder that holds anything but temporary files.
 pub fn ensure_empty(dir: &Path) -> Result<(), OutputError> {
     if holds_nothing(dir)? {

@@ -1098,3 +1098,76 @@ fn a_full_disk_at_any_write_is_an_error_or_a_whole_folder() {
     }
     assert!(failed > 20, "only {failed} writes failed the run");
 }
+
+#[test]
+fn every_command_refuses_a_folder_another_run_is_writing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("busy");
+    fs::create_dir(&dir).unwrap();
+    // Held by this process, as a run writing the folder holds it.
+    let _held = twolink_ve_app::output::lock_dir(&dir).unwrap();
+    let commands: [&[&str]; 4] = [
+        &["eval", "--genome", "0007845", "--trials", "2", "--out"],
+        &["compare", "--trials", "2", "--out"],
+        &["landscape", "--threads", "1", "--out"],
+        &[
+            "--population",
+            "2",
+            "--generations",
+            "1",
+            "--trials",
+            "2",
+            "--out",
+        ],
+    ];
+    for args in commands {
+        let out = evolve(&[args, &[path(&dir)]].concat());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("in use by another evolve run"),
+            "{args:?}: {err}"
+        );
+        assert!(
+            fs::read_dir(&dir).unwrap().next().is_none(),
+            "{args:?} wrote"
+        );
+    }
+}
+
+#[test]
+fn a_closed_or_full_output_never_panics_and_a_closed_stderr_loses_no_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    // A pipe whose reading end is closed before the binary starts, as `| head -1` closes
+    // it after its line: every write into it fails.
+    let closed = || {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        writer
+    };
+    // Progress into it: the run goes on to its end.
+    let status = command()
+        .args(["--population", "4", "--generations", "3", "--trials", "5"])
+        .args(["--threads", "1", "--out", path(&run)])
+        .stderr(closed())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert!(run.join("best.json").is_file());
+    // A result into it, or into a full device: exit code 1, said in words.
+    let eval = ["eval", "--genome", "0007845", "--trials", "2", "--json"];
+    let out = command().args(eval).stdout(closed()).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("writing the result to stdout") && !err.contains("panicked"),
+        "{err}"
+    );
+    if let Ok(full) = fs::File::create("/dev/full") {
+        let out = command().args(eval).stdout(full).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}

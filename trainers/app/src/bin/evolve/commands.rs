@@ -14,7 +14,7 @@ use twolink_ve_app::run_dir::{self, RunDir};
 use twolink_ve_app::{plots, run_figures};
 
 use crate::cli::{Cli, Command, CompareArgs, EvalArgs, RunArgs};
-use crate::progress::Progress;
+use crate::progress::{Progress, note, result};
 use twolink_ve_app::run_flags::RunRequest;
 
 /// An error and the exit code it earns: 2 for bad input, 1 for a failure while running.
@@ -83,7 +83,7 @@ fn evolve(args: &RunArgs) -> Result<(), Failure> {
     };
     let total = evo.settings().ga.generations;
     if !args.quiet {
-        eprintln!(
+        note(format_args!(
             "evolve: {} generations × {} individuals × {} trials, seed {}, {} threads → {}",
             total,
             evo.settings().ga.population,
@@ -91,7 +91,7 @@ fn evolve(args: &RunArgs) -> Result<(), Failure> {
             evo.settings().seed,
             evo.threads(),
             run.path().display()
-        );
+        ));
     }
     let progress = Progress::new(total, evo.history().len(), args.quiet);
     let started = Instant::now();
@@ -109,14 +109,14 @@ fn evolve(args: &RunArgs) -> Result<(), Failure> {
     if !args.quiet {
         let runs: usize = evo.history().iter().map(|r| r.learning_runs).sum();
         let (best, e) = evo.best().expect("at least one generation");
-        eprintln!(
+        note(format_args!(
             "done in {:.1} s: {} learning runs; best of the last generation {} with fitness {} → {}",
             started.elapsed().as_secs_f64(),
             runs,
             best,
             e.fitness,
             run.path().display()
-        );
+        ));
     }
     Ok(())
 }
@@ -150,9 +150,12 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
     let mut seed = 0;
     args.learn.apply(&mut cfg, &mut seed);
     check_learning(&cfg)?;
-    if let Some(dir) = &args.out {
-        output::create_run_dir(dir).map_err(bad_input)?;
-    }
+    let _lock = args
+        .out
+        .as_deref()
+        .map(output::claim_dir)
+        .transpose()
+        .map_err(bad_input)?;
     let start = Instant::now();
     let report = evaluate_genome(&args.genome, &cfg, seed, args.out.is_some()).map_err(failed)?;
     let seconds = start.elapsed().as_secs_f64();
@@ -181,20 +184,19 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
 
 fn print_summary(s: &RunSummary, json: bool) -> Result<(), Failure> {
     if json {
-        println!(
-            "{}",
-            serde_json::to_string(s)
-                .context("encoding the summary")
-                .map_err(failed)?
-        );
+        let text = serde_json::to_string(s)
+            .context("encoding the summary")
+            .map_err(failed)?;
+        result(format_args!("{text}"))
     } else {
         let g = &s.summary;
-        println!(
+        result(format_args!(
             "genome {}: fitness {} over {} trials ({} successes, {} failures, {} timeouts), {} steps simulated in {:.3} s",
             g.genome, g.fitness, s.trials, g.successes, g.failures, g.timeouts, g.steps, s.seconds
-        );
+        ))
     }
-    Ok(())
+    .context("writing the result to stdout")
+    .map_err(failed)
 }
 
 /// Seed stream of the comparison learner, apart from every genome's.
@@ -205,9 +207,9 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
     let mut seed = 0;
     args.learn.apply(&mut cfg, &mut seed);
     check_learning(&cfg)?;
-    let dir = match &args.out {
-        Some(dir) => output::create_run_dir(dir).map(|()| dir.clone()),
-        None => output::create_unique_dir(&default_base("compare", seed)),
+    let (dir, _lock) = match &args.out {
+        Some(dir) => output::claim_dir(dir).map(|lock| (dir.clone(), lock)),
+        None => output::claim_unique_dir(&default_base("compare", seed)),
     }
     .map_err(bad_input)?;
     let start = Instant::now();
@@ -267,14 +269,12 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
     };
     output::write_json(&dir.join("summary.json"), &summary).map_err(failed)?;
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string(&summary)
-                .context("encoding the summary")
-                .map_err(failed)?
-        );
+        let text = serde_json::to_string(&summary)
+            .context("encoding the summary")
+            .map_err(failed)?;
+        result(format_args!("{text}"))
     } else {
-        println!(
+        result(format_args!(
             "compare: {} trials, {} successes, {} failures, {} timeouts, {} steps in {:.3} s → {}",
             cfg.trials,
             report.successes,
@@ -283,7 +283,8 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
             report.steps,
             seconds,
             dir.display()
-        );
+        ))
     }
-    Ok(())
+    .context("writing the result to stdout")
+    .map_err(failed)
 }

@@ -42,13 +42,16 @@ pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
     if let Some(i) = args.integrator {
         cfg.integrator = i;
     }
-    let dir = args.out.clone().unwrap_or_else(|| {
-        let t = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs());
-        PathBuf::from(format!("runs/landscape__{t}"))
-    });
-    output::create_run_dir(&dir).map_err(fail(2))?;
+    let (dir, _lock) = match &args.out {
+        Some(dir) => output::claim_dir(dir).map(|lock| (dir.clone(), lock)),
+        None => {
+            let t = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs());
+            output::claim_unique_dir(&PathBuf::from(format!("runs/landscape__{t}")))
+        }
+    }
+    .map_err(fail(2))?;
     let start = Instant::now();
     let bodies = passive_landscape(&cfg, args.threads).map_err(|e| Failure {
         error: e.into(),
@@ -74,11 +77,15 @@ pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
     .map_err(fail(1))?;
     if !args.quiet {
         let [s, f, t] = shares(&bodies).map(|x| 100.0 * x);
-        println!(
+        crate::progress::result(format_args!(
             "landscape: {} bodies in {seconds:.2} s: {s:.1} % success, {f:.1} % failure, {t:.1} % timeout → {}",
             bodies.len(),
             dir.display()
-        );
+        ))
+        .map_err(|e| Failure {
+            error: anyhow::Error::from(e).context("writing the result to stdout"),
+            code: 1,
+        })?;
     }
     Ok(())
 }

@@ -16,7 +16,7 @@ fn main() -> ExitCode {
     match commands::run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("Error: {:#}", e.error);
+            progress::note(format_args!("Error: {:#}", e.error));
             ExitCode::from(e.code)
         }
     }

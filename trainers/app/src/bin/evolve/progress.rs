@@ -1,6 +1,6 @@
 //! Progress of a run: a bar with an ETA on a terminal, plain log lines otherwise.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use twolink_trainers::GenerationRecord;
@@ -35,7 +35,7 @@ impl Progress {
                 bar.set_message(r.summary());
                 bar.inc(1);
             }
-            None if !self.quiet => eprintln!("{}", r.log_line(total)),
+            None if !self.quiet => note(format_args!("{}", r.log_line(total))),
             None => {}
         }
     }
@@ -45,4 +45,18 @@ impl Progress {
             bar.finish();
         }
     }
+}
+
+/// A line for the user on stderr (progress, notes, the error): a closed or full stderr
+/// (`2>&1 | head`) loses the line, never the run.
+pub fn note(line: std::fmt::Arguments<'_>) {
+    let _ = writeln!(std::io::stderr(), "{line}");
+}
+
+/// A result on stdout, its files already written: a closed or full stdout is a failure
+/// of the command (exit code 1), said on stderr.
+pub fn result(line: std::fmt::Arguments<'_>) -> std::io::Result<()> {
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{line}")?;
+    out.flush()
 }
