@@ -517,3 +517,18 @@ def test_a_checkpoint_key_it_does_not_know_is_refused_by_name() -> None:
         edit(bad)
         with pytest.raises(InvalidParameterError, match=re.escape(name)):
             Evolution.from_checkpoint(json.dumps(bad))
+
+
+def test_every_float_of_a_checkpoint_reads_back_bit_for_bit() -> None:
+    """Means of populations that divide into no short decimal (6, 7, 9, …) and settings of
+    any digits: a checkpoint that did not read its own floats back refused itself."""
+    for population in range(2, 13):
+        evo = Evolution(population=population, generations=2, trials=20, seed=3)
+        evo.step()
+        again = Evolution.from_checkpoint(evo.checkpoint())
+        assert again.checkpoint() == evo.checkpoint(), population
+        assert pickle.loads(pickle.dumps(evo)).history() == evo.history()
+    rates = np.random.default_rng(0).random(200)
+    for rate in rates:
+        evo = Evolution(mutation=float(rate), population=2, generations=1, trials=1)
+        assert Evolution.from_checkpoint(evo.checkpoint()).settings_toml == evo.settings_toml
