@@ -357,6 +357,8 @@ def test_tell_refuses_evaluations_that_do_not_answer_ask() -> None:
         evo.tell(dict(answer, fitness=answer["fitness"] + 100))
     # More steps than the trials can take (the generation's total would wrap around).
     with pytest.raises(InvalidParameterError, match=r"`steps`.*at most"):
+        evo.tell(dict(answer, steps=np.full(len(answer["steps"]), 2**62, np.int64)))
+    with pytest.raises(InvalidParameterError, match=r"`steps\[0\]` = 18446744073709551615"):
         evo.tell(dict(answer, steps=np.full(len(answer["steps"]), 2**64 - 1, np.uint64)))
     # Nothing was consumed by the refusals.
     assert evo.generation == 1
@@ -497,9 +499,12 @@ def test_merge_evaluations_takes_every_form_tell_takes_and_names_a_bad_part() ->
     evo.tell(merged)
     for parts, match in [
         (None, "expected a sequence"),
-        ([answer, {**answer, "fitness": 3}], r"evaluations\[1\]\['fitness'\]"),
-        ([{**answer, "steps": answer["steps"][:1]}], r"evaluations\[0\]\['steps'\]"),
+        (answer, "expected a sequence"),
+        ([answer, {**answer, "fitness": 3}], r"evaluations\[1\]: invalid `fitness`"),
+        ([{**answer, "steps": answer["steps"][:1]}], r"evaluations\[0\]: invalid `steps`"),
         ([{**answer, "genomes": answer["genomes"][:, :6]}], r"shape \(10, 6\)"),
+        ([{**answer, "genomes": b"0007845"}], "invalid genome b'0007845'"),
+        ([{**answer, "steps": answer["steps"].astype(np.uint64) + 2**63}], "= 922337203685477"),
     ]:
         with pytest.raises(TwoLinkError, match=match):
             merge_evaluations(parts)
@@ -532,3 +537,19 @@ def test_every_float_of_a_checkpoint_reads_back_bit_for_bit() -> None:
     for rate in rates:
         evo = Evolution(mutation=float(rate), population=2, generations=1, trials=1)
         assert Evolution.from_checkpoint(evo.checkpoint()).settings_toml == evo.settings_toml
+
+
+def test_a_set_or_a_mapping_is_no_sequence_of_genomes_or_figures() -> None:
+    """They iterate in no order of the genomes (a dict as its keys), so the figures would
+    be paired with the wrong genomes; they are refused as text is."""
+    evo = Evolution(**SMALL, trials=TRIALS, threads=1)
+    answer = evo.evaluate(evo.ask())
+    as_set = {"".join(map(str, g)) for g in answer["genomes"]}
+    as_dict = {i: int(s) for i, s in enumerate(answer["steps"])}
+    for bad in ({**answer, "genomes": as_set}, {**answer, "steps": as_dict}):
+        for call in (evo.tell, lambda b: merge_evaluations([b])):
+            with pytest.raises(InvalidParameterError, match="expected"):
+                call(bad)
+    with pytest.raises(InvalidParameterError):
+        twolink_ve.trainers.evaluate_genomes(as_set, evo.settings_toml)
+    evo.tell(answer)

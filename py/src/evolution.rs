@@ -12,7 +12,7 @@ use numpy::{
     PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use pyo3::types::{PyByteArray, PyBytes, PyDict, PyMapping, PyString};
+use pyo3::types::{PyByteArray, PyBytes, PyDict, PyFrozenSet, PyMapping, PySet, PyString};
 use twolink_env_core::Integrator;
 use twolink_trainers::{
     Column, Evaluate, Evaluation, Evaluator, Evolution, EvolveSettings, GENOME_LEN,
@@ -102,15 +102,22 @@ fn genomes_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<Genome>> {
             .map(|r| Genome::from_ints(&r.to_vec()).py_err())
             .collect();
     }
-    let items = v.try_iter().map_err(|_| {
-        invalid(
-            Kind::Genome,
-            "genomes",
-            v,
-            "an (n, 7) array of genes or a sequence of genomes",
-        )
-    })?;
+    let expected = "an (n, 7) array of genes or a sequence of genomes";
+    if unordered(v) {
+        return Err(invalid(Kind::Genome, "genomes", v, expected));
+    }
+    let items = v
+        .try_iter()
+        .map_err(|_| invalid(Kind::Genome, "genomes", v, expected))?;
     items.map(|g| parse_genome(&g?)).collect()
+}
+
+/// A set or a mapping: iterable, but in no order of the genomes (a mapping's keys, not its
+/// values), so no sequence of genomes or figures.
+fn unordered(v: &Bound<'_, PyAny>) -> bool {
+    v.is_instance_of::<PySet>()
+        || v.is_instance_of::<PyFrozenSet>()
+        || v.cast::<PyMapping>().is_ok()
 }
 
 /// One integer per genome, `n` of them, each converted to `T` (`expected` in words).
@@ -133,7 +140,7 @@ fn column<T: TryFrom<i128>>(
             )));
         }
         // Text is no column of figures, though Python iterates it letter by letter.
-        Err(_) if v.is_instance_of::<PyString>() => {
+        Err(_) if v.is_instance_of::<PyString>() || unordered(v) => {
             return Err(param(format!(
                 "invalid `{name}` {}: expected {n} integers, one per genome",
                 repr(v)
@@ -198,7 +205,15 @@ fn evaluations_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<(Genome, Evaluation)>>
     let s = column::<u32>("successes", &col("successes")?, n, count)?;
     let fl = column::<u32>("failures", &col("failures")?, n, count)?;
     let t = column::<u32>("timeouts", &col("timeouts")?, n, count)?;
-    let st = column::<u64>("steps", &col("steps")?, n, "an integer >= 0")?;
+    // At most i64::MAX: the dicts hold int64 figures.
+    let steps = "a whole number from 0 to 9223372036854775807";
+    let st = column::<i64>("steps", &col("steps")?, n, steps)?;
+    if let Some(i) = st.iter().position(|&x| x < 0) {
+        return Err(param(format!(
+            "invalid `steps[{i}]` = {}: expected {steps}",
+            st[i]
+        )));
+    }
     Ok((0..n)
         .map(|i| {
             let e = Evaluation {
@@ -206,7 +221,7 @@ fn evaluations_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<(Genome, Evaluation)>>
                 successes: s[i],
                 failures: fl[i],
                 timeouts: t[i],
-                steps: st[i],
+                steps: st[i].unsigned_abs(),
             };
             (g[i], e)
         })
@@ -229,7 +244,7 @@ fn evaluations_dict<'py>(
     d.set_item("successes", col(|e| i64::from(e.successes)))?;
     d.set_item("failures", col(|e| i64::from(e.failures)))?;
     d.set_item("timeouts", col(|e| i64::from(e.timeouts)))?;
-    // Steps of one learning run are far below 2⁶³.
+    // Steps of one learning run are far below 2⁶³ (and read back at most that).
     d.set_item("steps", col(|e| i64::try_from(e.steps).unwrap_or(i64::MAX)))?;
     Ok(d)
 }
@@ -878,11 +893,43 @@ pub fn evaluate_genomes<'py>(
     })
 }
 
+/// One evaluations dict of several (`parts`, e.g. the batches of one generation), in the
+/// order given; each part read as `tell` reads evaluations (genomes in any form, one
+/// integer per genome of each figure) and named in the message of a bad one.
+#[pyfunction]
+pub fn merge_evaluations<'py>(
+    py: Python<'py>,
+    parts: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guard(|| {
+        let expected = "a sequence of evaluations dicts";
+        if parts.is_instance_of::<PyString>() || unordered(parts) {
+            return Err(invalid(Kind::Parameter, "evaluations", parts, expected));
+        }
+        let items = parts
+            .try_iter()
+            .map_err(|_| invalid(Kind::Parameter, "evaluations", parts, expected))?;
+        let (mut genomes, mut evals) = (Vec::new(), Vec::new());
+        for (i, part) in items.enumerate() {
+            let read = evaluations_from(&part?).map_err(|e| {
+                let message = format!("evaluations[{i}]: {}", e.value(py));
+                PyErr::from_type(e.get_type(py), message)
+            })?;
+            for (g, e) in read {
+                genomes.push(g);
+                evals.push(e);
+            }
+        }
+        evaluations_dict(py, &genomes, &evals)
+    })
+}
+
 /// Adds the classes and functions to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyEvolution>()?;
     m.add_class::<PyRunDir>()?;
     m.add_function(wrap_pyfunction!(evaluate_genomes, m)?)?;
+    m.add_function(wrap_pyfunction!(merge_evaluations, m)?)?;
     m.add("EVALUATION_KEYS", EVALUATION_KEYS.to_vec())?;
     Ok(())
 }

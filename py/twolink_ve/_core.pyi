@@ -449,3 +449,7 @@ def evaluate_genomes(
 ) -> _Evaluations:
     """The GA's fitness of many genomes under a run's settings (the TOML text of its
     ``config.toml``), in the order of ``genomes``."""
+
+def merge_evaluations(parts: Sequence[_Evaluations | dict[str, Any]]) -> _Evaluations:
+    """One evaluations dict of several, in the order given, each part read as ``tell`` reads
+    evaluations."""

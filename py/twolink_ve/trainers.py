@@ -9,14 +9,17 @@ function themselves; their arguments are read and checked there."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from twolink_ve import _args, _core
-from twolink_ve._core import EVALUATION_KEYS, Evolution, RunDir, evaluate_genomes
+from twolink_ve._core import (
+    EVALUATION_KEYS,
+    Evolution,
+    RunDir,
+    evaluate_genomes,
+    merge_evaluations,
+)
 
 __all__ = [
     "EVALUATION_KEYS",
@@ -159,59 +162,3 @@ def evaluate_genome(
         integrator=integrator,
         record=record,
     )
-
-
-def merge_evaluations(parts: Iterable[Mapping[str, Any]]) -> dict[str, np.ndarray]:
-    """One evaluations dict (:data:`EVALUATION_KEYS`) of several, e.g. the batches of one
-    generation, in the order given; each part's genomes in any form ``tell`` takes (an
-    ``(n, 7)`` array, genome strings, ``Genome``s), its figures one integer per genome."""
-    try:
-        parts = list(parts)
-    except TypeError:
-        raise _core.InvalidParameterError(
-            f"invalid evaluations {type(parts).__name__}: expected a sequence of evaluations dicts"
-        ) from None
-    out: dict[str, list[np.ndarray]] = {k: [] for k in EVALUATION_KEYS}
-    for i, p in enumerate(parts):
-        if not isinstance(p, Mapping) or any(k not in p for k in EVALUATION_KEYS):
-            raise _core.InvalidParameterError(
-                f"invalid evaluations[{i}] {type(p).__name__}: expected a dict with keys "
-                f"{', '.join(EVALUATION_KEYS)}"
-            )
-        genomes = _genome_rows(p["genomes"])
-        out["genomes"].append(genomes)
-        for k in EVALUATION_KEYS[1:]:
-            v = np.asarray(p[k])
-            if v.shape != (len(genomes),) or (v.size and v.dtype.kind not in "iu"):
-                raise _core.InvalidParameterError(
-                    f"invalid evaluations[{i}][{k!r}] of shape {v.shape} and dtype {v.dtype}: "
-                    f"expected {len(genomes)} integers, one per genome"
-                )
-            out[k].append(v.astype(np.int64))
-    if not parts:
-        return {
-            k: np.empty((0, 7) if k == "genomes" else (0,), dtype=np.int64)
-            for k in EVALUATION_KEYS
-        }
-    return {k: np.concatenate(v) for k, v in out.items()}
-
-
-def _genome_rows(genomes: Any) -> np.ndarray:
-    """Genomes in a form ``tell`` takes, as an ``(n, 7)`` int64 array (``tell`` checks every
-    gene of an array; strings and ``Genome``s are parsed here)."""
-    if isinstance(genomes, np.ndarray) and genomes.dtype.kind in "iu":
-        if genomes.ndim != 2 or genomes.shape[1] != 7:
-            raise _core.InvalidGenomeError(
-                f"invalid genomes of shape {genomes.shape} and dtype {genomes.dtype}: expected "
-                "an (n, 7) array of integer genes, one genome per row"
-            )
-        return genomes.astype(np.int64)
-    if isinstance(genomes, str):
-        genomes = [genomes]
-    try:
-        return np.array([Genome.parse(g).genes for g in genomes], dtype=np.int64).reshape(-1, 7)
-    except TypeError:
-        raise _core.InvalidGenomeError(
-            f"invalid genomes {type(genomes).__name__}: expected an (n, 7) array of genes or "
-            "a sequence of genomes"
-        ) from None
