@@ -553,3 +553,12 @@ def test_a_set_or_a_mapping_is_no_sequence_of_genomes_or_figures() -> None:
     with pytest.raises(InvalidParameterError):
         twolink_ve.trainers.evaluate_genomes(as_set, evo.settings_toml)
     evo.tell(answer)
+
+
+def test_learning_is_a_keyword_as_it_is_a_flag() -> None:
+    held = Evolution(learning="off", population=6, generations=1, trials=5, threads=1)
+    assert 'learning = "off"' in held.settings_toml
+    assert all(g[2] == 0 for g in held.population())
+    for bad in ("sometimes", 1, None.__class__):
+        with pytest.raises(InvalidParameterError, match=r"`learning`.*free, off or on"):
+            Evolution(learning=bad)

@@ -16,14 +16,14 @@ use pyo3::types::{PyByteArray, PyBytes, PyDict, PyFrozenSet, PyMapping, PySet, P
 use twolink_env_core::Integrator;
 use twolink_trainers::{
     Column, Evaluate, Evaluation, Evaluator, Evolution, EvolveSettings, GENOME_LEN,
-    GenerationRecord, Genome, MAX_POPULATION, MAX_THREADS, MAX_TRIALS,
+    GenerationRecord, Genome, Learning, MAX_POPULATION, MAX_THREADS, MAX_TRIALS,
 };
 use twolink_ve_app::output::{self, OutputError};
 use twolink_ve_app::run_dir::{RunDir, RunError};
 
 use crate::config::{
-    callable, flag, invalid, option, param, parse_genome, path, positive, real, repr, text,
-    type_name, whole, whole_or,
+    bad_arg, callable, flag, invalid, option, param, parse_genome, path, positive, real, repr,
+    text, type_name, whole, whole_or,
 };
 use crate::errors::{CoreError, IntoPy, Kind, err, guard};
 use crate::vector::matrix;
@@ -337,6 +337,14 @@ fn threads_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
     whole_or("threads", v, MAX_THREADS as u64, 0usize)
 }
 
+/// Gene 3 in the run, as `--learning` takes it.
+fn learning_arg(v: &Bound<'_, PyAny>) -> PyResult<Learning> {
+    v.cast::<PyString>()
+        .ok()
+        .and_then(|s| s.to_str().ok()?.parse().ok())
+        .ok_or_else(|| bad_arg("learning", v, format_args!("one of {}", Learning::NAMES)))
+}
+
 fn settings_arg(v: &Bound<'_, PyAny>) -> PyResult<EvolveSettings> {
     let s = text("settings", v, false, "the TOML text of a run's config.toml")?;
     output::parse_settings(&s).map_err(|m| param(format!("invalid evolve settings: {m}")))
@@ -378,8 +386,8 @@ impl PyEvolution {
     /// every core).
     #[new]
     #[pyo3(signature = (config=None, *, seed=None, population=None, generations=None,
-        crossover=None, mutation=None, elitism=None, trials=None, integrator=None,
-        threads=None))]
+        crossover=None, mutation=None, elitism=None, learning=None, trials=None,
+        integrator=None, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -390,6 +398,7 @@ impl PyEvolution {
         crossover: Option<&Bound<'_, PyAny>>,
         mutation: Option<&Bound<'_, PyAny>>,
         elitism: Option<&Bound<'_, PyAny>>,
+        learning: Option<&Bound<'_, PyAny>>,
         trials: Option<&Bound<'_, PyAny>>,
         integrator: Option<&Bound<'_, PyAny>>,
         threads: Option<&Bound<'_, PyAny>>,
@@ -418,6 +427,7 @@ impl PyEvolution {
             apply(&mut s.ga.mutation, rate("mutation", mutation)?);
             let elitism = elitism.map(|v| whole::<usize>("elitism", v, u64::MAX));
             apply(&mut s.ga.elitism, elitism.transpose()?);
+            apply(&mut s.ga.learning, learning.map(learning_arg).transpose()?);
             let trials = trials.map(|v| positive("trials", v, u64::from(MAX_TRIALS)));
             apply(&mut s.learning.trials, trials.transpose()?);
             let integrator = integrator.map(|v| option::<Integrator>("integrator", v));

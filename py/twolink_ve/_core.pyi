@@ -341,6 +341,7 @@ class Evolution:
         crossover: float | None = None,
         mutation: float | None = None,
         elitism: int | None = None,
+        learning: Literal["free", "off", "on"] | None = None,
         trials: int | None = None,
         integrator: _Integrator | None = None,
         threads: int | None = None,
