@@ -4,8 +4,10 @@ arguments refused before any work starts."""
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
+import os
 from importlib import resources
 from pathlib import Path
 
@@ -748,3 +750,56 @@ def test_a_compare_that_fails_at_any_write_is_run_again_to_the_same_cells(
         compare.run(_compare(out, hyperparams, learners=("qlearning", "passive")))
         assert _cells(out) == _cells(whole), at
     assert at > 3
+
+
+def _children(pid: int) -> set[int]:
+    found: set[int] = set()
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        with contextlib.suppress(OSError):
+            found |= {int(c) for c in (task / "children").read_text().split()}
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] not in "ZX"
+    except (OSError, IndexError):
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="reads /proc")
+def test_the_workers_of_a_killed_compare_end_with_it(hyperparams: str, tmp_path: Path) -> None:
+    """A compare killed with SIGKILL cannot stop its workers; they must not go on training
+    and writing into the folder with no lock held."""
+    import subprocess
+    import sys
+    import time
+
+    code = (
+        "from twolink_ve.baselines import compare\n"
+        "plan = compare.prepare(compare.CompareConfig(budget=10**6, seeds=1, "
+        f"out={str(tmp_path / 'c')!r}, learners=('ppo',), hyperparams={hyperparams!r}, "
+        "points=10, eval_freq=0, max_time=0.3))\n"
+        "compare.run(plan, jobs=2)\n"
+    )
+    p = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    workers: set[int] = set()
+    while time.monotonic() < deadline and len(workers) < 2:
+        workers = {
+            c
+            for c in _children(p.pid)
+            if b"resource_tracker" not in Path(f"/proc/{c}/cmdline").read_bytes()
+        }
+        time.sleep(0.2)
+    assert len(workers) == 2, "the workers never started"
+    time.sleep(3)  # into their cells
+    p.kill()
+    p.wait()
+    deadline = time.monotonic() + 15
+    while time.monotonic() < deadline and any(_alive(w) for w in workers):
+        time.sleep(0.2)
+    left = [w for w in workers if _alive(w)]
+    for w in left:
+        os.kill(w, 9)
+    assert not left, "workers outlived the compare"

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import sys
 import time
@@ -559,7 +560,9 @@ def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = 
             from concurrent.futures import ProcessPoolExecutor, as_completed
 
             ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(jobs, mp_context=ctx) as pool:
+            with ProcessPoolExecutor(
+                jobs, mp_context=ctx, initializer=_end_with, initargs=(os.getpid(),)
+            ) as pool:
                 futures = [pool.submit(compute_cell, plan, *c) for c in todo]
                 try:
                     for k, fut in enumerate(as_completed(futures)):
@@ -571,6 +574,20 @@ def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = 
                     pool.shutdown(cancel_futures=True)
                     raise
         return report.write(out)
+
+
+def _end_with(parent: int) -> None:
+    """Run in each worker as it starts: the worker ends as soon as the compare that started
+    it is gone. A compare killed outright cannot stop its workers, and they would go on
+    training and writing into the folder with no lock held."""
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.2)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="end-with-the-compare", daemon=True).start()
 
 
 def cells_of(settings: dict[str, Any]) -> list[tuple[str, str, int]]:
