@@ -3,11 +3,22 @@
 
 use thiserror::Error;
 
+/// A value as a message shows it: as Rust writes it, but with an exponent where that would
+/// run to many digits (1e19, not 10000000000000000000; 1e-300, not 0.000…).
+pub(crate) fn shown(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && a.is_finite() && !(1e-5..1e16).contains(&a) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
+}
+
 /// What can go wrong when building or driving the arm.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum EnvError {
     /// A physical or task parameter is out of its range (or NaN / infinite).
-    #[error("invalid parameter `{name}` = {value}: expected {expected}")]
+    #[error("invalid parameter `{name}` = {}: expected {expected}", shown(*.value))]
     InvalidParameter {
         /// Field name, as in [`crate::ArmParams`] or [`crate::TaskParams`].
         name: &'static str,
@@ -17,7 +28,7 @@ pub enum EnvError {
         expected: &'static str,
     },
     /// A state variable is NaN or infinite.
-    #[error("invalid state variable `{name}` = {value}: expected a finite number")]
+    #[error("invalid state variable `{name}` = {}: expected a finite number", shown(*.value))]
     InvalidState {
         /// `q1`, `q2`, `dq1` or `dq2`.
         name: &'static str,
@@ -26,7 +37,7 @@ pub enum EnvError {
     },
     /// A state variable outside the range where it must lie: a start outside the allowed
     /// box, or a restored state that the trial it claims to be in cannot have reached.
-    #[error("invalid state variable `{name}` = {value}: expected {expected}")]
+    #[error("invalid state variable `{name}` = {}: expected {expected}", shown(*.value))]
     StateOutOfRange {
         /// `q1`, `q2`, `dq1` or `dq2`.
         name: &'static str,
@@ -59,7 +70,7 @@ pub enum EnvError {
         set: &'static str,
     },
     /// A continuous torque that is NaN or infinite.
-    #[error("invalid torque tau{joint} = {value}: expected a finite number (N·m)")]
+    #[error("invalid torque tau{joint} = {}: expected a finite number (N·m)", shown(*.value))]
     InvalidTorque {
         /// 1 or 2.
         joint: u8,

@@ -41,6 +41,14 @@ impl EvolveSettings {
         // box), on an env of the default task, whose start is replaced.
         let mut env = twolink_env_core::Env::new(twolink_env_core::EnvConfig::default())?;
         env.reset_to(self.learning.task.start)?;
+        // Every body the GA can build must take a step of `dt`: checked on the stiffest and
+        // most damped (every gain 0.9), which bounds them all, before a run begins rather
+        // than at the first genome that cannot.
+        let stiffest = Genome::new([1, 1, 1, 9, 9, 9, 9])
+            .expect("a valid genome")
+            .phenotype()
+            .body;
+        twolink_env_core::Arm::new(stiffest, self.learning.task, self.learning.integrator)?;
         Ok(())
     }
 }

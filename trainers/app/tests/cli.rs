@@ -1171,3 +1171,26 @@ fn a_closed_or_full_output_never_panics_and_a_closed_stderr_loses_no_run() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+#[test]
+fn a_time_step_too_long_for_the_stiffest_body_is_refused_before_the_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let config = tmp.path().join("c.toml");
+    fs::write(&config, "[learning]\ndt = 1e19\n").unwrap();
+    let out = tmp.path().join("run");
+    let o = evolve(&[
+        "--config",
+        path(&config),
+        "--generations",
+        "1",
+        "--out",
+        path(&out),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("`dt` = 1e19:") && err.contains("short enough"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
