@@ -442,6 +442,9 @@ def test_a_row_at_ten_milliseconds_runs_and_resumes_apart(
         ({"budget": 100, "evolved_arm_time": 1.0}, "go with arm_time"),
         ({"budget": 100, "frame_skips": (0,)}, "frame skip"),
         ({"budget": 100, "frame_skips": ()}, "frame_skips is empty"),
+        ({"budget": 2**64}, "budget"),
+        ({"budget": 100, "max_time": 1e300}, "max_time"),
+        ({"budget": 100, "learners": ("qlearning",), "max_time": -1.0}, "max_time"),
     ],
 )
 def test_bad_budgets_are_refused_before_any_work(
@@ -449,7 +452,9 @@ def test_bad_budgets_are_refused_before_any_work(
 ) -> None:
     out = tmp_path / "bad"
     with pytest.raises(ValueError, match=message):
-        compare.prepare(compare.CompareConfig(out=str(out), learners=("passive",), **kwargs))
+        compare.prepare(
+            compare.CompareConfig(out=str(out), **{"learners": ("passive",), **kwargs})
+        )
     assert not out.exists()
 
 
@@ -803,3 +808,27 @@ def test_the_workers_of_a_killed_compare_end_with_it(hyperparams: str, tmp_path:
     for w in left:
         os.kill(w, 9)
     assert not left, "workers outlived the compare"
+
+
+def test_a_compare_whose_trials_never_end_still_reports(tmp_path: Path) -> None:
+    """The passive bodies end no trial within 1 000 steps: the report says so, it does not
+    fail on a figure with no curve."""
+    out = tmp_path / "p"
+    compare.run(
+        compare.prepare(
+            compare.CompareConfig(budget=1000, seeds=1, out=str(out), learners=("passive",))
+        )
+    )
+    assert (out / "report.md").is_file() and (out / "learning_curves.png").is_file()
+
+
+def test_a_seed_sb3_cannot_take_is_refused_before_the_folder(
+    hyperparams: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "runs"
+    argv = ["train", "--algo", "ppo", "--out", str(out), "--hyperparams", hyperparams]
+    assert main([*argv, "--seed", str(2**32)]) == 2
+    assert "invalid seed 4294967296: expected an integer from 0 to 4294967295" in (
+        capsys.readouterr().err
+    )
+    assert not out.exists()

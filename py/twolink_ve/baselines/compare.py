@@ -46,6 +46,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from twolink_ve import ENV_ID
@@ -55,6 +56,7 @@ from twolink_ve.baselines import hyperparams as hp
 from twolink_ve.baselines import metrics, native
 from twolink_ve.baselines.files import check_folder, holds_nothing, write_file
 from twolink_ve.baselines.provenance import command, provenance
+from twolink_ve.baselines.train import check_int as _int
 from twolink_ve.trainers import Genome
 
 __all__ = ["LEARNERS", "CompareConfig", "Plan", "bodies", "prepare", "run"]
@@ -180,12 +182,6 @@ def bodies(evolve_run: str | None) -> list[Body]:
     return out
 
 
-def _int(name: str, value: Any, lo: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
-        raise InvalidParameterError(f"invalid {name} {value!r}: expected an integer >= {lo}")
-    return int(value)
-
-
 def _seconds(name: str, value: Any) -> float:
     if (
         isinstance(value, bool)
@@ -259,7 +255,7 @@ def prepare(cfg: CompareConfig) -> Plan:
 
     check_folder(cfg.out, "--out")
     if cfg.arm_time is None:
-        _int("budget", cfg.budget, 1)
+        _int("budget", cfg.budget, 1, 2**63 - 1)
         if cfg.arm_time_for or cfg.evolved_arm_time is not None:
             raise InvalidParameterError(
                 "arm_time_for and evolved_arm_time go with arm_time, not with an env-step budget"
@@ -307,6 +303,8 @@ def prepare(cfg: CompareConfig) -> Plan:
         for row in rows:
             algo, fs = split_variant(row)
             if algo not in SB3_LEARNERS:
+                # The env checks the episode's settings (max_time) as it is made.
+                gym.make(ENV_ID, **b.env_kwargs(cfg.max_time, fs)).close()
                 continue
             prepare_train(
                 TrainConfig(

@@ -438,15 +438,16 @@ def _finish(plt, fig, handles: dict[str, Any], order: list[str], title: str, pat
     written without a timestamp."""
     present = [x for x in order if x in handles]
     fig.suptitle(title, fontsize=10)
-    fig.legend(
-        [handles[x] for x in present],
-        [label(x) for x in present],
-        loc="lower center",
-        ncol=min(5, len(handles)),
-        fontsize=8,
-        frameon=False,
-    )
-    rows_of_legend = -(-len(handles) // 5)
+    if present:  # none when no trial ended within the budget: nothing was drawn
+        fig.legend(
+            [handles[x] for x in present],
+            [label(x) for x in present],
+            loc="lower center",
+            ncol=min(5, len(present)),
+            fontsize=8,
+            frameon=False,
+        )
+    rows_of_legend = -(-len(present) // 5)
     fig.tight_layout(rect=(0, 0.06 * rows_of_legend, 1, 1))
     png = io.BytesIO()
     fig.savefig(png, format="png", dpi=110, metadata={"Software": None})

@@ -89,9 +89,16 @@ def run_name(algo: str, seed: int, timestamp: int | None = None) -> str:
     return f"{ENV_ID}__{algo}__{seed}__{int(time.time()) if timestamp is None else timestamp}"
 
 
-def _int(name: str, value: Any, lo: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
-        raise InvalidParameterError(f"invalid {name} {value!r}: expected an integer >= {lo}")
+def check_int(name: str, value: Any, lo: int, hi: int | None = None) -> int:
+    """An integer from ``lo`` (to ``hi``), or an error naming the value and the range."""
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, np.integer))
+        or value < lo
+        or (hi is not None and value > hi)
+    ):
+        expected = f">= {lo}" if hi is None else f"from {lo} to {hi}"
+        raise InvalidParameterError(f"invalid {name} {value!r}: expected an integer {expected}")
     return int(value)
 
 
@@ -137,7 +144,8 @@ def prepare(cfg: TrainConfig) -> Prepared:
     import gymnasium as gym
 
     hp.check_algo(cfg.algo)
-    seed = _int("seed", cfg.seed, 0)
+    # SB3 seeds NumPy's global generator, which takes 32 bits.
+    seed = check_int("seed", cfg.seed, 0, 2**32 - 1)
     if not isinstance(cfg.env_kwargs, dict):
         raise InvalidParameterError(f"invalid env kwargs {cfg.env_kwargs!r}: expected a mapping")
     if cfg.vec_env not in ("native", "dummy"):
@@ -146,17 +154,19 @@ def prepare(cfg: TrainConfig) -> Prepared:
         )
     if "render_mode" in cfg.env_kwargs:
         raise InvalidParameterError("render_mode is not a training argument")
-    _int("eval_freq", cfg.eval_freq, 0)
-    _int("eval_episodes", cfg.eval_episodes, 1)
-    _int("torch_threads", cfg.torch_threads, 1)
+    check_int("eval_freq", cfg.eval_freq, 0)
+    check_int("eval_episodes", cfg.eval_episodes, 1)
+    check_int("torch_threads", cfg.torch_threads, 1)
     directory = Path(cfg.hyperparams) if cfg.hyperparams else None
     params = hp.load(cfg.algo, ENV_ID, cfg.body, directory)
-    timesteps = _int(
+    timesteps = check_int(
         "timesteps (env-step budget)",
         cfg.timesteps if cfg.timesteps is not None else params.get("n_timesteps", 1_000_000),
         1,
     )
-    n_envs = _int("n_envs", cfg.n_envs if cfg.n_envs is not None else params.get("n_envs", 1), 1)
+    n_envs = check_int(
+        "n_envs", cfg.n_envs if cfg.n_envs is not None else params.get("n_envs", 1), 1
+    )
     env_kwargs = merge_env_kwargs(params.get("env_kwargs", {}), cfg.env_kwargs)
     check_env_keys(env_kwargs)
     if cfg.algo in hp.CONTINUOUS_ONLY and env_kwargs.get("genome") is None:
