@@ -577,7 +577,16 @@ def test_a_damaged_or_foreign_cell_is_refused_with_its_file_named(
     compare.run(_compare(done, hyperparams, learners=("qlearning", "passive")), log=io.StringIO())
     good = json.loads((done / "cells" / "bare__qlearning__0.json").read_text())
     damage = {
-        "bare__qlearning__0.json": ['{"body": "ba', "", "[1, 2]", "{}"],
+        "bare__qlearning__0.json": [
+            '{"body": "ba',
+            "",
+            "[1, 2]",
+            "{}",
+            json.dumps({k: good[k] for k in ("body", "learner", "seed")}),  # no figures
+            json.dumps({**good, "successes": "lots"}),
+            json.dumps({**good, "success_rate": float("nan")}),
+            json.dumps({**good, "curve": [0.5, 2.0]}),
+        ],
         "bare__passive__0.json": [json.dumps(good)],  # another cell's contents
         "zzz__qlearning__9.json": [json.dumps({**good, "body": "zzz", "seed": 9})],
     }
@@ -832,3 +841,35 @@ def test_a_seed_sb3_cannot_take_is_refused_before_the_folder(
         capsys.readouterr().err
     )
     assert not out.exists()
+
+
+def test_a_compare_json_without_its_settings_is_refused_by_name(
+    hyperparams: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "d"
+    compare.run(_compare(out, hyperparams, learners=("passive",)), log=io.StringIO())
+    for settings in (
+        {},
+        {"budget": 2000, "seeds": 1, "learners": [], "points": 10, "max_time": 0.3, "bodies": [3]},
+    ):
+        (out / "compare.json").write_text(json.dumps({"settings": settings}))
+        assert main(["report", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert f"invalid {out / 'compare.json'}: its settings" in err, err
+        with pytest.raises(InvalidParameterError, match="its settings"):
+            compare.run(_compare(out, hyperparams, learners=("passive",)), log=io.StringIO())
+
+
+def test_a_resumed_compare_removes_what_killed_writers_left(
+    hyperparams: str, tmp_path: Path
+) -> None:
+    out = tmp_path / "c"
+    plan = _compare(out, hyperparams, learners=("passive",))
+    compare.run(plan, log=io.StringIO())
+    dead = 2**22 + 12345  # above Linux's largest process number: no process has it
+    left = [out / f".report.md.{dead}.tmp", out / "cells" / f".bare__passive__0.json.{dead}.tmp"]
+    live = out / f".notes.{os.getpid()}.tmp"
+    for p in [*left, live]:
+        p.write_text("partial")
+    compare.run(plan, log=io.StringIO())
+    assert not any(p.exists() for p in left) and live.exists()

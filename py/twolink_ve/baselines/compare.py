@@ -54,7 +54,12 @@ from twolink_ve._args import DEFAULTS
 from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import hyperparams as hp
 from twolink_ve.baselines import metrics, native
-from twolink_ve.baselines.files import check_folder, holds_nothing, write_file
+from twolink_ve.baselines.files import (
+    check_folder,
+    holds_nothing,
+    remove_temporaries,
+    write_file,
+)
 from twolink_ve.baselines.provenance import command, provenance
 from twolink_ve.baselines.train import check_int as _int
 from twolink_ve.trainers import Genome
@@ -516,6 +521,8 @@ def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = 
     with _Lock(out):
         if not (out / "cells").exists():
             (out / "cells").mkdir(parents=True)
+        for folder in (out, out / "cells"):
+            remove_temporaries(folder)  # of a compare killed before its renames
         load_cells(out, plan.settings)  # a damaged cell is refused now, not after the rest ran
         saved = out / "compare.json"
         if not saved.exists():
@@ -629,12 +636,51 @@ def load_cells(out: Path, settings: dict[str, Any]) -> list[dict[str, Any]]:
             raise InvalidParameterError(
                 f"{p} is not the cell its name says ({body}, {row}, seed {seed}); {redo}"
             )
+        for key, (words, ok) in FIGURES.items():
+            if key not in cell or not ok(cell[key]):
+                raise InvalidParameterError(
+                    f"{p} has an invalid `{key}` {cell.get(key, '(none)')!r}: expected "
+                    f"{words}; {redo}"
+                )
         cells.append(cell)
     return cells
 
 
 KEYS = ("body", "learner", "seed")
 """What names a cell, in its file and its file's name."""
+
+
+def _count(x: Any) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool) and x >= 0
+
+
+def _number(x: Any, hi: float = math.inf) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and 0 <= x <= hi
+
+
+def _rate(x: Any) -> bool:
+    return x is None or _number(x, 1.0)
+
+
+FIGURES: dict[str, tuple[str, Any]] = {
+    "episodes": ("a count", _count),
+    "successes": ("a count", _count),
+    "env_steps": ("a count", _count),
+    "success_rate": ("a rate from 0 to 1, or null", _rate),
+    "eval_success_rate": ("a rate from 0 to 1, or null", _rate),
+    "steps_to_first_success": ("a count, or null", lambda x: x is None or _count(x)),
+    "steps_to_90": ("a count, or null", lambda x: x is None or _count(x)),
+    "wall_seconds": ("seconds", _number),
+    "env_steps_per_s": ("a rate, or null", lambda x: x is None or _number(x)),
+    "curve": (
+        "a list of rates from 0 to 1 (null where none)",
+        lambda x: isinstance(x, list) and all(_rate(v) for v in x),
+    ),
+}
+"""The figures of a cell the report reads, and what each must be."""
+
+SETTINGS = ("budget", "seeds", "learners", "bodies", "points", "max_time")
+"""The settings every compare writes."""
 
 
 def read_meta(out: Path) -> dict[str, Any]:
@@ -652,6 +698,16 @@ def read_meta(out: Path) -> dict[str, Any]:
     if not isinstance(meta, dict) or not isinstance(meta.get("settings"), dict):
         raise InvalidParameterError(
             f"invalid {path}: expected a JSON object with the compare's `settings`"
+        )
+    settings = meta["settings"]
+    lacking = [k for k in SETTINGS if k not in settings]
+    bodies_ok = isinstance(settings.get("bodies"), list) and all(
+        isinstance(b, dict) and isinstance(b.get("name"), str) for b in settings["bodies"]
+    )
+    if lacking or not bodies_ok or not _count(settings.get("seeds")):
+        what = f"lack {', '.join(lacking)}" if lacking else "are damaged"
+        raise InvalidParameterError(
+            f"invalid {path}: its settings {what}; expected the settings a compare writes"
         )
     return meta
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from twolink_ve._core import InvalidParameterError
 
-__all__ = ["check_folder", "holds_nothing", "write_file"]
+__all__ = ["check_folder", "holds_nothing", "remove_temporaries", "write_file"]
 
 
 #: The ending of a file being written (``.NAME.PID.tmp`` beside ``NAME``): a kill may leave one.
@@ -27,6 +27,21 @@ def write_file(path: Path, data: bytes) -> None:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def remove_temporaries(folder: Path) -> None:
+    """Removes the temporary files in ``folder`` that writers killed before their rename
+    left (``.NAME.PID.tmp`` of a process that no longer runs); another's live writes stay."""
+    for p in folder.glob(f".*{TEMPORARY}"):
+        pid = p.name[: -len(TEMPORARY)].rpartition(".")[2]
+        if not pid.isdigit() or not p.is_file() or p.is_symlink():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            p.unlink(missing_ok=True)
+        except (PermissionError, OverflowError, ValueError):
+            pass  # alive, another user's, or no process number
 
 
 def holds_nothing(folder: Path, own: tuple[str, ...] = ()) -> bool:

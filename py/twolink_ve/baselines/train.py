@@ -19,6 +19,7 @@ Every argument is checked before any work starts (:func:`prepare`).
 from __future__ import annotations
 
 import csv
+import io
 import itertools
 import json
 import sys
@@ -355,8 +356,8 @@ def run(p: Prepared, *, quiet: bool = False) -> dict[str, Any]:
         "success_window": metrics.WINDOW,
         **provenance(),
     }
-    with (p.run_dir / "config.yml").open("w") as f:
-        yaml.safe_dump(_plain(config), f, sort_keys=False, allow_unicode=True)
+    text = yaml.safe_dump(_plain(config), sort_keys=False, allow_unicode=True)
+    write_file(p.run_dir / "config.yml", text.encode())
 
     venv = VecMonitor(
         _make_vec(cfg.vec_env, p.n_envs, p.env_kwargs), str(p.run_dir / "monitor.csv")
@@ -380,17 +381,18 @@ def run(p: Prepared, *, quiet: bool = False) -> dict[str, Any]:
     venv.close()
     eval_env.close()
 
-    with (p.run_dir / "episodes.csv").open("w", newline="") as f:
+    with io.StringIO(newline="") as f:
         w = csv.writer(f)
         w.writerow(["env_steps", "outcome", "return", "length"])
         for end, outcome, ret, length in rec.episodes:
             w.writerow([end, ("timeout", "success", "failure")[outcome], ret, length])
-    with (p.run_dir / "evaluations.csv").open("w", newline="") as f:
-        w = csv.DictWriter(
-            f, fieldnames=["env_steps", "success_rate", "mean_return", "mean_length", "seconds"]
-        )
+        write_file(p.run_dir / "episodes.csv", f.getvalue().encode())
+    with io.StringIO(newline="") as f:
+        fields = ["env_steps", "success_rate", "mean_return", "mean_length", "seconds"]
+        w = csv.DictWriter(f, fieldnames=fields)
         w.writeheader()
         w.writerows(rec.evals)
+        write_file(p.run_dir / "evaluations.csv", f.getvalue().encode())
 
     ends = np.array([e[0] for e in rec.episodes], dtype=np.int64)
     outcomes = np.array([e[1] for e in rec.episodes], dtype=np.int64)
