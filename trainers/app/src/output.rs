@@ -79,9 +79,23 @@ fn tmp_path(path: &Path) -> PathBuf {
 }
 
 /// Whether `name` is a temporary file of a writer (this version's `.tmp-PID-N-NAME`, or an
-/// earlier version's `.NAME.tmp`): what a writer killed before its rename leaves behind.
+/// earlier version's `.NAME.tmp` of a run file: JSON, CSV, TOML, PNG or GIF): what a writer
+/// killed before its rename leaves behind. A file of the user's own (`.notes.tmp`) is none.
 pub fn is_temporary(name: &str) -> bool {
-    name.starts_with(TMP_PREFIX) || (name.starts_with('.') && name.ends_with(".tmp"))
+    let number = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    let ours = name.strip_prefix(TMP_PREFIX).is_some_and(|rest| {
+        let mut parts = rest.splitn(3, '-');
+        let (pid, n, file) = (parts.next(), parts.next(), parts.next());
+        pid.is_some_and(number) && n.is_some_and(number) && file.is_some_and(|f| !f.is_empty())
+    });
+    let before = name
+        .strip_prefix('.')
+        .and_then(|r| r.strip_suffix(".tmp"))
+        .and_then(|file| file.rsplit_once('.'))
+        .is_some_and(|(stem, ext)| {
+            !stem.is_empty() && ["json", "csv", "toml", "png", "gif"].contains(&ext)
+        });
+    ours || before
 }
 
 /// Writes `contents` to `path` through a temporary file in the same folder and a rename.
@@ -171,7 +185,8 @@ pub mod kill_hook {
 fn holds_nothing(dir: &Path) -> Result<bool, OutputError> {
     for entry in fs::read_dir(dir).map_err(io("read", dir))? {
         let entry = entry.map_err(io("read", dir))?;
-        if !entry.file_name().to_str().is_some_and(is_temporary) {
+        let file = entry.file_type().is_ok_and(|t| t.is_file());
+        if !file || !entry.file_name().to_str().is_some_and(is_temporary) {
             return Ok(false);
         }
     }
@@ -183,7 +198,8 @@ fn holds_nothing(dir: &Path) -> Result<bool, OutputError> {
 pub fn remove_temporaries(dir: &Path) -> Result<(), OutputError> {
     for entry in fs::read_dir(dir).map_err(io("read", dir))? {
         let entry = entry.map_err(io("read", dir))?;
-        if entry.file_name().to_str().is_some_and(is_temporary) {
+        let file = entry.file_type().is_ok_and(|t| t.is_file());
+        if file && entry.file_name().to_str().is_some_and(is_temporary) {
             let path = entry.path();
             fs::remove_file(&path).map_err(io("remove", &path))?;
         }
@@ -594,7 +610,7 @@ fn check_keys(
 
 /// Parses and validates settings from TOML text.
 pub fn parse_settings(text: &str) -> Result<EvolveSettings, String> {
-    let table: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+    let table: toml::Table = toml::from_str(text).map_err(|e| in_words(&e.to_string()))?;
     let given = serde_json::to_value(&table).map_err(|e| e.to_string())?;
     check_keys(&given, &settings_shape(), "", false)?;
     let s: EvolveSettings = toml::from_str(text).map_err(|e| in_words(&e.to_string()))?;
@@ -630,9 +646,23 @@ fn in_words(message: &str) -> String {
         ),
     ]
     .iter()
-    .fold(message.to_owned(), |m, (rust, words)| {
+    .fold(shortened(message), |m, (rust, words)| {
         m.replace(rust, words)
     })
+}
+
+/// The parser's message with each quoted line of the file cut to its first 120 characters:
+/// a file of one long line (a checkpoint given as a config) is not printed whole.
+fn shortened(message: &str) -> String {
+    const MOST: usize = 120;
+    message
+        .lines()
+        .map(|line| match line.char_indices().nth(MOST) {
+            Some((cut, _)) => format!("{} …", &line[..cut]),
+            None => line.to_owned(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// The first setting in which two runs' settings differ, as `section.key` with both

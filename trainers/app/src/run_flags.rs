@@ -36,6 +36,16 @@ pub fn any<T: TryFrom<u64>>() -> impl Fn(&str) -> Result<T, String> + Clone + Se
     whole(0, hi)
 }
 
+/// The parser of a probability flag: any number (the settings' check holds it to [0, 1]),
+/// text that is none said in the same words.
+fn probability(text: &str) -> Result<f64, String> {
+    text.parse::<f64>()
+        .map_err(|_| format!("expected a probability from 0 to 1, got `{text}`"))
+}
+
+/// The largest seed or generation count: a TOML file holds no larger integer.
+const LARGEST: u64 = i64::MAX as u64;
+
 /// Settings shared by every command; each overrides the config file.
 #[derive(Debug, Args, Clone, Default)]
 pub struct LearnFlags {
@@ -43,7 +53,7 @@ pub struct LearnFlags {
     #[arg(long, value_name = "N", value_parser = whole::<u32>(1, MAX_TRIALS.into()))]
     pub trials: Option<u32>,
     /// Seed of every random choice [default: 0].
-    #[arg(long, value_name = "S", value_parser = any::<u64>())]
+    #[arg(long, value_name = "S", value_parser = whole::<u64>(0, LARGEST))]
     pub seed: Option<u64>,
     /// Integrator of the arm: semi-implicit-euler (default) or rk4.
     #[arg(long, value_name = "NAME")]
@@ -78,7 +88,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "DIR")]
     pub resume: Option<PathBuf>,
     /// Generations [default: 100].
-    #[arg(long, value_name = "N", value_parser = whole::<usize>(1, usize::MAX as u64), conflicts_with = "resume")]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>(1, LARGEST), conflicts_with = "resume")]
     pub generations: Option<usize>,
     /// Individuals per generation [default: 100].
     #[arg(long, value_name = "N", value_parser = whole::<usize>(1, MAX_POPULATION as u64), conflicts_with = "resume")]
@@ -87,10 +97,10 @@ pub struct RunArgs {
     #[arg(long, value_name = "N", value_parser = any::<usize>(), conflicts_with = "resume")]
     pub elitism: Option<usize>,
     /// Crossover probability per selected pair [default: 0.3].
-    #[arg(long, value_name = "P", conflicts_with = "resume")]
+    #[arg(long, value_name = "P", value_parser = probability, conflicts_with = "resume")]
     pub crossover: Option<f64>,
     /// Mutation probability per gene [default: 0.1].
-    #[arg(long, value_name = "P", conflicts_with = "resume")]
+    #[arg(long, value_name = "P", value_parser = probability, conflicts_with = "resume")]
     pub mutation: Option<f64>,
     /// Gene 3 (may act, i.e. learn): free to evolve (the paper), off (held at 0: bodies
     /// only) or on (held at 1: every individual learns) [default: free].

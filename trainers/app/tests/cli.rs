@@ -529,7 +529,14 @@ fn stale_temporaries_are_removed_on_resume() {
     ] {
         fs::write(run.join(name), b"half a fi").unwrap();
     }
+    // The user's own files and folders of like names are not the writers'.
+    fs::write(run.join(".notes.tmp"), b"mine").unwrap();
+    fs::create_dir(run.join(".tmp-1-2-mine")).unwrap();
     ok(&["--resume", path(&run), "-q"]);
+    assert_eq!(fs::read(run.join(".notes.tmp")).unwrap(), b"mine");
+    assert!(run.join(".tmp-1-2-mine").is_dir());
+    fs::remove_file(run.join(".notes.tmp")).unwrap();
+    fs::remove_dir(run.join(".tmp-1-2-mine")).unwrap();
     same_folder(&whole, &run);
 }
 
@@ -1192,5 +1199,35 @@ fn a_time_step_too_long_for_the_stiffest_body_is_refused_before_the_folder() {
         err.contains("`dt` = 1e19:") && err.contains("short enough"),
         "{err}"
     );
+    assert!(!out.exists());
+}
+
+#[test]
+fn flags_and_config_files_say_their_ranges_and_quote_little() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let o = path(&out);
+    for (args, said) in [
+        (vec!["--crossover", ""], "expected a probability from 0 to 1, got ``"),
+        (vec!["--mutation", "0x1"], "expected a probability from 0 to 1, got `0x1`"),
+        (vec!["--seed", "9223372036854775808"], "from 0 to 9223372036854775807"),
+        (vec!["--generations", "18446744073709551615"], "from 1 to 9223372036854775807"),
+    ] {
+        let e = evolve(&[&args[..], &["--out", o]].concat());
+        let err = String::from_utf8_lossy(&e.stderr);
+        assert_eq!(e.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(said), "{args:?}: {err}");
+    }
+    // A checkpoint given as the config: one line of hundreds of kilobytes, quoted in part.
+    let cp = tmp.path().join("checkpoint.json");
+    fs::write(&cp, format!("{{\"version\":1,\"history\":[{}]}}", "0,".repeat(100_000))).unwrap();
+    let seed = tmp.path().join("seed.toml");
+    fs::write(&seed, "seed = 9223372036854775808\n").unwrap();
+    for (config, said) in [(&cp, "expected key"), (&seed, "no larger than 9223372036854775807")] {
+        let e = evolve(&["--config", path(config), "--out", o]);
+        let err = String::from_utf8_lossy(&e.stderr);
+        assert_eq!(e.status.code(), Some(2), "{err}");
+        assert!(err.len() < 2_000 && err.contains(said), "{err}");
+    }
     assert!(!out.exists());
 }
