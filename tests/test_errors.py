@@ -65,6 +65,8 @@ def test_bad_arguments(kwargs: dict, match: str) -> None:
         (3.5, r"invalid genome"),
         (b"0007845", r"invalid genome b'0007845': expected a string"),
         (bytearray(b"0007845"), r"invalid genome bytearray.*expected a string"),
+        ("0,0,0,7,8,4,5,", r"8 genes"),
+        ("0,0,0,+7,8,4,5", r"gene 4.*not an integer"),
     ],
 )
 def test_bad_genomes(genome: object, match: str) -> None:

@@ -138,12 +138,15 @@ impl fmt::Display for Genome {
 impl FromStr for Genome {
     type Err = GenomeError;
 
-    /// Accepts seven integers separated by commas and/or spaces (`0,0,0,7,8,4,5`,
-    /// `0 0 0 7 8 4 5`), or seven digits (`0007845`).
+    /// Accepts seven integers separated by commas or spaces (`0,0,0,7,8,4,5`, `0, 0, 0, 7,
+    /// 8, 4, 5`, `0 0 0 7 8 4 5`), or seven digits (`0007845`); a comma with no gene
+    /// before or after it (`0,0,0,7,8,4,5,`) is refused, as is a sign other than `-`.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let t = s.trim();
-        let parts: Vec<&str> = if t.contains([',', ' ']) {
-            t.split([',', ' ']).filter(|p| !p.is_empty()).collect()
+        let parts: Vec<&str> = if t.contains(',') {
+            t.split(',').map(str::trim).collect()
+        } else if t.contains(char::is_whitespace) {
+            t.split_whitespace().collect()
         } else {
             t.split_inclusive(|_| true).collect()
         };
@@ -155,9 +158,13 @@ impl FromStr for Genome {
         }
         let mut genes = [0i64; GENOME_LEN];
         for (i, p) in parts.iter().enumerate() {
-            genes[i] = p.trim().parse().map_err(|_| GenomeError::NotAnInteger {
-                position: i + 1,
-                text: (*p).to_owned(),
+            let digits = p.strip_prefix('-').unwrap_or(p);
+            let number = !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit());
+            genes[i] = number.then(|| p.parse().ok()).flatten().ok_or_else(|| {
+                GenomeError::NotAnInteger {
+                    position: i + 1,
+                    text: (*p).to_owned(),
+                }
             })?;
         }
         Genome::from_ints(&genes)
@@ -213,6 +220,15 @@ mod tests {
         assert!(e.to_string().contains("gene 7 = -1"), "{e}");
         assert!("00078450".parse::<Genome>().is_err());
         assert!("".parse::<Genome>().is_err());
+        for s in [
+            "0,0,0,7,8,4,5,",
+            ",0,0,0,7,8,4,5",
+            "0,0,,0,7,8,4",
+            ",,,,,,",
+            "0,0,0,+7,8,4,5",
+        ] {
+            assert!(s.parse::<Genome>().is_err(), "{s}");
+        }
     }
 
     #[test]

@@ -1208,10 +1208,22 @@ fn flags_and_config_files_say_their_ranges_and_quote_little() {
     let out = tmp.path().join("run");
     let o = path(&out);
     for (args, said) in [
-        (vec!["--crossover", ""], "expected a probability from 0 to 1, got ``"),
-        (vec!["--mutation", "0x1"], "expected a probability from 0 to 1, got `0x1`"),
-        (vec!["--seed", "9223372036854775808"], "from 0 to 9223372036854775807"),
-        (vec!["--generations", "18446744073709551615"], "from 1 to 9223372036854775807"),
+        (
+            vec!["--crossover", ""],
+            "expected a probability from 0 to 1, got ``",
+        ),
+        (
+            vec!["--mutation", "0x1"],
+            "expected a probability from 0 to 1, got `0x1`",
+        ),
+        (
+            vec!["--seed", "9223372036854775808"],
+            "from 0 to 9223372036854775807",
+        ),
+        (
+            vec!["--generations", "18446744073709551615"],
+            "from 1 to 9223372036854775807",
+        ),
     ] {
         let e = evolve(&[&args[..], &["--out", o]].concat());
         let err = String::from_utf8_lossy(&e.stderr);
@@ -1220,10 +1232,17 @@ fn flags_and_config_files_say_their_ranges_and_quote_little() {
     }
     // A checkpoint given as the config: one line of hundreds of kilobytes, quoted in part.
     let cp = tmp.path().join("checkpoint.json");
-    fs::write(&cp, format!("{{\"version\":1,\"history\":[{}]}}", "0,".repeat(100_000))).unwrap();
+    fs::write(
+        &cp,
+        format!("{{\"version\":1,\"history\":[{}]}}", "0,".repeat(100_000)),
+    )
+    .unwrap();
     let seed = tmp.path().join("seed.toml");
     fs::write(&seed, "seed = 9223372036854775808\n").unwrap();
-    for (config, said) in [(&cp, "expected key"), (&seed, "no larger than 9223372036854775807")] {
+    for (config, said) in [
+        (&cp, "expected key"),
+        (&seed, "no larger than 9223372036854775807"),
+    ] {
         let e = evolve(&["--config", path(config), "--out", o]);
         let err = String::from_utf8_lossy(&e.stderr);
         assert_eq!(e.status.code(), Some(2), "{err}");
