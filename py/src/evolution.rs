@@ -826,7 +826,9 @@ impl PyRunDir {
         self.held().is_none()
     }
 
-    /// Releases the folder's lock; this object writes nothing more.
+    /// Releases the folder's lock; this object writes nothing more. A `run()` given the
+    /// folder holds a handle of its own: it saves its generations and releases the lock
+    /// when it returns.
     fn close(&self) {
         *self.held() = None;
     }
@@ -851,8 +853,9 @@ impl PyRunDir {
         })
     }
 
-    /// Writes the final files (the best genome is learned once more, keeping its last
-    /// trial) and returns the figures of `best.json`.
+    /// Writes the final files of the generations done so far (the best genome of the last
+    /// one is learned once more, keeping its last trial) and returns the figures of
+    /// `best.json`; a run that goes on replaces them when it finishes again.
     fn finish<'py>(
         &self,
         py: Python<'py>,

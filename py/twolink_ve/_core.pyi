@@ -437,13 +437,15 @@ class RunDir:
     def closed(self) -> bool:
         """Whether ``close()`` was called."""
     def close(self) -> None:
-        """Releases the folder's lock."""
+        """Releases the folder's lock (a ``run()`` given the folder holds it until it
+        returns)."""
     def __enter__(self) -> RunDir: ...
     def __exit__(self, *_exc: object) -> None: ...
     def save_generation(self, evolution: Evolution) -> None:
         """Writes the checkpoint and ``generations.csv``, each atomically."""
     def finish(self, evolution: Evolution) -> dict[str, Any]:
-        """Writes the final files and returns the figures of ``best.json``."""
+        """Writes the final files of the generations done so far and returns the figures
+        of ``best.json``."""
 
 def evaluate_genomes(
     genomes: _Genomes, settings: str, *, threads: int | None = None
