@@ -223,3 +223,12 @@ def test_an_unreachable_cluster_in_ray_address_is_named_quickly(
     assert time.monotonic() - start < 30
     assert "cannot reach the Ray cluster at RAY_ADDRESS=127.0.0.1:1" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_an_empty_address_is_refused_in_words(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "ray"
+    assert main([*SMALL, "--executor", "ray", "--address", "", "--out", str(out)]) == 2
+    assert "invalid --address '': expected auto, HOST:PORT" in capsys.readouterr().err
+    assert not out.exists()

@@ -55,6 +55,11 @@ def check_reachable(
     which take minutes. ``auto`` and other forms are left to Ray."""
     import socket
 
+    if not address.strip():
+        raise RayUnreachableError(
+            f"invalid {given_as.strip(' =')} {address!r}: expected auto, HOST:PORT or "
+            "ray://HOST:PORT"
+        )
     hostport = address.removeprefix("ray://")
     host, sep, port = hostport.rpartition(":")
     if not sep or not host or not port.isdigit():
