@@ -290,3 +290,17 @@ def test_a_closed_stderr_loses_the_progress_not_the_run(tmp_path: Path) -> None:
     p.stderr.close()
     assert p.wait(timeout=120) == 0
     assert (out / "best.json").is_file()
+
+
+@pytest.mark.skipif(not Path("/usr/bin/strace").exists(), reason="needs strace")
+def test_an_io_error_while_the_folder_is_made_is_the_machines_not_bad_input(
+    tmp_path: Path,
+) -> None:
+    """The first fsync is of the new folder's config.toml: an I/O error there is exit code 1
+    (the machine failed), as it is later in the run; 2 says the input was bad."""
+    out = tmp_path / "run"
+    strace = ["/usr/bin/strace", "-f", "-o", os.devnull, "-e", "inject=fsync:error=EIO:when=1"]
+    run = [sys.executable, "-m", "twolink_ve.evolve", *SMALL, "--threads", "1", "--out", out]
+    p = subprocess.run([*strace, *run], capture_output=True, text=True)
+    assert p.returncode == 1, p.stderr
+    assert "Input/output error" in p.stderr

@@ -29,8 +29,10 @@ use crate::errors::{CoreError, IntoPy, Kind, err, guard};
 use crate::vector::matrix;
 
 /// A file error of the run folder: bad input (`Parameter`) when opening or creating, a
-/// failure of the run (`Root`) when writing during it.
+/// failure of the run (`Root`) when writing during it or when the machine failed (a full
+/// disk, an I/O error), whenever that is.
 fn output_err(e: OutputError, kind: Kind) -> PyErr {
+    let kind = if e.machine_failed() { Kind::Root } else { kind };
     err(kind, e.to_string())
 }
 

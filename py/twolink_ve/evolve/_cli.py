@@ -168,8 +168,10 @@ def main(argv: list[str] | None = None) -> int:
             _error("interrupted before the first generation")
             return 130
         except (TwoLinkError, ValueError) as e:
+            # Bad input is a ValueError; a TwoLinkError that is none is the machine's (a
+            # full disk while the folder is made).
             _error(str(e))
-            return 2
+            return 2 if isinstance(e, ValueError) else 1
         except Exception as e:  # Ray could not start or be reached: not the input's fault
             where = f"the Ray cluster at {args.address}" if args.address else "Ray"
             _error(f"cannot start or join {where}: {type(e).__name__}: {e}")

@@ -58,6 +58,22 @@ pub enum OutputError {
     },
 }
 
+impl OutputError {
+    /// Whether the machine failed (a full disk, an I/O error), not the input: a folder that
+    /// exists, lies below a file or may not be written is the input's fault.
+    pub fn machine_failed(&self) -> bool {
+        use std::io::ErrorKind::{
+            AlreadyExists, DirectoryNotEmpty, InvalidFilename, InvalidInput, IsADirectory,
+            NotADirectory, NotFound, PermissionDenied, ReadOnlyFilesystem,
+        };
+        matches!(self, OutputError::Io { cause, .. } if !matches!(
+            cause.kind(),
+            AlreadyExists | DirectoryNotEmpty | InvalidFilename | InvalidInput | IsADirectory
+                | NotADirectory | NotFound | PermissionDenied | ReadOnlyFilesystem
+        ))
+    }
+}
+
 fn io<'a>(action: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> OutputError + 'a {
     move |cause| OutputError::Io {
         action,

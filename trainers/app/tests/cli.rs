@@ -1096,7 +1096,8 @@ fn a_full_disk_at_any_write_is_an_error_or_a_whole_folder() {
         }
         failed += 1;
         assert!(
-            matches!(out.status.code(), Some(1 | 2)) && err.contains("No space left on device"),
+            // A full disk is the machine's failure, never bad input: exit code 1.
+            out.status.code() == Some(1) && err.contains("No space left on device"),
             "write {at}: {:?} {err}",
             out.status
         );

@@ -10,7 +10,7 @@ use twolink_trainers::{
     Evolution, Genome, LearnConfig, LearnReport, Learner, TrainError, evaluate_genome, learn, mix,
 };
 use twolink_ve_app::output::{self, GenomeSummary};
-use twolink_ve_app::run_dir::{self, RunDir};
+use twolink_ve_app::run_dir::{self, RunDir, RunError};
 use twolink_ve_app::{plots, run_figures};
 
 use crate::cli::{Cli, Command, CompareArgs, EvalArgs, RunArgs};
@@ -34,6 +34,17 @@ fn failed(error: impl Into<anyhow::Error>) -> Failure {
     Failure {
         error: error.into(),
         code: 1,
+    }
+}
+
+/// An error of making or opening the output folder: bad input (exit code 2) unless the
+/// machine failed (a full disk, an I/O error: exit code 1).
+pub fn folder_err(e: impl Into<RunError>) -> Failure {
+    let e = e.into();
+    if matches!(&e, RunError::Output(o) if o.machine_failed()) {
+        failed(e)
+    } else {
+        bad_input(e)
     }
 }
 
@@ -69,7 +80,7 @@ fn default_base(kind: &str, seed: u64) -> PathBuf {
 fn evolve(args: &RunArgs) -> Result<(), Failure> {
     let (mut evo, run) = match args.request().map_err(bad_input)? {
         RunRequest::Resume(dir) => {
-            let (run, evo) = RunDir::resume(&dir, args.threads).map_err(bad_input)?;
+            let (run, evo) = RunDir::resume(&dir, args.threads).map_err(folder_err)?;
             (evo, run)
         }
         RunRequest::New { settings, out } => {
@@ -78,7 +89,7 @@ fn evolve(args: &RunArgs) -> Result<(), Failure> {
                 Some(dir) => RunDir::create(dir, &settings),
                 None => RunDir::create_unique(&default_base("evolve", settings.seed), &settings),
             };
-            (evo, run.map_err(bad_input)?)
+            (evo, run.map_err(folder_err)?)
         }
     };
     let total = evo.settings().ga.generations;
@@ -155,7 +166,7 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
         .as_deref()
         .map(output::claim_dir)
         .transpose()
-        .map_err(bad_input)?;
+        .map_err(folder_err)?;
     let start = Instant::now();
     let report = evaluate_genome(&args.genome, &cfg, seed, args.out.is_some()).map_err(failed)?;
     let seconds = start.elapsed().as_secs_f64();
@@ -211,7 +222,7 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
         Some(dir) => output::claim_dir(dir).map(|lock| (dir.clone(), lock)),
         None => output::claim_unique_dir(&default_base("compare", seed)),
     }
-    .map_err(bad_input)?;
+    .map_err(folder_err)?;
     let start = Instant::now();
     let learner = Learner::paper_comparison();
     let report = learn(&learner, &cfg, mix(seed, COMPARE_STREAM), true).map_err(failed)?;

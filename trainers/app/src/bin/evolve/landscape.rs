@@ -51,7 +51,7 @@ pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
             output::claim_unique_dir(&PathBuf::from(format!("runs/landscape__{t}")))
         }
     }
-    .map_err(fail(2))?;
+    .map_err(crate::commands::folder_err)?;
     let start = Instant::now();
     let bodies = passive_landscape(&cfg, args.threads).map_err(|e| Failure {
         error: e.into(),
