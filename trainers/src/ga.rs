@@ -20,7 +20,7 @@ pub const MAX_POPULATION: usize = 1 << 20;
 
 /// The largest seed or generation count a run takes (2^63 − 1): the largest integer a TOML
 /// file holds, so that a run's `config.toml` reads back as the run.
-pub(crate) const MAX_SETTING: u64 = i64::MAX as u64;
+pub const MAX_SETTING: u64 = i64::MAX as u64;
 
 /// Settings of the GA (Table 6; mutation and roulette as docs/MODEL.md words them).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -26,7 +26,7 @@ pub use evolution::{
 pub use fitness::{
     BatchCost, Evaluation, Evaluator, MAX_THREADS, MAX_TRIALS, evaluate_genome, genome_seed,
 };
-pub use ga::{Ga, GaConfig, GenerationStats, Learning, MAX_POPULATION};
+pub use ga::{Ga, GaConfig, GenerationStats, Learning, MAX_POPULATION, MAX_SETTING};
 pub use genome::{ALLELES, GENOME_LEN, Genome, Phenotype};
 pub use lockstep::{Job, learn_all};
 pub use qlearning::{

@@ -8,7 +8,8 @@ use clap::{Args, Command, FromArgMatches};
 use thiserror::Error;
 use twolink_env_core::Integrator;
 use twolink_trainers::{
-    EvolveSettings, LearnConfig, Learning, MAX_POPULATION, MAX_THREADS, MAX_TRIALS, TrainError,
+    EvolveSettings, LearnConfig, Learning, MAX_POPULATION, MAX_SETTING, MAX_THREADS, MAX_TRIALS,
+    TrainError,
 };
 
 use crate::output::{self, OutputError};
@@ -43,9 +44,6 @@ fn probability(text: &str) -> Result<f64, String> {
         .map_err(|_| format!("expected a probability from 0 to 1, got `{text}`"))
 }
 
-/// The largest seed or generation count: a TOML file holds no larger integer.
-const LARGEST: u64 = i64::MAX as u64;
-
 /// Settings shared by every command; each overrides the config file.
 #[derive(Debug, Args, Clone, Default)]
 pub struct LearnFlags {
@@ -53,7 +51,7 @@ pub struct LearnFlags {
     #[arg(long, value_name = "N", value_parser = whole::<u32>(1, MAX_TRIALS.into()))]
     pub trials: Option<u32>,
     /// Seed of every random choice [default: 0].
-    #[arg(long, value_name = "S", value_parser = whole::<u64>(0, LARGEST))]
+    #[arg(long, value_name = "S", value_parser = whole::<u64>(0, MAX_SETTING))]
     pub seed: Option<u64>,
     /// Integrator of the arm: semi-implicit-euler (default) or rk4.
     #[arg(long, value_name = "NAME")]
@@ -88,7 +86,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "DIR")]
     pub resume: Option<PathBuf>,
     /// Generations [default: 100].
-    #[arg(long, value_name = "N", value_parser = whole::<usize>(1, LARGEST), conflicts_with = "resume")]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>(1, MAX_SETTING), conflicts_with = "resume")]
     pub generations: Option<usize>,
     /// Individuals per generation [default: 100].
     #[arg(long, value_name = "N", value_parser = whole::<usize>(1, MAX_POPULATION as u64), conflicts_with = "resume")]
