@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import functools
-import threading
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from numbers import Integral
 from typing import TYPE_CHECKING, Any
@@ -74,12 +73,15 @@ def _alone(method: Callable[..., Any]) -> Callable[..., Any]:
 
     @functools.wraps(method)
     def call(self: TwoLinkVEVectorEnv, *args: Any, **kwargs: Any) -> Any:
-        if not self._lock.acquire(False):
-            raise TwoLinkError(IN_USE)
+        token = self._token
+        try:
+            token.pop()
+        except IndexError:
+            raise TwoLinkError(IN_USE) from None
         try:
             return method(self, *args, **kwargs)
         finally:
-            self._lock.release()
+            token.append(True)
 
     return call
 
@@ -198,7 +200,9 @@ class TwoLinkVEVectorEnv(VectorEnv):
         )
         self._core = CoreBatch(num_envs, **kwargs)
         self._core_kwargs = kwargs
-        self._lock = threading.Lock()
+        # The env's one token: a call of several native calls takes it (list.pop is atomic),
+        # and a call from another thread that finds none is refused.
+        self._token = [True]
         self.num_envs = n = self._core.num_envs
         self.genome = genes
         self.obs_mode = self._core.obs_mode
@@ -275,9 +279,12 @@ class TwoLinkVEVectorEnv(VectorEnv):
         return obs, self._infos(None, fresh=self.copy)
 
     def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        # Inline, not `@_alone`: the wrapper would cost a tenth of a small batch's step.
-        if not self._lock.acquire(False):
-            raise TwoLinkError(IN_USE)
+        # `@_alone` inline: the wrapper would cost a tenth of a small batch's step.
+        token = self._token
+        try:
+            token.pop()
+        except IndexError:
+            raise TwoLinkError(IN_USE) from None
         try:
             if not self._has_reset:
                 raise ResetNeeded("Cannot call `step` before `reset`.")
@@ -321,7 +328,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
                 return obs, rew, term, trunc, self._infos(term, fresh=self.copy)
             return (obs, rew, term, trunc, self._same_step(obs, term, trunc))
         finally:
-            self._lock.release()
+            token.append(True)
 
     # -- autoreset and infos ------------------------------------------------------------
 
@@ -417,7 +424,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
     def __getstate__(self) -> dict[str, Any]:
         d = self.__dict__.copy()
         d["_core"] = (self._core.bodies(), self._core.snapshot())
-        del d["_lock"]
+        del d["_token"]
         return d
 
     def __setstate__(self, d: dict[str, Any]) -> None:
@@ -448,7 +455,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         restored.restore(*snapshot)
         self.__dict__.update(d)
         self._core = restored
-        self._lock = threading.Lock()
+        self._token = [True]
         # A shallow copy must not write into the original's arrays either.
         for name in ("_obs", "_rew", "_term", "_trunc", "_ended"):
             setattr(self, name, getattr(self, name).copy())
