@@ -280,18 +280,22 @@ pub fn create_run_dir(dir: &Path) -> Result<(), OutputError> {
 /// the others are refused before they write anything.
 pub fn claim_dir(dir: &Path) -> Result<DirLock, OutputError> {
     create_run_dir(dir)?;
-    let lock = lock_dir(dir)?;
-    // Checked again under the lock: another writer may have come and gone meanwhile.
-    ensure_empty(dir)?;
-    Ok(lock)
+    lock_empty(dir)
 }
 
 /// [`claim_dir`] of a new folder named `base`, `base-2`, … (see [`create_unique_dir`]).
 pub fn claim_unique_dir(base: &Path) -> Result<(PathBuf, DirLock), OutputError> {
     let dir = create_unique_dir(base)?;
-    let lock = lock_dir(&dir)?;
-    ensure_empty(&dir)?;
+    let lock = lock_empty(&dir)?;
     Ok((dir, lock))
+}
+
+/// Takes the lock of the folder `dir`, made empty a moment ago, and checks it is still
+/// empty under the lock: another writer may have come and gone meanwhile.
+pub fn lock_empty(dir: &Path) -> Result<DirLock, OutputError> {
+    let lock = lock_dir(dir)?;
+    ensure_empty(dir)?;
+    Ok(lock)
 }
 
 /// Refuses a folder that holds anything but temporary files.

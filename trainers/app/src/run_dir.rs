@@ -119,9 +119,7 @@ impl RunDir {
     }
 
     fn start(dir: &Path, settings: &EvolveSettings) -> Result<Self, RunError> {
-        let lock = output::lock_dir(dir)?;
-        // Checked again under the lock: another writer may have come and gone meanwhile.
-        output::ensure_empty(dir)?;
+        let lock = output::lock_empty(dir)?;
         output::remove_temporaries(dir)?;
         let run = Self::holding(dir, lock, *settings, Vec::new());
         output::write_atomic(
