@@ -150,6 +150,28 @@ def test_an_existing_run_folder_is_not_overwritten(
     assert f"--resume {run}" in capsys.readouterr().err
 
 
+def test_a_taken_folder_is_refused_before_ray_starts(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    started = []
+
+    class Ray:  # stands in for the cluster, which takes seconds to start
+        def __init__(self, **_kw: Any) -> None:
+            started.append(True)
+
+        def close(self) -> None:
+            pass
+
+    monkeypatch.setattr("twolink_ve.evolve._cli.RayExecutor", Ray)
+    (tmp_path / "keep.txt").write_text("mine")
+    (tmp_path / "file").write_text("")
+    for out, why in ((tmp_path, "not empty"), (tmp_path / "file" / "run", "is a file")):
+        assert main([*SMALL, "--executor", "ray", "--out", str(out)]) == 2
+        assert why in capsys.readouterr().err
+    assert not started
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "keep.txt"]
+
+
 def test_without_ray_local_works_and_ray_says_how_to_install_it(tmp_path: Path) -> None:
     def run(*args: str) -> subprocess.CompletedProcess[str]:
         code = (

@@ -797,6 +797,17 @@ impl PyRunDir {
         })
     }
 
+    /// Refuses, creating nothing, a `path` that `create` would refuse: a file (or a folder
+    /// below one), a folder that holds a run, or one that is not empty. A run checks it
+    /// before a slow start, such as a Ray cluster's; `create` checks again.
+    #[staticmethod]
+    fn check(path: &Bound<'_, PyAny>) -> PyResult<()> {
+        guard(|| {
+            let dir = crate::config::path("path", path)?;
+            RunDir::check_new(&dir).map_err(|e| run_err(e, Kind::Parameter))
+        })
+    }
+
     /// Opens a run folder and continues its run from `checkpoint.json`, after checking it
     /// against the folder's `config.toml` and making `generations.csv` agree with it
     /// (whatever point a kill hit). Returns the folder and the run.

@@ -426,6 +426,9 @@ class RunDir:
     ) -> RunDir:
         """Creates the folder, its ``config.toml`` and first checkpoint."""
     @staticmethod
+    def check(path: str | os.PathLike[str]) -> None:
+        """Refuses, creating nothing, a path ``create`` would refuse."""
+    @staticmethod
     def open(
         path: str | os.PathLike[str], *, threads: int | None = None
     ) -> tuple[RunDir, Evolution]:

@@ -146,6 +146,8 @@ def main(argv: list[str] | None = None) -> int:
                 out, default = flags["out"], flags["out"] is None
                 if default:
                     out = Path(f"runs/evolve__seed{flags['seed']}__{int(time.time())}")
+                else:
+                    RunDir.check(out)  # a taken folder is refused before Ray starts
             if args.executor == "ray":
                 executor = RayExecutor(
                     address=args.address,

@@ -254,6 +254,18 @@ fn refuse_a_file_on_the_way(dir: &Path) -> Result<(), OutputError> {
     }
 }
 
+/// Refuses, creating nothing, a folder that [`create_run_dir`] would refuse: one that is or
+/// lies below a file, or exists and is not empty. A run checks it before a slow start (a Ray
+/// cluster's); `create_run_dir` checks again, for a writer that came meanwhile.
+pub fn check_run_dir(dir: &Path) -> Result<(), OutputError> {
+    refuse_a_file_on_the_way(dir)?;
+    if dir.is_dir() {
+        ensure_empty(dir)
+    } else {
+        Ok(())
+    }
+}
+
 /// Creates a new, empty run folder. A folder that exists and is not empty is refused, so a
 /// run never mixes its files with another's (one that holds only temporary files of a
 /// writer killed before its first file is empty).

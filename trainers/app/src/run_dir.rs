@@ -98,16 +98,25 @@ impl RunDir {
     /// generation resumes).
     pub fn create(dir: &Path, settings: &EvolveSettings) -> Result<Self, RunError> {
         settings.validate()?;
-        output::create_run_dir(dir).map_err(|e| {
-            if dir.join(CONFIG_FILE).exists() {
-                RunError::HoldsRun {
-                    dir: dir.to_owned(),
-                }
-            } else {
-                e.into()
-            }
-        })?;
+        output::create_run_dir(dir).map_err(|e| Self::taken(dir, e))?;
         Self::start(dir, settings)
+    }
+
+    /// Refuses, creating nothing, a folder that [`RunDir::create`] would refuse (see
+    /// [`output::check_run_dir`]).
+    pub fn check_new(dir: &Path) -> Result<(), RunError> {
+        output::check_run_dir(dir).map_err(|e| Self::taken(dir, e))
+    }
+
+    /// Why `dir` cannot take a new run: it holds one (to resume), or `e`.
+    fn taken(dir: &Path, e: OutputError) -> RunError {
+        if dir.join(CONFIG_FILE).exists() {
+            RunError::HoldsRun {
+                dir: dir.to_owned(),
+            }
+        } else {
+            e.into()
+        }
     }
 
     /// [`RunDir::create`] in a new folder named `base`, or `base-2`, `base-3`, … if that is
