@@ -7,7 +7,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use twolink_trainers::Evaluation;
@@ -640,12 +640,38 @@ fn check_keys(
     Ok(())
 }
 
+/// The first key of a section whose value alone the settings refuse, as `section.key`. The
+/// parser points a value it reads through the task's settings (`dt`, `max_steps`, `start`
+/// of `[learning]`) at the section's header, not at the key.
+fn refused_key(table: &toml::Table) -> Option<String> {
+    table.iter().find_map(|(section, inner)| {
+        inner.as_table()?.iter().find_map(|(key, value)| {
+            let lone = toml::Table::from_iter([(key.clone(), value.clone())]);
+            let file = toml::Table::from_iter([(section.clone(), lone.into())]);
+            EvolveSettings::deserialize(file)
+                .is_err()
+                .then(|| format!("{section}.{key}"))
+        })
+    })
+}
+
 /// Parses and validates settings from TOML text.
 pub fn parse_settings(text: &str) -> Result<EvolveSettings, String> {
     let table: toml::Table = toml::from_str(text).map_err(|e| in_words(&e.to_string()))?;
     let given = serde_json::to_value(&table).map_err(|e| e.to_string())?;
     check_keys(&given, &settings_shape(), "", false)?;
-    let s: EvolveSettings = toml::from_str(text).map_err(|e| in_words(&e.to_string()))?;
+    let s: EvolveSettings = toml::from_str(text).map_err(|e| {
+        let message = in_words(&e.to_string());
+        let line_start =
+            |r: std::ops::Range<usize>| text[..r.start].rfind('\n').map_or(0, |i| i + 1);
+        let at_header = e
+            .span()
+            .is_some_and(|r| text[line_start(r)..].trim_start().starts_with('['));
+        match refused_key(&table) {
+            Some(key) if at_header => format!("{message} (the value of `{key}`)"),
+            _ => message,
+        }
+    })?;
     s.validate().map_err(|e| e.to_string())?;
     Ok(s)
 }

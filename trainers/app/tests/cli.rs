@@ -821,6 +821,20 @@ fn a_config_value_of_the_wrong_type_is_refused_in_words() {
             "`1.5`, expected a whole number",
         ),
         ("[learning]\nalpha = \"half\"\n", "expected a number"),
+        // Keys the parser reads through the task's settings: it points at the section's
+        // header, so the message names the key.
+        (
+            "[learning]\nalpha = 0.5\nmax_steps = 4294967296\n",
+            "of at most 4294967295 (the value of `learning.max_steps`)",
+        ),
+        (
+            "[learning]\ndt = \"a\"\n",
+            "expected a number (the value of `learning.dt`)",
+        ),
+        (
+            "[learning.start]\nq1 = \"a\"\n",
+            "expected a number (the value of `learning.start`)",
+        ),
     ];
     for (text, needle) in cases {
         fs::write(&cfg, text).unwrap();
