@@ -560,6 +560,16 @@ pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>, OutputError> {
 
 /// Reads settings from a TOML file; unknown keys and out-of-range values are errors.
 pub fn read_settings(path: &Path) -> Result<EvolveSettings, OutputError> {
+    read_settings_as(path, false)
+}
+
+/// [`read_settings`] of a run folder's `config.toml`, which names every setting as the run
+/// wrote it: a file cut short or edited is refused, not read as the defaults.
+pub fn read_run_settings(path: &Path) -> Result<EvolveSettings, OutputError> {
+    read_settings_as(path, true)
+}
+
+fn read_settings_as(path: &Path, all: bool) -> Result<EvolveSettings, OutputError> {
     let bytes = read_bounded(path, MAX_SETTINGS_BYTES)?;
     let invalid = |message| OutputError::Invalid {
         path: path.to_owned(),
@@ -567,7 +577,7 @@ pub fn read_settings(path: &Path) -> Result<EvolveSettings, OutputError> {
         message,
     };
     let text = String::from_utf8(bytes).map_err(|e| invalid(format!("not UTF-8 text: {e}")))?;
-    parse_settings(&text).map_err(invalid)
+    settings_from(&text, all).map_err(invalid)
 }
 
 /// The settings' keys, nested as in the file (the defaults', serialised), with the keys a
@@ -657,9 +667,14 @@ fn refused_key(table: &toml::Table) -> Option<String> {
 
 /// Parses and validates settings from TOML text.
 pub fn parse_settings(text: &str) -> Result<EvolveSettings, String> {
+    settings_from(text, false)
+}
+
+/// [`parse_settings`]; with `all`, every key must be given.
+fn settings_from(text: &str, all: bool) -> Result<EvolveSettings, String> {
     let table: toml::Table = toml::from_str(text).map_err(|e| in_words(&e.to_string()))?;
     let given = serde_json::to_value(&table).map_err(|e| e.to_string())?;
-    check_keys(&given, &settings_shape(), "", false)?;
+    check_keys(&given, &settings_shape(), "", all)?;
     let s: EvolveSettings = toml::from_str(text).map_err(|e| {
         let message = in_words(&e.to_string());
         let line_start =

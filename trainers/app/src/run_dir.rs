@@ -171,10 +171,10 @@ impl RunDir {
             }
             output::read_checkpoint(dir)?
         } else {
-            Checkpoint::initial(output::read_settings(&config)?)?
+            Checkpoint::initial(output::read_run_settings(&config)?)?
         };
         if has_config {
-            let settings = output::read_settings(&config)?;
+            let settings = output::read_run_settings(&config)?;
             if let Some((key, mine, theirs)) = output::settings_difference(&settings, &cp.settings)
             {
                 return Err(TrainError::Checkpoint {

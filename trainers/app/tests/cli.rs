@@ -1024,6 +1024,22 @@ fn resume_refuses_a_checkpoint_edited_against_its_config() {
 }
 
 #[test]
+fn resume_refuses_a_config_cut_short() {
+    // The run wrote every setting: a config.toml without some was cut or edited, and is
+    // not read as the defaults (which the checkpoint would then seem to contradict).
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    ok(&[&TINY[..], &["-q", "--out", path(&run)]].concat());
+    let config = fs::read_to_string(run.join("config.toml")).unwrap();
+    let cut = &config[..config.find("[ga]").unwrap()];
+    fs::write(run.join("config.toml"), cut).unwrap();
+    let before = folder(&run);
+    let err = refused(&["--resume", path(&run), "-q"], "missing key `ga`");
+    assert!(!err.contains("config.toml says"), "{err}");
+    assert!(folder(&run) == before, "the folder was written");
+}
+
+#[test]
 fn a_flag_states_one_range_whatever_the_bad_value() {
     // A value the parser cannot store (`-1`, one too large for its type) and one it can but
     // the run refuses (`0`, one above the cap) get the same range: the user is never told a
