@@ -391,8 +391,10 @@ def test_a_seed_that_is_not_a_natural_number_is_refused_in_words(seed: object) -
         assert "expected" in str(e.value) and "integer >= 0" in str(e.value), e.value
 
 
-def _race(*jobs: object) -> list[BaseException]:
-    """Runs the jobs on threads of their own at once; returns every exception raised."""
+def _race(*jobs: object, rounds: int = 20) -> list[BaseException]:
+    """Runs the jobs on threads of their own at once; returns every exception raised. A
+    round in which the threads happened not to overlap (a loaded machine may run one to its
+    end first) is run again, up to ``rounds`` times."""
     import threading
 
     errors: list[BaseException] = []
@@ -404,11 +406,14 @@ def _race(*jobs: object) -> list[BaseException]:
             except Exception as e:  # every kind is recorded and checked by the caller
                 errors.append(e)
 
-    threads = [threading.Thread(target=run, args=job) for job in jobs]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    for _ in range(rounds):
+        threads = [threading.Thread(target=run, args=job) for job in jobs]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        if errors:
+            break
     return errors
 
 
