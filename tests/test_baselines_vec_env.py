@@ -7,6 +7,7 @@ import copy
 import pickle
 
 import cloudpickle
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -15,9 +16,10 @@ pytest.importorskip("stable_baselines3")
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_checker import check_env
 from stable_baselines3.common.evaluation import evaluate_policy
-from stable_baselines3.common.vec_env import VecCheckNan, VecMonitor
+from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecMonitor
 
 import twolink_ve
+from twolink_ve import ENV_ID
 from twolink_ve.baselines.vec_env import NativeVecEnv, make_dummy_vec_env
 
 CASES = [
@@ -208,9 +210,17 @@ def test_get_attr_gives_what_dummy_gives_for_every_attribute_of_the_env() -> Non
     names = [n for n in dir(env) if not n.startswith("_") and not callable(getattr(env, n))]
     names.remove("unwrapped")
     assert "state" in names
-    for name in [*names, "_max_episode_steps"]:
+    for name in names:
         got, want = native.get_attr(name), dummy.get_attr(name)
         assert all(_same(a, b) for a, b in zip(got, want, strict=True)), (name, got, want)
+    # A TimeLimit's attribute: none without a limit, the limit with one.
+    for v in (native, dummy):
+        with pytest.raises(AttributeError):
+            v.get_attr("_max_episode_steps")
+    limited = DummyVecEnv([lambda: gym.make(ENV_ID, max_episode_steps=50, **kw)])
+    for v in (NativeVecEnv(1, kw, max_episode_steps=50), limited):
+        assert v.get_attr("_max_episode_steps") == [50]
+        assert v.get_attr("spec")[0].max_episode_steps == 50
     assert native.get_attr("state", [1])[0].tolist() == native.states()[1].tolist()
 
 

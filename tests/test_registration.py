@@ -7,6 +7,7 @@ import inspect
 import pathlib
 import subprocess
 import sys
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -16,10 +17,11 @@ import twolink_ve
 from twolink_ve import _core
 
 
-def test_make_registers_with_time_limit() -> None:
+def test_make_registers_the_env_and_its_vector_env() -> None:
     env = gym.make("TwoLinkVE-v0")
     assert env.spec is not None
-    assert env.spec.max_episode_steps == 10_000
+    # The episode's length is the env's own `max_time`: no TimeLimit of a fixed step count.
+    assert env.spec.max_episode_steps is None
     assert env.spec.vector_entry_point == "twolink_ve.vector:TwoLinkVEVectorEnv"
     assert isinstance(env.unwrapped, twolink_ve.TwoLinkVEEnv)
 
@@ -205,3 +207,34 @@ def test_every_module_imports_without_starting_work(tmp_path: pathlib.Path) -> N
     assert out.returncode == 0, out.stderr
     assert out.stdout == ""
     assert list(tmp_path.iterdir()) == []
+
+
+def _steps_to_truncation(step: Any, n: int = 20_000) -> int:
+    for i in range(1, n + 1):
+        if step():
+            return i
+    raise AssertionError(f"no truncation in {n} steps")
+
+
+@pytest.mark.parametrize("frame_skip", [1, 3])
+def test_an_episode_lasts_max_time_on_every_path(frame_skip: int) -> None:
+    """Longer than the default 10 s (10 000 steps of 1 ms): gym.make, make_vec and the SB3
+    vector envs all end the episode where the env's own `max_time` ends it."""
+    from twolink_ve.baselines.vec_env import NativeVecEnv, make_dummy_vec_env
+
+    kw = {"actions": "none", "max_time": 12.0 * frame_skip, "frame_skip": frame_skip}
+    want = 12_000
+    env = gym.make("TwoLinkVE-v0", **kw)
+    env.reset(seed=0)
+    assert _steps_to_truncation(lambda: env.step(0)[3]) == want
+    vec = gym.make_vec("TwoLinkVE-v0", 2, vectorization_mode="vector_entry_point", **kw)
+    vec.reset(seed=0)
+    zeros = np.zeros(2, np.int64)
+    assert _steps_to_truncation(lambda: vec.step(zeros)[3][0]) == want
+    for sb3 in (NativeVecEnv(2, kw), make_dummy_vec_env(2, kw)):
+        sb3.reset()
+        assert _steps_to_truncation(lambda v=sb3: v.step(zeros)[2][0]) == want  # done
+    # A limit asked for is still a TimeLimit's.
+    short = gym.make("TwoLinkVE-v0", max_episode_steps=50, **kw)
+    short.reset(seed=0)
+    assert _steps_to_truncation(lambda: short.step(0)[3]) == 50

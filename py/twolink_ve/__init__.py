@@ -27,7 +27,6 @@ from __future__ import annotations
 
 from gymnasium.envs.registration import register, registry
 
-from twolink_ve import _args
 from twolink_ve._core import (
     BIN_EDGES,
     TORQUE_LIMIT,
@@ -73,12 +72,13 @@ __all__ = [
 ]
 
 ENV_ID = "TwoLinkVE-v0"
-"""The registered id. ``max_episode_steps`` is 10 000, the T_max of 10 s at dt = 1 ms."""
+"""The registered id. It has no ``max_episode_steps``: an episode ends after the env's own
+``max_time`` (T_max, 10 s by default), whatever ``dt`` and ``frame_skip`` are, as the native
+learner's trials do. ``gym.make(ENV_ID, max_episode_steps=N)`` adds a ``TimeLimit`` too."""
 
 if ENV_ID not in registry:
     register(
         id=ENV_ID,
         entry_point="twolink_ve.env:TwoLinkVEEnv",
         vector_entry_point="twolink_ve.vector:TwoLinkVEVectorEnv",
-        max_episode_steps=_args.DEFAULTS["max_steps"],
     )

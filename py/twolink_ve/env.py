@@ -140,8 +140,9 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
 
     Termination: success or failure (see Rewards). With ``frame_skip`` > 1 the episode ends at
     the first success or failure inside the skip. Truncation: after ``max_time`` simulated
-    seconds (default 10 s = 10 000 steps, a truncation); ``gym.make`` also adds a
-    ``TimeLimit`` of 10 000 env steps, which coincides at ``frame_skip=1``.
+    seconds (default 10 s = 10 000 steps, a truncation). The registration adds no
+    ``TimeLimit``: ``max_time`` is the one length of an episode on every path (pass
+    ``max_episode_steps`` to ``gym.make`` for a limit of env steps as well).
 
     ``info`` holds ``"state"`` (the raw state, float64 [q1, q2, q̇1, q̇2], rad and rad/s),
     ``"time"`` (float, simulated seconds since reset) and ``"outcome"`` (an ``int``:

@@ -115,8 +115,8 @@ class TwoLinkVEVectorEnv(VectorEnv):
     * ``copy``: return fresh arrays from ``step``/``reset`` (default ``True``, as Gymnasium's
       vector envs do). With ``copy=False`` the same preallocated arrays are returned and
       overwritten by the next call: fastest, but keep a copy of anything you store;
-    * ``max_episode_steps``: env steps before truncation (set by ``make_vec`` from the
-      registration, 10 000); the sub-envs truncate at the earlier of this and ``max_time``,
+    * ``max_episode_steps``: env steps before truncation (default: none, the episode ends
+      after ``max_time``); the sub-envs truncate at the earlier of this and ``max_time``,
       and, as Gymnasium's ``TimeLimit``, flag the limit's step truncated even when it
       terminates.
 

@@ -70,17 +70,14 @@ def check_env_kwargs(env_kwargs: Any, exclude: tuple[str, ...] = ()) -> dict[str
     return dict(env_kwargs)
 
 
-def _max_episode_steps() -> int:
-    return int(gym.spec(ENV_ID).max_episode_steps or 10_000)
-
-
 class NativeVecEnv(VecEnv):
     """``n_envs`` sub-envs of ``TwoLinkVE-v0`` with the keyword arguments ``env_kwargs``
     (those of :class:`twolink_ve.TwoLinkVEEnv`), as one SB3 ``VecEnv``.
 
     ``threads`` are the native worker threads (used only for batches of 2048 sub-envs or
-    more; results do not depend on it). ``max_episode_steps`` mirrors the registration's
-    ``TimeLimit`` (10 000 env steps), as ``gym.make`` would add it.
+    more; results do not depend on it). ``max_episode_steps`` is a limit of env steps as
+    ``gym.make(..., max_episode_steps=N)`` adds it (default: none; an episode ends after the
+    env's ``max_time``).
     """
 
     def __init__(
@@ -97,9 +94,12 @@ class NativeVecEnv(VecEnv):
                 f"invalid render_mode {kwargs['render_mode']!r} for NativeVecEnv: "
                 "expected None or 'rgb_array'"
             )
-        limit = _max_episode_steps() if max_episode_steps is None else max_episode_steps
         self._vec = TwoLinkVEVectorEnv(
-            num_envs=n_envs, copy=False, threads=threads, max_episode_steps=limit, **kwargs
+            num_envs=n_envs,
+            copy=False,
+            threads=threads,
+            max_episode_steps=max_episode_steps,
+            **kwargs,
         )
         # The start-state envs never render: no per-frame option reaches them.
         single = {
@@ -110,7 +110,7 @@ class NativeVecEnv(VecEnv):
         self._starters = [TwoLinkVEEnv(**single) for _ in range(n_envs)]
         # The spec each env of `gym.make(ENV_ID, **env_kwargs)` carries.
         self._spec = dataclasses.replace(
-            gym.spec(ENV_ID), kwargs=dict(kwargs), max_episode_steps=limit
+            gym.spec(ENV_ID), kwargs=dict(kwargs), max_episode_steps=max_episode_steps
         )
         self.env_kwargs = kwargs
         self._actions: np.ndarray | None = None
@@ -216,7 +216,9 @@ class NativeVecEnv(VecEnv):
         if attr_name == "state":
             states = self._vec.states()
             return [states[i] for i in idx]
-        if attr_name in ("render_mode", "spec", "_max_episode_steps"):
+        # `_max_episode_steps` is a TimeLimit's: only with a limit, as gym.make adds one.
+        limited = attr_name == "_max_episode_steps" and self._spec.max_episode_steps is not None
+        if attr_name in ("render_mode", "spec") or limited:
             value = {
                 "render_mode": self._vec.render_mode,
                 "spec": self._spec,
