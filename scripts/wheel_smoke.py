@@ -108,7 +108,16 @@ def evolve(work: Path) -> None:
     if len(rows) != 3:
         fail(f"generations.csv has {len(rows)} lines, expected a header and 2 generations")
     run("-m", "twolink_ve.evolve", "--help")
-    say("python -m twolink_ve.evolve: 2 generations of 6, fitness.png, response.png", t0)
+    # The binary's other commands, from the wheel.
+    run("-m", "twolink_ve.evolve", "eval", "--genome", "0007845", "--trials", "20", "--json")
+    land = work / "landscape"
+    run("-m", "twolink_ve.evolve", "landscape", "--out", str(land))
+    figure(land / "landscape.png")
+    say(
+        "python -m twolink_ve.evolve: 2 generations of 6, fitness.png, response.png; eval; "
+        "landscape",
+        t0,
+    )
 
 
 def baselines(work: Path) -> None:

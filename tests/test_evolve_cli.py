@@ -4,6 +4,7 @@ anything is written, and a clear word when Ray is asked for but not installed.""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -84,6 +85,46 @@ def test_the_flags_are_the_binarys(capsys: pytest.CaptureFixture[str]) -> None:
     first = capsys.readouterr().err.splitlines()[0]
     assert first == theirs.stderr.splitlines()[0]
     assert first.startswith("error: invalid value 'many' for '--population <N>'")
+
+
+def _module(*args: object) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "twolink_ve.evolve", *map(str, args)],
+        capture_output=True,
+        text=True,
+    )
+
+
+def test_the_binarys_other_commands_run_from_the_module(tmp_path: Path) -> None:
+    """`eval`, `compare` and `landscape` from an installed package, with the binary's output,
+    files and exit codes (its own code, run in the Python process)."""
+    p = _module("eval", "--genome", "0007845", "--trials", "40", "--json", "--out", tmp_path / "e")
+    assert p.returncode == 0, p.stderr
+    report = json.loads(p.stdout)
+    assert report["genome"] == [0, 0, 0, 7, 8, 4, 5] and report["trials"] == 40
+    assert {"summary.json", "response.csv", "response.png"} <= _names(tmp_path / "e")
+    p = _module("compare", "--trials", "40", "--window", "10", "--out", tmp_path / "c")
+    assert p.returncode == 0, p.stderr
+    assert {"success_rate.csv", "success_rate.png"} <= _names(tmp_path / "c")
+    p = _module("landscape", "--help")
+    assert p.returncode == 0 and "Usage: python -m twolink_ve.evolve landscape" in p.stdout
+    p = _module("eval", "--genome", "0007x45")
+    assert p.returncode == 2 and "gene 5 = `x` is not an integer" in p.stderr
+    assert "commands" in _module("--help").stdout.lower()
+    binary = native_binary()
+    if binary is not None:  # the same report as the binary's, all but the time it took
+        theirs = subprocess.run(
+            [binary, "eval", "--genome", "0007845", "--trials", "40", "--json"],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        mine = {k: v for k, v in report.items() if k != "seconds"}
+        assert mine == {k: v for k, v in json.loads(theirs.stdout).items() if k != "seconds"}
+
+
+def _names(folder: Path) -> set[str]:
+    return {p.name for p in folder.iterdir()}
 
 
 def test_resume_continues_an_interrupted_run(tmp_path: Path) -> None:

@@ -1,6 +1,7 @@
 //! The flags of a GA run for `python -m twolink_ve.evolve`, parsed by the `evolve` binary's
 //! own declaration (`twolink_ve_app::run_flags`): the same flags, checks, messages and exit
-//! codes; the Python driver adds only its executors' flags.
+//! codes; the Python driver adds only its executors' flags. Its other commands (`eval`,
+//! `compare`, `landscape`) are the binary's own code, run here (`evolve_command`).
 
 use std::error::Error;
 
@@ -63,5 +64,18 @@ pub fn parse_run_flags<'py>(
             }
         }
         Ok(d)
+    })
+}
+
+/// Runs the `evolve` command line `args` (a command such as `eval` first) as the binary
+/// does, with the GIL released: the same output on stdout and stderr, the same files, and
+/// its exit code, returned. `prog` names the program in usage and help.
+#[pyfunction]
+#[pyo3(signature = (args, *, prog))]
+pub fn evolve_command(py: Python<'_>, args: Vec<String>, prog: String) -> PyResult<u8> {
+    guard(|| {
+        let argv = std::iter::once(prog.clone()).chain(args).map(Into::into);
+        let argv: Vec<std::ffi::OsString> = argv.collect();
+        Ok(py.detach(|| twolink_ve_app::evolve_cli::main(argv, &prog)))
     })
 }

@@ -280,6 +280,9 @@ def evaluate_genome(
 def parse_run_flags(
     args: list[str], *, prog: str, about: str, after_help: str
 ) -> dict[str, Any]: ...
+def evolve_command(args: list[str], *, prog: str) -> int:
+    """Runs an ``evolve`` command line (``eval``, ``compare``, ``landscape``, …) as the binary
+    does; returns its exit code."""
 
 EVALUATION_KEYS: list[str]
 """The keys of an evaluations dict: ``genomes`` (n, 7) and one integer per genome each."""

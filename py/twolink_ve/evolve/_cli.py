@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from twolink_ve._args import cli_integer, cli_positive
-from twolink_ve._core import TwoLinkError, parse_run_flags
+from twolink_ve._core import TwoLinkError, evolve_command, parse_run_flags
 from twolink_ve.evolve._driver import drive
 from twolink_ve.evolve._executors import (
     BatchLostError,
@@ -33,6 +33,8 @@ ABOUT = (
     "the same generations.csv with either, on any number of workers."
 )
 RAY_ONLY = ("address", "task_cpus", "batches")
+COMMANDS = ("eval", "compare", "landscape")
+"""The binary's commands besides the run, run by its own code (in this process)."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -78,7 +80,12 @@ def parser() -> argparse.ArgumentParser:
 def executor_help() -> str:
     """The executors' flags as ``--help`` lists them, after the native flags and in their
     layout."""
-    lines = ["Where the fitness is computed:"]
+    lines = [
+        "Commands (the binary's, run in this process; `COMMAND --help` for theirs):",
+        *(f"      {c}" for c in COMMANDS),
+        "",
+        "Where the fitness is computed:",
+    ]
     for action in parser()._actions:
         flag = f"{action.option_strings[0]} <{action.metavar}>"
         lines.append(f"      {flag:<19}  {action.help}")
@@ -110,6 +117,11 @@ def _report_retries(executor: Any, say: Any) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Runs the command line ``argv``; returns the exit code."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in COMMANDS:
+        for stream in (sys.stdout, sys.stderr):  # what Python printed comes first
+            with contextlib.suppress(OSError, ValueError):
+                stream.flush()
+        return evolve_command(argv, prog=PROG)
     try:
         args, rest = parser().parse_known_args(argv)
     except SystemExit as e:

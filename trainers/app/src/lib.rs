@@ -5,6 +5,7 @@
 //! TOML files it holds, its figures (PNG plots and the response GIF), and the `evolve`
 //! binary. The Python package writes the same folders through this crate.
 
+pub mod evolve_cli;
 pub mod output;
 pub mod plots;
 pub mod response_gif;

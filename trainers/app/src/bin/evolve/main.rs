@@ -1,23 +1,12 @@
 //! `evolve`: the paper's experiment end to end — evolve bodies and learners with the simple
-//! GA (default), learn one genome (`eval`), or run the comparison without evolution
-//! (`compare`).
-
-mod cli;
-mod commands;
-mod landscape;
-mod progress;
+//! GA (default), learn one genome (`eval`), run the comparison without evolution
+//! (`compare`), or every body of the gain grid without torque (`landscape`).
 
 use std::process::ExitCode;
 
-use clap::Parser;
-
 fn main() -> ExitCode {
-    let args = cli::Cli::parse();
-    match commands::run(args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            progress::note(format_args!("Error: {:#}", e.error));
-            ExitCode::from(e.code)
-        }
-    }
+    ExitCode::from(twolink_ve_app::evolve_cli::main(
+        std::env::args_os(),
+        "evolve",
+    ))
 }

@@ -4,14 +4,14 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use crate::{output, plots};
 use clap::Args;
 use twolink_env_core::Integrator;
 use twolink_trainers::landscape::{landscape_csv, passive_landscape, shares};
 use twolink_trainers::{LearnConfig, MAX_THREADS};
-use twolink_ve_app::{output, plots};
 
-use crate::cli::whole;
-use crate::commands::Failure;
+use super::cli::whole;
+use super::commands::Failure;
 
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
@@ -33,7 +33,7 @@ pub struct LandscapeArgs {
 
 pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
     let fail = |code| {
-        move |e: twolink_ve_app::output::OutputError| Failure {
+        move |e: crate::output::OutputError| Failure {
             error: e.into(),
             code,
         }
@@ -51,7 +51,7 @@ pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
             output::claim_unique_dir(&PathBuf::from(format!("runs/landscape__{t}")))
         }
     }
-    .map_err(crate::commands::folder_err)?;
+    .map_err(super::commands::folder_err)?;
     let start = Instant::now();
     let bodies = passive_landscape(&cfg, args.threads).map_err(|e| Failure {
         error: e.into(),
@@ -77,7 +77,7 @@ pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
     .map_err(fail(1))?;
     if !args.quiet {
         let [s, f, t] = shares(&bodies).map(|x| 100.0 * x);
-        crate::progress::result(format_args!(
+        super::progress::result(format_args!(
             "landscape: {} bodies in {seconds:.2} s: {s:.1} % success, {f:.1} % failure, {t:.1} % timeout → {}",
             bodies.len(),
             dir.display()

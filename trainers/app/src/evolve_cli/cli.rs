@@ -2,9 +2,9 @@
 
 use std::path::PathBuf;
 
+pub use crate::run_flags::{LearnFlags, RunArgs, whole};
 use clap::{Args, Parser, Subcommand};
 use twolink_trainers::Genome;
-pub use twolink_ve_app::run_flags::{LearnFlags, RunArgs, whole};
 
 /// Evolve the springs, dampers and Q-learner of a two-link arm (Yoshioka & Ito), or learn a
 /// single genome. With no subcommand, runs the GA with the paper's settings (Tables 2 and
@@ -34,7 +34,7 @@ pub enum Command {
     Compare(CompareArgs),
     /// Every body of the gain grid (c1, c2, k1, k2 in 0.0 … 0.9) in one trial without
     /// torque or learning: landscape.csv and landscape.png.
-    Landscape(crate::landscape::LandscapeArgs),
+    Landscape(super::landscape::LandscapeArgs),
 }
 
 #[derive(Debug, Args)]

@@ -4,18 +4,18 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
+use crate::output::{self, GenomeSummary};
+use crate::run_dir::{self, RunDir, RunError};
+use crate::{plots, run_figures};
 use anyhow::Context;
 use serde::Serialize;
 use twolink_trainers::{
     Evolution, Genome, LearnConfig, LearnReport, Learner, TrainError, evaluate_genome, learn, mix,
 };
-use twolink_ve_app::output::{self, GenomeSummary};
-use twolink_ve_app::run_dir::{self, RunDir, RunError};
-use twolink_ve_app::{plots, run_figures};
 
-use crate::cli::{Cli, Command, CompareArgs, EvalArgs, RunArgs};
-use crate::progress::{Progress, note, result};
-use twolink_ve_app::run_flags::RunRequest;
+use super::cli::{Cli, Command, CompareArgs, EvalArgs, RunArgs};
+use super::progress::{Progress, note, result};
+use crate::run_flags::RunRequest;
 
 /// An error and the exit code it earns: 2 for bad input, 1 for a failure while running.
 pub struct Failure {
@@ -60,7 +60,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         None => evolve(&cli.run),
         Some(Command::Eval(a)) => eval(&a),
         Some(Command::Compare(a)) => compare(&a),
-        Some(Command::Landscape(a)) => crate::landscape::landscape(&a),
+        Some(Command::Landscape(a)) => super::landscape::landscape(&a),
     }
 }
 
