@@ -529,12 +529,30 @@ def test_rk4_observations_stay_inside_the_box() -> None:
     ],
 )
 def test_a_body_and_time_step_that_could_reach_nan_are_refused(kw: dict) -> None:
-    # One step of these would overflow (and soon be NaN, which has no bin): refused at once.
+    # One step of these would overflow (and soon be NaN, which has no bin): refused at once,
+    # naming the body as well as the time step (either may be the one set).
+    body = r"stiffness \(k1, k2\) = \(.+\) N·m/rad, damping \(c1, c2\) = \(.+\) N·m·s/rad"
     for integrator in ("semi-implicit-euler", "rk4"):
-        with pytest.raises(InvalidParameterError, match=r"`dt`.*float32 range"):
+        match = rf"`dt` = .* s is too long for the body \({body}\) with {integrator}.*float32"
+        with pytest.raises(InvalidParameterError, match=match):
             twolink_ve.TwoLinkVEEnv(integrator=integrator, **kw)
-        with pytest.raises(InvalidParameterError, match=r"`dt`.*float32 range"):
+        with pytest.raises(InvalidParameterError, match=match):
             vec(2, integrator=integrator, **kw)
+    with pytest.raises(InvalidParameterError, match=r"= \(1e306, 1e306\) N·m/rad"):
+        twolink_ve.TwoLinkVEEnv(stiffness=(1e306, 1e306))
+
+
+def test_a_time_limit_of_too_many_steps_names_both_values() -> None:
+    # Either may be the one set: dt alone (max_time is the default), or max_time alone.
+    for kw, shown in (
+        ({"dt": 1e-300}, "10 s at `dt` = 1e-300 s"),
+        ({"max_time": 1e7}, "10000000 s at `dt` = 0.001 s"),
+    ):
+        with pytest.raises(InvalidParameterError, match=rf"`max_time` = {shown}") as e:
+            twolink_ve.TwoLinkVEEnv(**kw)
+        assert "from 1 to 4294967295 steps" in str(e.value)
+        with pytest.raises(InvalidParameterError, match="from 1 to 4294967295 steps"):
+            twolink_ve.learn(trials=1, **kw)
 
 
 def test_a_tampered_pickle_is_refused() -> None:

@@ -27,6 +27,39 @@ pub enum EnvError {
         /// The allowed range in words.
         expected: &'static str,
     },
+    /// A time step too long for the body: one step from inside the allowed box could
+    /// leave the float32 range of the observations (and soon be NaN). Either may be the
+    /// value to change, so both are named.
+    #[error(
+        "invalid parameter `dt` = {} s is too long for the body (stiffness (k1, k2) = ({}, {}) \
+         N·m/rad, damping (c1, c2) = ({}, {}) N·m·s/rad) with {integrator}: expected a time \
+         step short enough, or gains small enough, that one step from inside the allowed box \
+         stays within the float32 range (about 3.4e38)",
+        shown(*.dt), shown(.body.k1), shown(.body.k2), shown(.body.c1), shown(.body.c2)
+    )]
+    StepTooLong {
+        /// The time step (s).
+        dt: f64,
+        /// The body, its gains named in the message.
+        body: crate::params::ArmParams,
+        /// The integrator, whose reach the step exceeds.
+        integrator: crate::integrator::Integrator,
+    },
+    /// A time limit of more steps of `dt` than a trial counts (or of none). Either may be
+    /// the value to change, so both are named.
+    #[error(
+        "invalid parameter `max_time` = {} s at `dt` = {} s: {} steps, expected from 1 to \
+         4294967295 steps (a shorter max_time or a longer dt)",
+        shown(*.max_time), shown(*.dt), shown(*.steps)
+    )]
+    TooManySteps {
+        /// The time limit (s).
+        max_time: f64,
+        /// The time step (s).
+        dt: f64,
+        /// `max_time / dt`, rounded.
+        steps: f64,
+    },
     /// A state variable is NaN or infinite.
     #[error("invalid state variable `{name}` = {}: expected a finite number", shown(*.value))]
     InvalidState {

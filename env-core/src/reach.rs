@@ -74,11 +74,10 @@ pub fn one_step_reach(params: &ArmParams, dt: f64, integrator: Integrator) -> Re
     };
     let (dq, dv) = (2.0 * dq, 2.0 * dv);
     if !(v + dq <= LARGEST && v + dv <= LARGEST) {
-        return Err(EnvError::InvalidParameter {
-            name: "dt",
-            value: dt,
-            expected: "a time step short enough for this body that one step from inside the \
-                       allowed box stays within the float32 range (about 3.4e38)",
+        return Err(EnvError::StepTooLong {
+            dt,
+            body: *params,
+            integrator,
         });
     }
     Ok((dq, dv))

@@ -125,10 +125,10 @@ pub fn max_steps_for(max_time: f64, dt: f64) -> Result<u32> {
     }
     let steps = (max_time / dt).round_ties_even();
     if !(1.0..=f64::from(u32::MAX)).contains(&steps) {
-        return Err(EnvError::InvalidParameter {
-            name: "max_time",
-            value: max_time,
-            expected: "at most 4294967295 steps of dt (max_time / dt from 1 to 4294967295)",
+        return Err(EnvError::TooManySteps {
+            max_time,
+            dt,
+            steps,
         });
     }
     Ok(steps as u32)

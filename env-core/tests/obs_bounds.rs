@@ -84,7 +84,9 @@ fn a_step_that_could_overflow_is_refused() {
         for integrator in [Integrator::SemiImplicitEuler, Integrator::Rk4] {
             let cfg = config(integrator, dt, 0.0, (c, c));
             match cfg.validate() {
-                Err(EnvError::InvalidParameter { name: "dt", .. }) => {}
+                Err(EnvError::StepTooLong { dt: d, body, .. }) => {
+                    assert!(d == dt && body.c1 == c, "{dt}, {body:?}");
+                }
                 other => panic!("dt {dt}, c {c}: {other:?}"),
             }
             assert!(Env::new(cfg).is_err());

@@ -129,6 +129,8 @@ pub fn err(kind: Kind, msg: impl Into<String>) -> PyErr {
 fn env_kind(e: &EnvError) -> Kind {
     match e {
         EnvError::InvalidParameter { .. }
+        | EnvError::StepTooLong { .. }
+        | EnvError::TooManySteps { .. }
         | EnvError::UnknownName { .. }
         | EnvError::InvalidCount { .. }
         | EnvError::WrongLength { .. }

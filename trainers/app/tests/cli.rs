@@ -1227,7 +1227,7 @@ fn a_time_step_too_long_for_the_stiffest_body_is_refused_before_the_folder() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("`dt` = 1e19:") && err.contains("short enough"),
+        err.contains("`dt` = 1e19 s is too long for the body") && err.contains("float32"),
         "{err}"
     );
     assert!(!out.exists());
