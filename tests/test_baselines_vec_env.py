@@ -239,3 +239,20 @@ def test_env_kwargs_that_are_no_arguments_of_the_env_are_refused_in_words(
 ) -> None:
     with pytest.raises(twolink_ve.InvalidParameterError, match=match):
         NativeVecEnv(2, env_kwargs)  # type: ignore[arg-type]
+
+
+def test_without_the_extra_the_import_says_how_to_install_it() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; sys.modules['stable_baselines3'] = None\n"  # as if SB3 were not installed
+        "try:\n"
+        "    import twolink_ve.baselines.vec_env\n"
+        "except ModuleNotFoundError as e:\n"
+        "    print(e.name, '|', e)\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    name, _, message = p.stdout.partition(" | ")
+    assert name == "stable_baselines3", p.stdout
+    assert 'pip install "twolink-ve[baselines]"' in message

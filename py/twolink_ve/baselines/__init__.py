@@ -1,4 +1,4 @@
-"""Stable-Baselines3 baselines on ``TwoLinkVE-v0`` and the comparison study of issue 4.
+"""Stable-Baselines3 baselines on ``TwoLinkVE-v0`` and the comparison study.
 
 ``python -m twolink_ve.baselines train|compare|report`` (see ``--help``). Needs the
 ``baselines`` extra: ``pip install "twolink-ve[baselines]"``.

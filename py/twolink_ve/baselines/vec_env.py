@@ -30,13 +30,22 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.vec_env.base_vec_env import (
-    VecEnv,
-    VecEnvIndices,
-    VecEnvObs,
-    VecEnvStepReturn,
-    tile_images,
-)
+
+try:
+    from stable_baselines3.common.vec_env.base_vec_env import (
+        VecEnv,
+        VecEnvIndices,
+        VecEnvObs,
+        VecEnvStepReturn,
+        tile_images,
+    )
+except ModuleNotFoundError as e:  # the extra is not installed: say how to install it
+    _missing = (e.name or "stable_baselines3").partition(".")[0]
+    raise ModuleNotFoundError(
+        f"{__name__} needs {_missing}, part of the [baselines] extra: "
+        'pip install "twolink-ve[baselines]"',
+        name=_missing,
+    ) from e
 
 from twolink_ve import ENV_ID, TwoLinkVEEnv, TwoLinkVEVectorEnv
 from twolink_ve._core import InvalidParameterError
