@@ -177,7 +177,7 @@ impl From<TrainError> for CoreError {
     fn from(e: TrainError) -> Self {
         let kind = match &e {
             TrainError::Genome(_) => Kind::Genome,
-            TrainError::Env(inner) => env_kind(inner),
+            TrainError::Env(inner) | TrainError::StepTooLongForGenes(inner) => env_kind(inner),
             _ => Kind::Parameter,
         };
         CoreError(err(kind, e.to_string()))

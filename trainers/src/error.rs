@@ -12,6 +12,13 @@ pub enum TrainError {
     /// An invalid arm or task parameter.
     #[error(transparent)]
     Env(#[from] EnvError),
+    /// A time step too long for a body the genes can make: the stiffest and most damped
+    /// (every gain 0.9), on which a run checks `dt` before it begins.
+    #[error(
+        "{0} — the stiffest and most damped body the genes can make (every gain 0.9), on \
+         which every run checks dt before it begins"
+    )]
+    StepTooLongForGenes(EnvError),
     /// A learning or GA setting out of its range.
     #[error("invalid setting `{name}` = {value}: expected {expected}")]
     InvalidSetting {

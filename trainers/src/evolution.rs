@@ -10,6 +10,7 @@ use crate::fitness::{BatchCost, Evaluation, Evaluator};
 use crate::ga::{Ga, GaConfig, GenerationStats};
 use crate::genome::Genome;
 use crate::qlearning::LearnConfig;
+use twolink_env_core::EnvError;
 
 /// Every setting that shapes a run's results (the `config.toml` of a run folder).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
@@ -48,7 +49,11 @@ impl EvolveSettings {
             .expect("a valid genome")
             .phenotype()
             .body;
-        twolink_env_core::Arm::new(stiffest, self.learning.task, self.learning.integrator)?;
+        twolink_env_core::Arm::new(stiffest, self.learning.task, self.learning.integrator)
+            .map_err(|e| match e {
+                EnvError::StepTooLong { .. } => TrainError::StepTooLongForGenes(e),
+                e => e.into(),
+            })?;
         Ok(())
     }
 }

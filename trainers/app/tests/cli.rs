@@ -1230,6 +1230,10 @@ fn a_time_step_too_long_for_the_stiffest_body_is_refused_before_the_folder() {
         err.contains("`dt` = 1e19 s is too long for the body") && err.contains("float32"),
         "{err}"
     );
+    assert!(
+        err.contains("the stiffest and most damped body the genes can make"),
+        "{err}"
+    );
     assert!(!out.exists());
 }
 
