@@ -542,16 +542,17 @@ def test_a_body_and_time_step_that_could_reach_nan_are_refused(kw: dict) -> None
         twolink_ve.TwoLinkVEEnv(stiffness=(1e306, 1e306))
 
 
-def test_a_time_limit_of_too_many_steps_names_both_values() -> None:
+def test_a_time_limit_of_a_wrong_step_count_names_both_values() -> None:
     # Either may be the one set: dt alone (max_time is the default), or max_time alone.
     for kw, shown in (
-        ({"dt": 1e-300}, "10 s at `dt` = 1e-300 s"),
-        ({"max_time": 1e7}, "10000000 s at `dt` = 0.001 s"),
+        ({"dt": 1e-300}, r"10 s at `dt` = 1e-300 s: about 1\.00e301 steps"),
+        ({"max_time": 1e7}, "10000000 s at `dt` = 0.001 s: 10000000000 steps"),
+        ({"dt": 20.0}, "10 s at `dt` = 20 s: 0.5 steps"),
     ):
         with pytest.raises(InvalidParameterError, match=rf"`max_time` = {shown}") as e:
             twolink_ve.TwoLinkVEEnv(**kw)
-        assert "from 1 to 4294967295 steps" in str(e.value)
-        with pytest.raises(InvalidParameterError, match="from 1 to 4294967295 steps"):
+        assert "of dt, expected from 1 to 4294967295" in str(e.value)
+        with pytest.raises(InvalidParameterError, match="expected from 1 to 4294967295"):
             twolink_ve.learn(trials=1, **kw)
 
 

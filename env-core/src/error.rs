@@ -14,6 +14,16 @@ pub(crate) fn shown(x: f64) -> String {
     }
 }
 
+/// A count as a message shows it: with three significant digits where it is too large to
+/// write out (about 1.00e301, not 9.999999999999999e300).
+fn about(x: f64) -> String {
+    if x.abs() >= 1e16 {
+        format!("about {x:.2e}")
+    } else {
+        shown(x)
+    }
+}
+
 /// What can go wrong when building or driving the arm.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum EnvError {
@@ -45,19 +55,19 @@ pub enum EnvError {
         /// The integrator, whose reach the step exceeds.
         integrator: crate::integrator::Integrator,
     },
-    /// A time limit of more steps of `dt` than a trial counts (or of none). Either may be
-    /// the value to change, so both are named.
+    /// A time limit of fewer than one step of `dt`, or of more than a trial counts. Either
+    /// may be the value to change, so both are named.
     #[error(
-        "invalid parameter `max_time` = {} s at `dt` = {} s: {} steps, expected from 1 to \
-         4294967295 steps (a shorter max_time or a longer dt)",
-        shown(*.max_time), shown(*.dt), shown(*.steps)
+        "invalid parameter `max_time` = {} s at `dt` = {} s: {} steps of dt, expected from 1 \
+         to 4294967295",
+        shown(*.max_time), shown(*.dt), about(*.steps)
     )]
-    TooManySteps {
+    StepCount {
         /// The time limit (s).
         max_time: f64,
         /// The time step (s).
         dt: f64,
-        /// `max_time / dt`, rounded.
+        /// `max_time / dt`.
         steps: f64,
     },
     /// A state variable is NaN or infinite.

@@ -116,7 +116,7 @@ impl TaskParams {
 /// ```
 pub fn max_steps_for(max_time: f64, dt: f64) -> Result<u32> {
     positive("dt", dt)?;
-    if !(max_time.is_finite() && max_time >= dt) {
+    if !max_time.is_finite() {
         return Err(EnvError::InvalidParameter {
             name: "max_time",
             value: max_time,
@@ -124,11 +124,11 @@ pub fn max_steps_for(max_time: f64, dt: f64) -> Result<u32> {
         });
     }
     let steps = (max_time / dt).round_ties_even();
-    if !(1.0..=f64::from(u32::MAX)).contains(&steps) {
-        return Err(EnvError::TooManySteps {
+    if !(max_time >= dt && steps <= f64::from(u32::MAX)) {
+        return Err(EnvError::StepCount {
             max_time,
             dt,
-            steps,
+            steps: max_time / dt,
         });
     }
     Ok(steps as u32)

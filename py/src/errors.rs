@@ -130,7 +130,7 @@ fn env_kind(e: &EnvError) -> Kind {
     match e {
         EnvError::InvalidParameter { .. }
         | EnvError::StepTooLong { .. }
-        | EnvError::TooManySteps { .. }
+        | EnvError::StepCount { .. }
         | EnvError::UnknownName { .. }
         | EnvError::InvalidCount { .. }
         | EnvError::WrongLength { .. }
