@@ -123,6 +123,22 @@ def test_the_binarys_other_commands_run_from_the_module(tmp_path: Path) -> None:
         assert mine == {k: v for k, v in json.loads(theirs.stdout).items() if k != "seconds"}
 
 
+def test_ctrl_c_stops_the_binarys_commands_at_once(tmp_path: Path) -> None:
+    """As it stops the binary: the process ends by the signal, with no report of success."""
+    import signal
+
+    argv = [sys.executable, "-m", "twolink_ve.evolve", "compare", "--trials", "2000000"]
+    p = subprocess.Popen([*argv, "--out", str(tmp_path / "c")], stdout=subprocess.PIPE, text=True)
+    time.sleep(1.5)
+    p.send_signal(signal.SIGINT)
+    try:
+        out, _ = p.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        raise AssertionError("Ctrl-C did not stop the command") from None
+    assert p.returncode == -signal.SIGINT and "compare:" not in out
+
+
 def _names(folder: Path) -> set[str]:
     return {p.name for p in folder.iterdir()}
 

@@ -67,6 +67,12 @@ pub fn parse_run_flags<'py>(
     })
 }
 
+/// The `evolve` binary's commands besides the run: `(name, description)` pairs.
+#[pyfunction]
+pub fn evolve_commands() -> Vec<(String, String)> {
+    twolink_ve_app::evolve_cli::commands()
+}
+
 /// Runs the `evolve` command line `args` (a command such as `eval` first) as the binary
 /// does, with the GIL released: the same output on stdout and stderr, the same files, and
 /// its exit code, returned. `prog` names the program in usage and help.

@@ -34,6 +34,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     evolution::register(m)?;
     m.add_function(wrap_pyfunction!(flags::parse_run_flags, m)?)?;
     m.add_function(wrap_pyfunction!(flags::evolve_command, m)?)?;
+    m.add_function(wrap_pyfunction!(flags::evolve_commands, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("TORQUE_LIMIT", twolink_env_core::TORQUE_LIMIT)?;
     m.add("BIN_EDGES", twolink_env_core::BIN_EDGES.to_vec())?;

@@ -280,6 +280,9 @@ def evaluate_genome(
 def parse_run_flags(
     args: list[str], *, prog: str, about: str, after_help: str
 ) -> dict[str, Any]: ...
+def evolve_commands() -> list[tuple[str, str]]:
+    """The ``evolve`` binary's commands besides the run: ``(name, description)`` pairs."""
+
 def evolve_command(args: list[str], *, prog: str) -> int:
     """Runs an ``evolve`` command line (``eval``, ``compare``, ``landscape``, …) as the binary
     does; returns its exit code."""

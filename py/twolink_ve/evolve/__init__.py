@@ -4,6 +4,7 @@ process or on a Ray cluster::
     python -m twolink_ve.evolve --executor local --generations 10 --out runs/a
     python -m twolink_ve.evolve --executor ray --address auto --out runs/b
     python -m twolink_ve.evolve --executor ray --resume runs/b
+    python -m twolink_ve.evolve eval --genome 0,0,0,7,8,4,5   # the binary's other commands
 
 Same flags, same run folder and the same files as the native ``evolve``, byte for byte but
 for the wall-time ``seconds`` column. The driver asks the native run for the genomes it does

@@ -1,18 +1,20 @@
 """``python -m twolink_ve.evolve``: the ``evolve`` binary's run, with its flags, its run
 folder and its exit codes (2 for bad input, nothing written; 1 for a failure while running),
-the fitness evaluations done here or on a Ray cluster."""
+the fitness evaluations done here or on a Ray cluster; and the binary's other commands
+(``eval``, ``compare``, ``landscape``), run by its own code in this process."""
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import signal
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from twolink_ve._args import cli_integer, cli_positive
-from twolink_ve._core import TwoLinkError, evolve_command, parse_run_flags
+from twolink_ve._core import TwoLinkError, evolve_command, evolve_commands, parse_run_flags
 from twolink_ve.evolve._driver import drive
 from twolink_ve.evolve._executors import (
     BatchLostError,
@@ -30,11 +32,13 @@ ABOUT = (
     "genes.png, best.json, response.csv, fitness.png, response.png, response.gif, "
     "config.toml, checkpoint.json), the fitness evaluations done in this process "
     "(--executor local) or in tasks on a Ray cluster (--executor ray). The same seed gives "
-    "the same generations.csv with either, on any number of workers."
+    "the same generations.csv with either, on any number of workers. The binary's other "
+    "commands run as they do there: `COMMAND --help`."
 )
 RAY_ONLY = ("address", "task_cpus", "batches")
-COMMANDS = ("eval", "compare", "landscape")
-"""The binary's commands besides the run, run by its own code (in this process)."""
+COMMANDS = dict(evolve_commands())
+"""The binary's commands besides the run, with their descriptions: run by its own code, in
+this process."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -81,8 +85,8 @@ def executor_help() -> str:
     """The executors' flags as ``--help`` lists them, after the native flags and in their
     layout."""
     lines = [
-        "Commands (the binary's, run in this process; `COMMAND --help` for theirs):",
-        *(f"      {c}" for c in COMMANDS),
+        "Commands (the binary's, run by its code; `COMMAND --help` for their flags):",
+        *(f"      {name:<19}  {about}" for name, about in COMMANDS.items()),
         "",
         "Where the fitness is computed:",
     ]
@@ -114,14 +118,30 @@ def _report_retries(executor: Any, say: Any) -> None:
             say(f"  {r}")
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Runs the command line ``argv``; returns the exit code."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    if argv and argv[0] in COMMANDS:
-        for stream in (sys.stdout, sys.stderr):  # what Python printed comes first
-            with contextlib.suppress(OSError, ValueError):
-                stream.flush()
+def _command(argv: list[str]) -> int:
+    """One of the binary's commands, by its code. It writes to the process's stdout and
+    stderr (file descriptors 1 and 2, not ``sys.stdout``), and Ctrl-C ends it at once, as
+    it ends the binary: Python's handler would wait for the native call to return."""
+    for stream in (sys.stdout, sys.stderr):  # what Python printed comes first
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_DFL)
+    except ValueError:  # not the main thread: Python's handler stays
         return evolve_command(argv, prog=PROG)
+    try:
+        return evolve_command(argv, prog=PROG)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs the command line ``argv``; returns the exit code. The binary's commands
+    (``eval``, ``compare``, ``landscape``, ``help``) write to the process's stdout and stderr
+    directly, as the binary does."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and (argv[0] in COMMANDS or argv[0] == "help"):
+        return _command(argv)
     try:
         args, rest = parser().parse_known_args(argv)
     except SystemExit as e:

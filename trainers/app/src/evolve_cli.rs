@@ -12,6 +12,18 @@ use std::ffi::OsString;
 
 use clap::{CommandFactory, FromArgMatches};
 
+/// The commands besides the run, each with its one-line description, as `--help` lists
+/// them.
+pub fn commands() -> Vec<(String, String)> {
+    cli::Cli::command()
+        .get_subcommands()
+        .map(|c| {
+            let about = c.get_about().map(ToString::to_string).unwrap_or_default();
+            (c.get_name().to_owned(), about)
+        })
+        .collect()
+}
+
 /// Runs the command line `args` (the program's name first), printing as the binary does;
 /// `prog` names the program in usage and help. Returns the exit code.
 pub fn main(args: impl IntoIterator<Item = OsString>, prog: &str) -> u8 {

@@ -192,6 +192,8 @@ pub fn parse(
         .version(env!("CARGO_PKG_VERSION"))
         .about(about.to_owned())
         .after_help(after_help.to_owned())
+        // The binary's other commands, which the Python driver hands to `evolve_cli`.
+        .override_usage(format!("{prog} [OPTIONS]\n       {prog} <COMMAND>"))
         .allow_negative_numbers(true);
     let matches =
         cmd.try_get_matches_from(std::iter::once(prog.to_owned()).chain(args.iter().cloned()))?;
