@@ -8,10 +8,11 @@ Everything is measured in one run on one machine, so the ratios are what to read
 figure is the best of ``--repeats`` timed windows of at least ``--seconds`` each, after a
 warm-up; actions come from a fixed, pre-drawn sequence so that sampling is not timed.
 
-Single env, through ``gym.make`` (TimeLimit, OrderEnforcing, PassiveEnvChecker):
-``TwoLinkVE-v0`` against ``Acrobot-v1`` (also a two-link arm) and against a no-op env with
-the same spaces and wrappers (the floor any Python env pays); with continuous torques and
-state (what SAC and TD3 use) against ``Pendulum-v1``.
+Single env, through ``gym.make`` (OrderEnforcing, PassiveEnvChecker; Gymnasium's own envs
+add a TimeLimit, which TwoLinkVE-v0 does not need): ``TwoLinkVE-v0`` against ``Acrobot-v1``
+(also a two-link arm) and against a no-op env with the same spaces and wrappers (the floor
+any Python env pays); with continuous torques and state (what SAC and TD3 use) against
+``Pendulum-v1``.
 
 Vector env, 1 … 65 536 sub-envs: the native vector env (``copy=False``: preallocated arrays;
 ``copy=True``: Gymnasium's default; ``infos=False``: without the ``state``/``time``/``outcome``
@@ -216,7 +217,9 @@ def main() -> None:
     p.add_argument("--out", type=pathlib.Path, default=RESULTS)
     p.add_argument("--note", default="", help="a remark to print under the table's header")
     a = p.parse_args()
-    gym.register("BenchNoOp-v0", entry_point=NoOpEnv, max_episode_steps=10_000)
+    # The no-op env gets TwoLinkVE-v0's wrappers, whichever build is measured.
+    limit = gym.spec("TwoLinkVE-v0").max_episode_steps
+    gym.register("BenchNoOp-v0", entry_point=NoOpEnv, max_episode_steps=limit)
     a.load_at_start = load()
     print(f"load average at the start: {a.load_at_start}")
     rows: list[Row] = []
