@@ -256,3 +256,7 @@ def test_without_the_extra_the_import_says_how_to_install_it() -> None:
     name, _, message = p.stdout.partition(" | ")
     assert name == "stable_baselines3", p.stdout
     assert 'pip install "twolink-ve[baselines]"' in message
+    # A module of no extra of ours is SB3's own business: its error goes on unchanged.
+    other = code.replace("'stable_baselines3'] = None", "'cloudpickle'] = None")
+    p = subprocess.run([sys.executable, "-c", other], capture_output=True, text=True, check=True)
+    assert p.stdout.startswith("cloudpickle |") and "twolink-ve" not in p.stdout, p.stdout

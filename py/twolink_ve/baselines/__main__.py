@@ -10,11 +10,8 @@ from typing import Any
 
 from twolink_ve import TwoLinkError
 from twolink_ve._args import DEFAULTS, cli_integer, cli_positive
+from twolink_ve.baselines import missing_extra
 from twolink_ve.baselines.hyperparams import ALGOS
-
-#: The modules of the ``[baselines]`` extra that the commands import (the report's figures
-#: are optional and say so themselves).
-EXTRA_MODULES = ("stable_baselines3", "torch", "yaml")
 
 #: Env kwargs kept as text even when they look like numbers (a genome's leading zeros).
 TEXT_KWARGS = ("genome", "observe", "obs_mode", "actions", "integrator")
@@ -189,14 +186,10 @@ def main(argv: list[str] | None = None) -> int:
 
             print(f"report: {write(args.out)}", file=sys.stderr)
     except ModuleNotFoundError as e:
-        root = (e.name or "").partition(".")[0]
-        if root not in EXTRA_MODULES:
+        hint = missing_extra(e, args.command)
+        if hint is None:
             raise
-        print(
-            f"error: {args.command} needs the `{root}` module, part of the [baselines] "
-            'extra: pip install "twolink-ve[baselines]"',
-            file=sys.stderr,
-        )
+        print(f"error: {hint}", file=sys.stderr)
         return 2
     except (TwoLinkError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -40,12 +40,11 @@ try:
         tile_images,
     )
 except ModuleNotFoundError as e:  # the extra is not installed: say how to install it
-    _missing = (e.name or "stable_baselines3").partition(".")[0]
-    raise ModuleNotFoundError(
-        f"{__name__} needs {_missing}, part of the [baselines] extra: "
-        'pip install "twolink-ve[baselines]"',
-        name=_missing,
-    ) from e
+    from twolink_ve.baselines import missing_extra
+
+    if (hint := missing_extra(e, __name__)) is None:
+        raise
+    raise ModuleNotFoundError(hint, name=(e.name or "").partition(".")[0]) from e
 
 from twolink_ve import ENV_ID, TwoLinkVEEnv, TwoLinkVEVectorEnv
 from twolink_ve._core import InvalidParameterError
