@@ -110,6 +110,9 @@ def test_the_binarys_other_commands_run_from_the_module(tmp_path: Path) -> None:
     assert p.returncode == 0 and "Usage: python -m twolink_ve.evolve landscape" in p.stdout
     p = _module("eval", "--genome", "0007x45")
     assert p.returncode == 2 and "gene 5 = `x` is not an integer" in p.stderr
+    p = _module("-q", "eval", "--genome", "0007845")
+    assert p.returncode == 2 and "`eval` is a command: it comes first" in p.stderr
+    assert _module("help", "compare").returncode == 0
     assert "commands" in _module("--help").stdout.lower()
     binary = native_binary()
     if binary is not None:  # the same report as the binary's, all but the time it took

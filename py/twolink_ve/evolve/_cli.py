@@ -152,6 +152,13 @@ def main(argv: list[str] | None = None) -> int:
         _error(str(e))
         return 2
     if "exit" in flags:  # clap's own text: bad flags, --help, --version
+        late = [c for c in COMMANDS if f"unexpected argument '{c}'" in flags["message"]]
+        if late:  # `-q eval`: a command after flags of the run
+            _error(
+                f"`{late[0]}` is a command: it comes first, before its own flags ({PROG} "
+                f"{late[0]} --help)"
+            )
+            return 2
         print(flags["message"], end="", file=sys.stderr if flags["stderr"] else sys.stdout)
         return int(flags["exit"])
     if args.executor == "local":
