@@ -1,5 +1,5 @@
 """Arguments shared by the single and the vector env that only Python knows: ``observe``,
-``genome`` (and what it may not be combined with), seeds and the render size.
+``genome`` (and what it may not be combined with), seeds, flags and reset options.
 
 The native constructors read the type of every other argument and the core checks its
 range, with messages that name the value and the allowed range; an argument left out takes
@@ -9,13 +9,12 @@ the core's default (:data:`DEFAULTS`).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from numbers import Integral, Real
+from numbers import Integral
 from typing import Any
 
 import numpy as np
 
-from twolink_ve._core import InvalidParameterError, defaults, genome_phenotype, image_size
-from twolink_ve._core import max_steps as _max_steps
+from twolink_ve._core import InvalidParameterError, defaults, genome_phenotype
 
 DEFAULTS = defaults()
 """The core's default of every env and learner argument (``dt``, ``max_time``, ``gamma``…)."""
@@ -62,19 +61,6 @@ def flag(name: str, value: Any) -> bool:
     raise InvalidParameterError(f"invalid parameter `{name}` = {value!r}: expected True or False")
 
 
-def real(name: str, value: Any) -> float:
-    """A real number (not a bool), finite or not: the core checks the range."""
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise InvalidParameterError(f"invalid parameter `{name}` = {value!r}: expected a number")
-    try:
-        return float(value)
-    except OverflowError:
-        # An integer too large for a float (e.g. 10**400).
-        raise InvalidParameterError(
-            f"invalid parameter `{name}` = {value!r}: expected a number within the float range"
-        ) from None
-
-
 def seed(value: Any) -> int | None:
     """A reset's seed: None, or an integer >= 0 (a NumPy one too) as the Python ``int``
     Gymnasium's seeding takes. Anything else (a bool, a float, a string) is refused."""
@@ -83,15 +69,6 @@ def seed(value: Any) -> int | None:
     if isinstance(value, Integral) and not isinstance(value, bool) and value >= 0:
         return int(value)
     raise InvalidParameterError(f"invalid seed {value!r}: expected None or an integer >= 0")
-
-
-size = image_size
-"""An image size ``(width, height)`` in pixels, its range checked by the core."""
-
-
-max_steps = _max_steps
-"""The step count of a time limit of ``max_time`` seconds at time step ``dt`` (s), both
-checked by the core."""
 
 
 def init_state(options: Any, taken: tuple[str, ...] = ("init_state",)) -> Any:
@@ -119,20 +96,12 @@ def learner(
         angles, rates = OBSERVE[choice("observe", "all" if observe is None else observe, OBSERVE)]
         body = {"stiffness": stiffness, "damping": damping, "actions": actions}
         return {"angles": angles, "rates": rates, **body}, None
-    clash = [
-        n
-        for n, v in (
-            ("stiffness", stiffness),
-            ("damping", damping),
-            ("observe", observe),
-            ("actions", actions),
-        )
-        if v is not None
-    ]
+    given = {"stiffness": stiffness, "damping": damping, "observe": observe, "actions": actions}
+    clash = [n for n, v in given.items() if v is not None]
     if clash:
         raise InvalidParameterError(
             f"`genome` sets body, observed variables and actions; do not also pass {clash}"
         )
-    g, angles, rates, act, stiffness, damping = genome_phenotype(genome)
-    kwargs = {"angles": angles, "rates": rates, "actions": act}
-    return {**kwargs, "stiffness": stiffness, "damping": damping}, tuple(g)
+    g, angles, rates, act, k, c = genome_phenotype(genome)
+    kwargs = {"angles": angles, "rates": rates, "actions": act, "stiffness": k, "damping": c}
+    return kwargs, tuple(g)

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import enum
 import math
+from numbers import Real
 from typing import TYPE_CHECKING, Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from twolink_ve import _args
+from twolink_ve import _args, _core
 from twolink_ve._core import TORQUE_LIMIT, CoreEnv, InvalidParameterError, InvalidStateError
 
 if TYPE_CHECKING:
@@ -257,11 +258,11 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
             obs_mode=obs_mode,
             integrator=integrator,
             dt=dt,
-            max_steps=_args.max_steps(max_time, dt),
+            max_steps=_core.max_steps(max_time, dt),
             frame_skip=frame_skip,
             start_noise=start_noise,
         )
-        self._render_size = _args.size(render_size)
+        self._render_size = _core.image_size(render_size)
         self._core_kwargs = kwargs
         self._core = CoreEnv(**kwargs)
         self.genome = genes
@@ -407,11 +408,16 @@ def frame_period(render_fps: Any) -> float | None:
     call draws)."""
     if render_fps is None:
         return None
-    fps = _args.real("render_fps", render_fps)
+    expected = f"invalid parameter `render_fps` = {render_fps!r}: expected a"
+    if isinstance(render_fps, bool) or not isinstance(render_fps, Real):
+        raise InvalidParameterError(f"{expected} number")
+    try:
+        fps = float(render_fps)
+    except OverflowError:  # an integer too large for a float (e.g. 10**400)
+        raise InvalidParameterError(f"{expected} number within the float range") from None
     if not (math.isfinite(fps) and fps > 0):
         raise InvalidParameterError(
-            f"invalid parameter `render_fps` = {render_fps!r}: expected a positive number "
-            "of frames per simulated second, or None"
+            f"{expected} positive number of frames per simulated second, or None"
         )
     return 1.0 / fps
 

@@ -124,7 +124,7 @@ def learn(
         epsilon=epsilon,
         trials=trials,
         dt=dt,
-        max_steps=_args.max_steps(max_time, dt),
+        max_steps=_core.max_steps(max_time, dt),
         integrator=integrator,
         seed=seed,
         record=record,
@@ -158,7 +158,7 @@ def evaluate_genome(
         epsilon=epsilon,
         trials=trials,
         dt=dt,
-        max_steps=_args.max_steps(max_time, dt),
+        max_steps=_core.max_steps(max_time, dt),
         integrator=integrator,
         record=record,
     )

@@ -13,7 +13,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from twolink_ve import _args
+from twolink_ve import _args, _core
 from twolink_ve._core import (
     IN_USE,
     CoreBatch,
@@ -192,7 +192,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
             obs_mode=obs_mode,
             integrator=integrator,
             dt=dt,
-            max_steps=_args.max_steps(max_time, dt),
+            max_steps=_core.max_steps(max_time, dt),
             max_episode_steps=max_episode_steps,
             frame_skip=frame_skip,
             start_noise=start_noise,
@@ -208,7 +208,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         self.obs_mode = self._core.obs_mode
         self.render_mode = render_mode
         self.copy = _args.flag("copy", copy)
-        self._render_size = _args.size(render_size)
+        self._render_size = _core.image_size(render_size)
         self._frame_period = frame_period(render_fps)
         self._frames: list[np.ndarray] | None = None
         self._frame_times = np.zeros(n, dtype=np.float64)
