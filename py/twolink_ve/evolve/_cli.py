@@ -22,6 +22,7 @@ from twolink_ve.evolve._executors import (
     RayExecutor,
     RayMissingError,
     RayUnreachableError,
+    sigint,
 )
 from twolink_ve.trainers import Evolution, RunDir
 
@@ -96,10 +97,6 @@ def executor_help() -> str:
     return "\n".join(lines)
 
 
-def _given(args: argparse.Namespace, names: tuple[str, ...]) -> list[str]:
-    return ["--" + n.replace("_", "-") for n in names if getattr(args, n) is not None]
-
-
 def _note(msg: str) -> None:
     """A line for the user on stderr: a closed or full stderr (``2>&1 | head``) loses the
     line, never the run."""
@@ -125,14 +122,8 @@ def _command(argv: list[str]) -> int:
     for stream in (sys.stdout, sys.stderr):  # what Python printed comes first
         with contextlib.suppress(OSError, ValueError):
             stream.flush()
-    try:
-        previous = signal.signal(signal.SIGINT, signal.SIG_DFL)
-    except ValueError:  # not the main thread: Python's handler stays
+    with sigint(signal.SIG_DFL):
         return evolve_command(argv, prog=PROG)
-    try:
-        return evolve_command(argv, prog=PROG)
-    finally:
-        signal.signal(signal.SIGINT, previous)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -162,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
         print(flags["message"], end="", file=sys.stderr if flags["stderr"] else sys.stdout)
         return int(flags["exit"])
     if args.executor == "local":
-        clash = _given(args, RAY_ONLY)
+        clash = ["--" + n.replace("_", "-") for n in RAY_ONLY if getattr(args, n) is not None]
         if clash:
             verb = "applies" if len(clash) == 1 else "apply"
             _error(f"{' and '.join(clash)} {verb} only to --executor ray")
@@ -199,10 +190,7 @@ def main(argv: list[str] | None = None) -> int:
                 executor = LocalExecutor(flags["threads"])
             if flags["resume"] is None:
                 run = RunDir.create(out, evolution, unique=default)
-        except RayMissingError as e:
-            _error(str(e))
-            return 2
-        except RayUnreachableError as e:
+        except (RayMissingError, RayUnreachableError) as e:
             _error(str(e))
             return 2
         except KeyboardInterrupt:

@@ -10,7 +10,7 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -150,18 +150,16 @@ def _evaluate_task(genomes: np.ndarray, settings: str, threads: int, die: bool) 
 
 
 @contextlib.contextmanager
-def _interrupt_between_calls():
-    """While active (in the main thread), SIGINT only sets a flag that the caller checks
-    between calls; the previous handler is restored on exit."""
-    if threading.current_thread() is not threading.main_thread():
-        yield lambda: False
-        return
-    hit = threading.Event()
-    previous = signal.signal(signal.SIGINT, lambda *_: hit.set())
+def sigint(handler: Any) -> Iterator[None]:
+    """While active, SIGINT goes to ``handler`` (a function, or ``signal.SIG_DFL``); the
+    previous handler is restored on exit. Outside the main thread Python's handler stays."""
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, handler) if main else None
     try:
-        yield hit.is_set
+        yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        if main:
+            signal.signal(signal.SIGINT, previous)
 
 
 def _kill_plan() -> tuple[int, int, int] | None:
@@ -288,13 +286,14 @@ class RayExecutor:
         for i, batch in enumerate(parts):
             pending[self._submit(batch, settings, generation, i, 0)] = (i, 0)
         results: list[dict | None] = [None] * len(parts)
+        interrupted = threading.Event()  # Ctrl-C, acted on between Ray's calls
         try:
-            with _interrupt_between_calls() as interrupted:
+            with sigint(lambda *_: interrupted.set()):
                 while pending:
                     # Short waits, so that Ctrl-C is acted on between Ray's calls, never
                     # inside one (an interrupted call can abort Ray's core).
                     done, _ = ray.wait(list(pending), num_returns=1, timeout=0.2)
-                    if interrupted():
+                    if interrupted.is_set():
                         raise KeyboardInterrupt
                     if done:
                         self._collect(done[0], pending, parts, results, settings, generation)
