@@ -210,7 +210,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         self.copy = _args.flag("copy", copy)
         self._render_size = _core.image_size(render_size)
         self._frame_period = frame_period(render_fps)
-        self._frames: list[np.ndarray] | None = None
+        self._frames: list[Any] | None = None  # per sub-env, its last frame or None
         self._frame_times = np.zeros(n, dtype=np.float64)
         self.single_observation_space, self.single_action_space = make_spaces(
             self._core, self.obs_mode
@@ -457,10 +457,9 @@ class TwoLinkVEVectorEnv(VectorEnv):
         self._core = restored
         self._token = [True]
         # A shallow copy must not write into the original's arrays either.
-        for name in ("_obs", "_rew", "_term", "_trunc", "_ended"):
+        for name in ("_obs", "_rew", "_term", "_trunc", "_ended", "_frame_times"):
             setattr(self, name, getattr(self, name).copy())
         self._info_buffers = tuple(b.copy() for b in self._info_buffers)
-        self._frame_times = self._frame_times.copy()
         self._frames = None if self._frames is None else list(self._frames)
 
     @_alone
@@ -470,23 +469,16 @@ class TwoLinkVEVectorEnv(VectorEnv):
         last one (or its trial restarted); otherwise the same read-only array is returned."""
         if self.render_mode is None:
             return None
-        size = self._render_size
+        size, n = self._render_size, self.num_envs
         if self._frame_period is None:
-            return tuple(self._core.render(i, *size) for i in range(self.num_envs))
-        times = self._core.times()
+            return tuple(self._core.render(i, *size) for i in range(n))
         if self._frames is None:
-            self._frames = [self._core.render(i, *size) for i in range(self.num_envs)]
-            due = np.ones(self.num_envs, dtype=np.bool_)
-        else:
-            period = self._frame_period
-            due = np.array(
-                [frame_due(t, f, period) for t, f in zip(times, self._frame_times, strict=True)]
-            )
-            for i in np.flatnonzero(due):
-                self._frames[i] = self._core.render(int(i), *size)
-        for i in np.flatnonzero(due):
-            self._frames[i].flags.writeable = False
-        self._frame_times[due] = times[due]
+            self._frames = [None] * n
+        for i, t in enumerate(self._core.times()):
+            if self._frames[i] is None or frame_due(t, self._frame_times[i], self._frame_period):
+                self._frames[i] = frame = self._core.render(i, *size)
+                frame.flags.writeable = False
+                self._frame_times[i] = t
         return tuple(self._frames)
 
     def states(self) -> np.ndarray:
