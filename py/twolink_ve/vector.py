@@ -321,12 +321,11 @@ class TwoLinkVEVectorEnv(VectorEnv):
                     "reset(options={'reset_mask': mask}) before the next step"
                 )
             self._core.step(a, obs, rew, term, trunc)
-            if self.autoreset_mode is AutoresetMode.NEXT_STEP:
-                return obs, rew, term, trunc, self._infos(term, fresh=self.copy)
+            if self.autoreset_mode is AutoresetMode.SAME_STEP:
+                return obs, rew, term, trunc, self._same_step(obs, term, trunc)
             if self.autoreset_mode is AutoresetMode.DISABLED:
                 np.logical_or(term, trunc, out=self._ended)
-                return obs, rew, term, trunc, self._infos(term, fresh=self.copy)
-            return (obs, rew, term, trunc, self._same_step(obs, term, trunc))
+            return obs, rew, term, trunc, self._infos(term, fresh=self.copy)
         finally:
             token.append(True)
 

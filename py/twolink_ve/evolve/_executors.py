@@ -222,15 +222,14 @@ class RayExecutor:
         ray = import_ray(start_local)
         self._ray = ray
         self._log = log or (lambda _msg: None)
-        self._owned = False
         self._kill = _kill_plan()
-        if not ray.is_initialized():
+        self._owned = not ray.is_initialized()  # a Ray session of this run's own
+        if self._owned:
             ray.init(
                 address="local" if start_local else address,
                 include_dashboard=False if start_local else None,
                 logging_level=logging.WARNING,
             )
-            self._owned = True
         cpus = sorted(
             int(n["Resources"].get("CPU", 0))
             for n in ray.nodes()
