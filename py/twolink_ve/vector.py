@@ -88,8 +88,6 @@ def _alone(method: Callable[..., Any]) -> Callable[..., Any]:
 
 def _autoreset_mode(value: Any) -> AutoresetMode:
     """An :class:`AutoresetMode` from itself or its value (``"NextStep"``, …)."""
-    if isinstance(value, AutoresetMode):
-        return value
     try:
         return AutoresetMode(value)
     except ValueError:
