@@ -357,8 +357,7 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
     @property
     def body(self) -> dict[str, float]:
         """Springs and dampers: k1, k2 (N·m/rad), c1, c2 (N·m·s/rad)."""
-        k1, k2, c1, c2 = self._core.body
-        return {"k1": k1, "k2": k2, "c1": c1, "c2": c2}
+        return dict(zip(("k1", "k2", "c1", "c2"), self._core.body, strict=True))
 
     @property
     def torque_table(self) -> np.ndarray | None:

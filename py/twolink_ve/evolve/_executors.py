@@ -60,8 +60,7 @@ def check_reachable(
             f"invalid {given_as.strip(' =')} {address!r}: expected auto, HOST:PORT or "
             "ray://HOST:PORT"
         )
-    hostport = address.removeprefix("ray://")
-    host, sep, port = hostport.rpartition(":")
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
     if not sep or not host or not port.isdigit():
         return
     try:
