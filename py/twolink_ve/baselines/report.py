@@ -30,20 +30,22 @@ from twolink_ve.baselines.files import write_file
 
 __all__ = ["aggregate", "write"]
 
-LABELS = {
-    "qlearning": "Q-learning (paper, native)",
-    "ppo": "PPO",
-    "a2c": "A2C",
-    "dqn": "DQN",
-    "sac": "SAC (continuous)",
-    "passive": "passive body, no learning",
+LABELS_AND_COLORS = {
+    "qlearning": ("Q-learning (paper, native)", "#1f77b4"),
+    "ppo": ("PPO", "#ff7f0e"),
+    "a2c": ("A2C", "#2ca02c"),
+    "dqn": ("DQN", "#d62728"),
+    "sac": ("SAC (continuous)", "#9467bd"),
+    "passive": ("passive body, no learning", "#222222"),
 }
+"""Per learner: its name in the report and its colour on every panel (its 10 ms row is
+drawn dashed in the same colour)."""
 
 
 def label(row: str) -> str:
     """A row's name in the report: the learner, and its control step when not 1 ms."""
     learner, _, fs = row.partition("-fs")
-    return LABELS[learner] + (f", {fs} ms control step" if fs else "")
+    return LABELS_AND_COLORS[learner][0] + (f", {fs} ms control step" if fs else "")
 
 
 def rows(settings: dict[str, Any]) -> list[str]:
@@ -404,22 +406,12 @@ def _budget(settings: dict[str, Any]) -> str:
     return text + (f"; evolved bodies {evolved:g} s" if evolved is not None else "")
 
 
-COLORS = {
-    "qlearning": "#1f77b4",
-    "ppo": "#ff7f0e",
-    "a2c": "#2ca02c",
-    "dqn": "#d62728",
-    "sac": "#9467bd",
-    "passive": "#222222",
-}
-"""One colour per learner on every panel; its 10 ms row is drawn dashed in the same colour."""
-
-
 def _style(row: str) -> dict[str, Any]:
     learner, _, fs = row.partition("-fs")
+    color = LABELS_AND_COLORS[learner][1]
     if learner == "passive":
-        return {"color": COLORS[learner], "linestyle": ":", "linewidth": 2.0}
-    return {"color": COLORS[learner], "linestyle": "--" if fs else "-", "linewidth": 1.4}
+        return {"color": color, "linestyle": ":", "linewidth": 2.0}
+    return {"color": color, "linestyle": "--" if fs else "-", "linewidth": 1.4}
 
 
 def _panels(settings: dict[str, Any], height: float):
