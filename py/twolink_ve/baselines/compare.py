@@ -58,7 +58,7 @@ from twolink_ve.baselines.files import (
     check_folder,
     holds_nothing,
     remove_temporaries,
-    write_file,
+    write_json,
 )
 from twolink_ve.baselines.provenance import command, provenance
 from twolink_ve.baselines.train import check_int as _int
@@ -526,13 +526,13 @@ def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = 
         load_cells(out, plan.settings)  # a damaged cell is refused now, not after the rest ran
         saved = out / "compare.json"
         if not saved.exists():
-            _write_json(saved, {"settings": plan.settings, **provenance()})
+            write_json(saved, {"settings": plan.settings, **provenance()})
         elif plan.grown:
             # The new cells may run at another commit or with other versions: say which.
             meta = read_meta(out)
             grown = {k: plan.settings.get(k, {}) for k in GROWABLE}
             meta["added"] = [*meta.get("added", []), {**grown, **provenance()}]
-            _write_json(saved, {**meta, "settings": plan.settings})
+            write_json(saved, {**meta, "settings": plan.settings})
         with (out / "command.txt").open("a") as f:
             f.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S%z')}  {command()}\n")
         todo = [c for c in plan.cells if not cell_path(out, *c).exists()]
@@ -542,7 +542,7 @@ def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = 
         t_start = time.perf_counter()
 
         def finished(k: int, cell: dict[str, Any]) -> None:
-            _write_json(cell_path(out, cell["body"], cell["learner"], cell["seed"]), cell)
+            write_json(cell_path(out, cell["body"], cell["learner"], cell["seed"]), cell)
             left = (time.perf_counter() - t_start) / (k + 1) * (len(todo) - k - 1)
             rate = cell["success_rate"]
             print(
@@ -710,17 +710,3 @@ def read_meta(out: Path) -> dict[str, Any]:
             f"invalid {path}: its settings {what}; expected the settings a compare writes"
         )
     return meta
-
-
-def _write_json(path: Path, data: Any) -> None:
-    write_file(path, (json.dumps(data, indent=1, default=_jsonable) + "\n").encode())
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, tuple):
-        return list(x)
-    raise TypeError(f"not JSON serialisable: {type(x)}")

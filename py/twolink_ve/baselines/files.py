@@ -2,12 +2,26 @@
 
 from __future__ import annotations
 
+import csv
+import io
+import json
 import os
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from twolink_ve._core import InvalidParameterError
 
-__all__ = ["check_folder", "holds_nothing", "remove_temporaries", "write_file"]
+__all__ = [
+    "check_folder",
+    "holds_nothing",
+    "remove_temporaries",
+    "write_csv",
+    "write_file",
+    "write_json",
+]
 
 
 #: The ending of a file being written (``.NAME.PID.tmp`` beside ``NAME``): a kill may leave one.
@@ -27,6 +41,28 @@ def write_file(path: Path, data: bytes) -> None:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def write_json(path: Path, data: Any, indent: int = 1) -> None:
+    """``data`` as indented JSON and a newline (NumPy scalars and arrays as numbers and
+    lists), written by :func:`write_file`."""
+    write_file(path, (json.dumps(data, indent=indent, default=_jsonable) + "\n").encode())
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, (np.generic, np.ndarray)):
+        return x.tolist()
+    raise TypeError(f"not JSON serialisable: {type(x)}")
+
+
+def write_csv(path: Path, fields: list[str], rows: Iterable[dict[str, Any]]) -> None:
+    """``rows`` as CSV under the header ``fields`` (a row's other keys left out), written
+    by :func:`write_file`."""
+    with io.StringIO(newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+        write_file(path, f.getvalue().encode())
 
 
 def remove_temporaries(folder: Path) -> None:

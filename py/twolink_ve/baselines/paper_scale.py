@@ -12,7 +12,6 @@ of ``metrics.py``.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -23,7 +22,7 @@ import twolink_ve
 from twolink_ve._args import cli_positive
 from twolink_ve.baselines import metrics
 from twolink_ve.baselines.compare import QLEARNING, bodies
-from twolink_ve.baselines.files import check_folder, write_file
+from twolink_ve.baselines.files import check_folder, write_file, write_json
 from twolink_ve.baselines.provenance import command, provenance
 from twolink_ve.baselines.report import censored_median
 from twolink_ve.baselines.stats import mean_t_interval
@@ -90,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
         }
         results[b.name] = [one(learner, s, args.trials, args.points) for s in range(args.seeds)]
         print(f"{b.name}: done", file=sys.stderr)
-    write_file(out.with_suffix(".json"), (json.dumps(results, indent=1) + "\n").encode())
+    write_json(out.with_suffix(".json"), results)
     prov = provenance()
     v = prov["versions"]
 

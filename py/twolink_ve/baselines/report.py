@@ -15,7 +15,6 @@ the measure, so the report re-renders byte-identically from the same cells. A ha
 
 from __future__ import annotations
 
-import csv
 import io
 import math
 import zlib
@@ -26,7 +25,7 @@ import numpy as np
 
 from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import stats
-from twolink_ve.baselines.files import write_file
+from twolink_ve.baselines.files import write_csv, write_file
 
 __all__ = ["aggregate", "write"]
 
@@ -570,16 +569,12 @@ def write(out: Path) -> Path:
             "again, with the same settings, to run them"
         )
     agg = aggregate(cells)
-    with io.StringIO(newline="") as f:
-        keys = [
-            "body", "learner", "seed", "success_rate", "eval_success_rate",
-            "steps_to_first_success", "steps_to_90", "episodes", "successes", "failures",
-            "timeouts", "env_steps", "wall_seconds", "env_steps_per_s",
-        ]  # fmt: skip
-        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(cells)
-        write_file(out / "cells.csv", f.getvalue().encode())
+    keys = [
+        "body", "learner", "seed", "success_rate", "eval_success_rate",
+        "steps_to_first_success", "steps_to_90", "episodes", "successes", "failures",
+        "timeouts", "env_steps", "wall_seconds", "env_steps_per_s",
+    ]  # fmt: skip
+    write_csv(out / "cells.csv", keys, cells)
     try:
         plot(agg, settings, out / "learning_curves.png")
         plot_profiles(agg, settings, out / "profiles.png")

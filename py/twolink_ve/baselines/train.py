@@ -18,8 +18,6 @@ Every argument is checked before any work starts (:func:`prepare`).
 
 from __future__ import annotations
 
-import csv
-import io
 import itertools
 import json
 import sys
@@ -35,7 +33,7 @@ from twolink_ve import ENV_ID
 from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import hyperparams as hp
 from twolink_ve.baselines import metrics
-from twolink_ve.baselines.files import check_folder, write_file
+from twolink_ve.baselines.files import check_folder, write_csv, write_file, write_json
 from twolink_ve.baselines.provenance import command, provenance
 
 __all__ = ["TrainConfig", "prepare", "run", "run_name"]
@@ -381,18 +379,14 @@ def run(p: Prepared, *, quiet: bool = False) -> dict[str, Any]:
     venv.close()
     eval_env.close()
 
-    with io.StringIO(newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["env_steps", "outcome", "return", "length"])
-        for end, outcome, ret, length in rec.episodes:
-            w.writerow([end, ("timeout", "success", "failure")[outcome], ret, length])
-        write_file(p.run_dir / "episodes.csv", f.getvalue().encode())
-    with io.StringIO(newline="") as f:
-        fields = ["env_steps", "success_rate", "mean_return", "mean_length", "seconds"]
-        w = csv.DictWriter(f, fieldnames=fields)
-        w.writeheader()
-        w.writerows(rec.evals)
-        write_file(p.run_dir / "evaluations.csv", f.getvalue().encode())
+    named = ("timeout", "success", "failure")
+    episodes = [
+        {"env_steps": end, "outcome": named[o], "return": r, "length": n}
+        for end, o, r, n in rec.episodes
+    ]
+    write_csv(p.run_dir / "episodes.csv", ["env_steps", "outcome", "return", "length"], episodes)
+    fields = ["env_steps", "success_rate", "mean_return", "mean_length", "seconds"]
+    write_csv(p.run_dir / "evaluations.csv", fields, rec.evals)
 
     ends = np.array([e[0] for e in rec.episodes], dtype=np.int64)
     outcomes = np.array([e[1] for e in rec.episodes], dtype=np.int64)
@@ -410,7 +404,7 @@ def run(p: Prepared, *, quiet: bool = False) -> dict[str, Any]:
         "eval_seconds": rec.eval_seconds,
         "env_steps_per_s": model.num_timesteps / train_seconds if train_seconds > 0 else None,
     }
-    write_file(p.run_dir / "summary.json", (json.dumps(summary, indent=2) + "\n").encode())
+    write_json(p.run_dir / "summary.json", summary, indent=2)
     if not quiet:
         print(json.dumps(summary, indent=2))
     return {"summary": summary, "episodes": (ends, outcomes), "evals": rec.evals}
