@@ -138,6 +138,18 @@ class Body:
             kw["frame_skip"] = frame_skip
         return kw
 
+    def native_learner(
+        self, learner: str, max_time: float = DEFAULTS["max_time"]
+    ) -> dict[str, Any]:
+        """The arguments of ``twolink_ve.learn`` for a native row on this body: the paper's
+        tabular learner (``qlearning``: all four variables, the Table 8 actions) or the
+        body alone (``passive``: no sensors, no torque)."""
+        if learner == "passive":
+            spec = {"observe": "none", "actions": "none"}
+        else:
+            spec = {"observe": "all", "actions": "table8", **QLEARNING}
+        return {**spec, "stiffness": self.stiffness, "damping": self.damping, "max_time": max_time}
+
 
 @dataclass
 class Plan:
@@ -401,11 +413,7 @@ def cell_path(out: Path, body: str, learner: str, seed: int) -> Path:
 
 
 def _native_cell(plan: Plan, body: Body, learner: str, seed: int) -> dict[str, Any]:
-    if learner == "passive":
-        spec = {"observe": "none", "actions": "none"}
-    else:
-        spec = {"observe": "all", "actions": "table8", **QLEARNING}
-    spec.update(stiffness=body.stiffness, damping=body.damping, max_time=plan.cfg.max_time)
+    spec = body.native_learner(learner, plan.cfg.max_time)
     budget = plan.budget(body.name, learner)
     # As SB3's runs: greedy trials every eval_freq steps (0: none) and one at the end.
     every = _eval_freq(plan.cfg, budget) or budget

@@ -35,17 +35,10 @@ def one(learner: dict, seed: int, trials: int, points: int) -> dict:
     success = np.asarray(full["outcomes"]) == 1
     # ends[n - 1]: the env steps taken by the end of trial n.
     ends = np.cumsum(np.asarray(full["lengths"], dtype=np.int64))
-
-    def steps(n: int) -> int:
-        return int(ends[n - 1])
-
-    w = metrics.WINDOW
-    hits = np.flatnonzero(success)
-    first = steps(int(hits[0]) + 1) if len(hits) else None
-    s = np.concatenate([[0], np.cumsum(success, dtype=np.int64)])
-    ok = np.flatnonzero((s[w:] - s[:-w]) / w >= 0.9 - 1e-12)
-    ninety_trial = int(ok[0]) + w if len(ok) else None
+    ep = metrics.Episodes.listed(ends, success)
+    ninety_steps = metrics.steps_to_rate(ep, int(ends[-1]))
     checkpoints = sorted({max(1, round(trials * k / points)) for k in range(1, points + 1)})
+    at = [int(ends[n - 1]) for n in checkpoints]
     return {
         "seed": seed,
         "steps": int(full["steps"]),
@@ -53,12 +46,12 @@ def one(learner: dict, seed: int, trials: int, points: int) -> dict:
         "success_first_1000": float(success[:1000].mean()),
         "success_1001_2000": float(success[1000:2000].mean()) if trials > 1000 else None,
         "success_last_1000": float(success[-1000:].mean()),
-        "first_success_steps": first,
-        "ninety_trial": ninety_trial,
-        "ninety_steps": steps(ninety_trial) if ninety_trial is not None else None,
+        "first_success_steps": metrics.first_success(ep, int(ends[-1])),
+        "ninety_trial": None if ninety_steps is None else ep.count_by(ninety_steps),
+        "ninety_steps": ninety_steps,
         "curve_trials": checkpoints,
-        "curve_steps": [steps(n) for n in checkpoints],
-        "curve": [float(success[max(0, n - w) : n].mean()) for n in checkpoints],
+        "curve_steps": at,
+        "curve": [metrics.success_rate(ep, t) for t in at],
     }
 
 
@@ -80,13 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     results = {}
     for b in runs:
-        learner = {
-            "stiffness": b.stiffness,
-            "damping": b.damping,
-            "observe": "all",
-            "actions": "table8",
-            **QLEARNING,
-        }
+        learner = b.native_learner("qlearning")
         results[b.name] = [one(learner, s, args.trials, args.points) for s in range(args.seeds)]
         print(f"{b.name}: done", file=sys.stderr)
     write_json(out.with_suffix(".json"), results)
