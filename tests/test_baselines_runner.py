@@ -472,7 +472,7 @@ def test_cells_run_in_parallel_equal_cells_run_one_by_one(
 def test_a_second_compare_into_a_busy_folder_is_refused(hyperparams: str, tmp_path: Path) -> None:
     out = tmp_path / "busy"
     plan = _compare(out, hyperparams)
-    with compare._Lock(out):
+    with compare._lock(out):
         with pytest.raises(ValueError, match="in use by another compare"):
             compare.run(plan)
         assert not (out / "cells").exists()

@@ -42,6 +42,8 @@ import os
 import shutil
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -53,7 +55,7 @@ from twolink_ve import ENV_ID
 from twolink_ve._args import DEFAULTS
 from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import hyperparams as hp
-from twolink_ve.baselines import metrics, native
+from twolink_ve.baselines import metrics, native, train
 from twolink_ve.baselines.files import (
     check_folder,
     holds_nothing,
@@ -61,7 +63,6 @@ from twolink_ve.baselines.files import (
     write_json,
 )
 from twolink_ve.baselines.provenance import command, provenance
-from twolink_ve.baselines.train import check_int as _int
 from twolink_ve.trainers import Genome
 
 __all__ = ["LEARNERS", "CompareConfig", "Plan", "bodies", "prepare", "run"]
@@ -247,7 +248,7 @@ def _seeds_for(cfg: CompareConfig, plan: Plan, rows: list[str]) -> dict[str, int
                 f"invalid seeds_for key {key!r}: expected a row ({', '.join(known)}), or a "
                 f"body ({', '.join(names)}), a colon and a row{example}"
             )
-        out[str(key)] = _int(f"seeds_for[{key}]", n, 1)
+        out[str(key)] = train.check_int(f"seeds_for[{key}]", n, 1)
     return dict(sorted(out.items()))
 
 
@@ -267,12 +268,9 @@ def _rows(cfg: CompareConfig) -> list[str]:
 def prepare(cfg: CompareConfig) -> Plan:
     """Checks every argument (and that a resumed folder was started with the same
     settings) before any work; raises ``InvalidParameterError``."""
-    from twolink_ve.baselines.train import TrainConfig
-    from twolink_ve.baselines.train import prepare as prepare_train
-
     check_folder(cfg.out, "--out")
     if cfg.arm_time is None:
-        _int("budget", cfg.budget, 1, 2**63 - 1)
+        train.check_int("budget", cfg.budget, 1, 2**63 - 1)
         if cfg.arm_time_for or cfg.evolved_arm_time is not None:
             raise InvalidParameterError(
                 "arm_time_for and evolved_arm_time go with arm_time, not with an env-step budget"
@@ -293,18 +291,18 @@ def prepare(cfg: CompareConfig) -> Plan:
             )
         if cfg.evolved_arm_time is not None:
             cfg.evolved_arm_time = _seconds("evolved_arm_time", cfg.evolved_arm_time)
-    _int("seeds", cfg.seeds, 1)
-    _int("points", cfg.points, 2)
+    train.check_int("seeds", cfg.seeds, 1)
+    train.check_int("points", cfg.points, 2)
     if isinstance(cfg.max_time, bool) or not isinstance(cfg.max_time, (int, float)):
         raise InvalidParameterError(f"invalid max_time {cfg.max_time!r}: expected seconds")
     cfg.max_time = float(cfg.max_time)
     if cfg.eval_freq is not None:
-        _int("eval_freq", cfg.eval_freq, 0)
+        train.check_int("eval_freq", cfg.eval_freq, 0)
     frame_skips = tuple(cfg.frame_skips)
     if not frame_skips:
         raise InvalidParameterError("frame_skips is empty: expected control steps such as 1 10")
     for fs in frame_skips:
-        _int("frame skip", fs, 1)
+        train.check_int("frame skip", fs, 1)
     cfg.frame_skips = tuple(sorted(set(int(fs) for fs in frame_skips)))
     learners = tuple(cfg.learners)
     bad = [x for x in learners if x not in LEARNERS]
@@ -323,17 +321,7 @@ def prepare(cfg: CompareConfig) -> Plan:
                 # The env checks the episode's settings (max_time) as it is made.
                 gym.make(ENV_ID, **b.env_kwargs(cfg.max_time, fs)).close()
                 continue
-            prepare_train(
-                TrainConfig(
-                    algo=algo,
-                    timesteps=plan.budget(b.name, row),
-                    env_kwargs=b.env_kwargs(cfg.max_time, fs),
-                    body=b.name,
-                    hyperparams=cfg.hyperparams,
-                    out=str(Path(cfg.out) / "runs" / b.name),
-                    run_name="check",
-                )
-            )
+            train.prepare(_train_config(plan, b, row, 0, "check"))
     seeds_for = _seeds_for(cfg, plan, rows)
     plan.settings = {
         "budget": cfg.budget,
@@ -431,28 +419,28 @@ def _native_cell(plan: Plan, body: Body, learner: str, seed: int) -> dict[str, A
     }
 
 
-def _sb3_cell(plan: Plan, body: Body, row: str, seed: int) -> dict[str, Any]:
-    from twolink_ve.baselines.train import TrainConfig, run_name
-    from twolink_ve.baselines.train import prepare as prepare_train
-    from twolink_ve.baselines.train import run as run_train
-
+def _train_config(plan: Plan, body: Body, row: str, seed: int, name: str) -> train.TrainConfig:
+    """The training run of an SB3 cell, in the folder ``name`` under the body's runs."""
     algo, fs = split_variant(row)
     budget = plan.budget(body.name, row)
-    runs = plan.out / "runs" / body.name
-    p = prepare_train(
-        TrainConfig(
-            algo=algo,
-            timesteps=budget,
-            seed=seed,
-            env_kwargs=body.env_kwargs(plan.cfg.max_time, fs),
-            body=body.name,
-            hyperparams=plan.cfg.hyperparams,
-            out=str(runs),
-            eval_freq=_eval_freq(plan.cfg, budget),
-            run_name=run_name(row, seed),
-        )
+    return train.TrainConfig(
+        algo=algo,
+        timesteps=budget,
+        seed=seed,
+        env_kwargs=body.env_kwargs(plan.cfg.max_time, fs),
+        body=body.name,
+        hyperparams=plan.cfg.hyperparams,
+        out=str(plan.out / "runs" / body.name),
+        eval_freq=_eval_freq(plan.cfg, budget),
+        run_name=name,
     )
-    result = run_train(p, quiet=True)
+
+
+def _sb3_cell(plan: Plan, body: Body, row: str, seed: int) -> dict[str, Any]:
+    fs = split_variant(row)[1]
+    budget = plan.budget(body.name, row)
+    p = train.prepare(_train_config(plan, body, row, seed, train.run_name(row, seed)))
+    result = train.run(p, quiet=True)
     s = result["summary"]
     ends, outcomes = result["episodes"]
     ep = metrics.Episodes.listed(ends, outcomes == 1)
@@ -472,48 +460,34 @@ def _sb3_cell(plan: Plan, body: Body, row: str, seed: int) -> dict[str, Any]:
     }
 
 
-def _clean_unfinished(plan: Plan, body: str, row: str, seed: int) -> None:
-    runs = plan.out / "runs" / body
-    if not runs.is_dir():
-        return
-    for d in runs.glob(f"{ENV_ID}__{row}__{seed}__*"):
-        if d.is_dir():
-            shutil.rmtree(d)
-
-
 def compute_cell(plan: Plan, body: str, row: str, seed: int) -> dict[str, Any]:
     """One cell, from scratch: an unfinished SB3 run folder of it is removed first."""
-    body_of = {b.name: b for b in plan.bodies}
+    the_body = next(b for b in plan.bodies if b.name == body)
     if split_variant(row)[0] in SB3_LEARNERS:
-        _clean_unfinished(plan, body, row, seed)
-        cell = _sb3_cell(plan, body_of[body], row, seed)
+        for d in (plan.out / "runs" / body).glob(f"{ENV_ID}__{row}__{seed}__*"):
+            if d.is_dir():
+                shutil.rmtree(d)
+        cell = _sb3_cell(plan, the_body, row, seed)
     else:
-        cell = _native_cell(plan, body_of[body], row, seed)
+        cell = _native_cell(plan, the_body, row, seed)
     return {"body": body, "learner": row, "seed": seed, **cell}
 
 
-class _Lock:
+@contextmanager
+def _lock(out: Path) -> Iterator[None]:
     """An exclusive lock on the compare folder for the life of a run: a second compare
     into the same folder is refused before it writes anything."""
+    import fcntl
 
-    def __init__(self, out: Path) -> None:
-        import fcntl
-
-        out.mkdir(parents=True, exist_ok=True)
-        self._file = (out / ".lock").open("a")
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / ".lock").open("a") as f:
         try:
-            fcntl.flock(self._file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            self._file.close()
             raise InvalidParameterError(
                 f"{out} is in use by another compare; wait for it to end or choose another --out"
             ) from None
-
-    def __enter__(self) -> _Lock:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._file.close()
+        yield
 
 
 def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = None) -> Path:
@@ -523,10 +497,10 @@ def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = 
     newly finished cells, as a kill would."""
     from twolink_ve.baselines import report
 
-    _int("jobs", jobs, 1)
+    train.check_int("jobs", jobs, 1)
     log = sys.stderr if log is None else log
     out = plan.out
-    with _Lock(out):
+    with _lock(out):
         if not (out / "cells").exists():
             (out / "cells").mkdir(parents=True)
         for folder in (out, out / "cells"):
@@ -562,30 +536,31 @@ def run(plan: Plan, *, jobs: int = 1, stop_after: int | None = None, log: Any = 
                 flush=True,
             )
 
-        if jobs == 1:
-            for k, c in enumerate(todo):
+        def one_by_one() -> Iterator[dict[str, Any]]:
+            for c in todo:
                 print(f"{c[0]} {c[1]} seed {c[2]} ...", file=log, flush=True)
-                finished(k, compute_cell(plan, *c))
+                yield compute_cell(plan, *c)
+
+        with ExitStack() as stack:
+            cells = one_by_one()
+            if jobs > 1:
+                import multiprocessing
+                from concurrent.futures import ProcessPoolExecutor, as_completed
+
+                ctx = multiprocessing.get_context("spawn")
+                pool = stack.enter_context(
+                    ProcessPoolExecutor(
+                        jobs, mp_context=ctx, initializer=_end_with, initargs=(os.getpid(),)
+                    )
+                )
+                # A cell that fails or a stop: the cells not started are not run.
+                stack.callback(pool.shutdown, cancel_futures=True)
+                futures = [pool.submit(compute_cell, plan, *c) for c in todo]
+                cells = (f.result() for f in as_completed(futures))
+            for k, cell in enumerate(cells):
+                finished(k, cell)
                 if stop_after is not None and k + 1 >= stop_after:
                     return out / "report.md"
-        else:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor, as_completed
-
-            ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(
-                jobs, mp_context=ctx, initializer=_end_with, initargs=(os.getpid(),)
-            ) as pool:
-                futures = [pool.submit(compute_cell, plan, *c) for c in todo]
-                try:
-                    for k, fut in enumerate(as_completed(futures)):
-                        finished(k, fut.result())
-                        if stop_after is not None and k + 1 >= stop_after:
-                            pool.shutdown(cancel_futures=True)
-                            return out / "report.md"
-                except BaseException:
-                    pool.shutdown(cancel_futures=True)
-                    raise
         return report.write(out)
 
 
