@@ -46,7 +46,8 @@ SPECIAL_KEYS = (
     "noise_type",
     "noise_std",
 )
-_ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
+_ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
+"""The ``activation_fn`` names a file may give, and their classes in ``torch.nn``."""
 
 
 PACKAGED = "hyperparameters"
@@ -87,19 +88,15 @@ def load(algo: str, env_id: str, body: str | None = None, directory: Path | None
 
     check_algo(algo)
     path = file_of(algo, directory)
-    if directory is not None:
-        if not path.is_file():
-            raise InvalidParameterError(
-                f"no hyperparameter file {path}: the folder given by --hyperparams must hold "
-                f"{algo}.yml"
-            )
-    else:
-        if not path.is_file():
-            raise InvalidParameterError(
-                f"the installed package has no hyperparameter file {algo}.yml in "
-                f"twolink_ve/baselines/{PACKAGED}/ (a broken install: reinstall twolink-ve); "
-                f"or pass --hyperparams DIR holding {algo}.yml"
-            )
+    if not path.is_file():
+        raise InvalidParameterError(
+            f"no hyperparameter file {path}: the folder given by --hyperparams must hold "
+            f"{algo}.yml"
+            if directory is not None
+            else f"the installed package has no hyperparameter file {algo}.yml in "
+            f"twolink_ve/baselines/{PACKAGED}/ (a broken install: reinstall twolink-ve); "
+            f"or pass --hyperparams DIR holding {algo}.yml"
+        )
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
@@ -168,12 +165,7 @@ def constructor_kwargs(params: dict, n_actions: int | None) -> dict:
             kwargs[k] = _linear(float(v[4:]))
     pk = dict(params.get("policy_kwargs", {}))
     if "activation_fn" in pk:
-        pk["activation_fn"] = {
-            "tanh": torch.nn.Tanh,
-            "relu": torch.nn.ReLU,
-            "elu": torch.nn.ELU,
-            "leaky_relu": torch.nn.LeakyReLU,
-        }[pk["activation_fn"]]
+        pk["activation_fn"] = getattr(torch.nn, _ACTIVATIONS[pk["activation_fn"]])
     if pk:
         kwargs["policy_kwargs"] = pk
     if params.get("noise_type") and n_actions:
