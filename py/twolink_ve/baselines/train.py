@@ -109,14 +109,6 @@ def merge_env_kwargs(file_kwargs: dict[str, Any], cli_kwargs: dict[str, Any]) ->
     return {**base, **cli_kwargs}
 
 
-def check_env_keys(env_kwargs: dict[str, Any]) -> None:
-    """Refuses a key that ``TwoLinkVE-v0`` does not take (a misspelt one would otherwise
-    end the run with a ``TypeError`` from Gymnasium); the render mode is not the run's."""
-    from twolink_ve.baselines.vec_env import check_env_kwargs
-
-    check_env_kwargs(env_kwargs, exclude=("render_mode",))
-
-
 def check_actions(algo: str, action_space: Any, env_kwargs: dict[str, Any]) -> None:
     from gymnasium import spaces
 
@@ -167,7 +159,11 @@ def prepare(cfg: TrainConfig) -> Prepared:
         "n_envs", cfg.n_envs if cfg.n_envs is not None else params.get("n_envs", 1), 1
     )
     env_kwargs = merge_env_kwargs(params.get("env_kwargs", {}), cfg.env_kwargs)
-    check_env_keys(env_kwargs)
+    from twolink_ve.baselines.vec_env import check_env_kwargs
+
+    # A key TwoLinkVE-v0 does not take would end the run with a TypeError from Gymnasium;
+    # the render mode is not the run's.
+    check_env_kwargs(env_kwargs, exclude=("render_mode",))
     if cfg.algo in hp.CONTINUOUS_ONLY and env_kwargs.get("genome") is None:
         env_kwargs.setdefault("actions", "continuous")
     probe = gym.make(ENV_ID, **env_kwargs)  # validates every env argument natively
