@@ -50,14 +50,9 @@ class Episodes:
         )
 
 
-def _rate(success: np.ndarray, n: int, window: int) -> float | None:
-    if n == 0:
-        return None
-    return float(success[max(0, n - window) : n].mean())
-
-
 def success_rate(ep: Episodes, t: int, window: int = WINDOW) -> float | None:
-    return _rate(ep.success, ep.count_by(t), window)
+    n = ep.count_by(t)
+    return None if n == 0 else float(ep.success[max(0, n - window) : n].mean())
 
 
 def curve(ep: Episodes, grid: np.ndarray, window: int = WINDOW) -> list[float | None]:
