@@ -61,14 +61,10 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     rows = []
     for n in args.n_envs:
-        tests = [("step (random actions)", lambda k, n=n: step_rate(k, n, args.steps))]
-        for algo in ("ppo", "a2c", "dqn"):
-            tests.append(
-                (
-                    f"{algo.upper()} training",
-                    lambda k, a=algo, n=n: train_rate(k, a, n, args.train_steps),
-                )
-            )
+        tests = [("step (random actions)", lambda k, n=n: step_rate(k, n, args.steps))] + [
+            (f"{a.upper()} training", lambda k, a=a, n=n: train_rate(k, a, n, args.train_steps))
+            for a in ("ppo", "a2c", "dqn")
+        ]
         for name, f in tests:
             best = {"native": 0.0, "dummy": 0.0}
             for _ in range(args.repeats):
