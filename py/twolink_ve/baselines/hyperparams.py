@@ -62,7 +62,7 @@ def default_dir() -> Traversable:
 def algo_class(algo: str) -> type:
     import stable_baselines3 as sb3
 
-    return {"ppo": sb3.PPO, "a2c": sb3.A2C, "dqn": sb3.DQN, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+    return {a: getattr(sb3, a.upper()) for a in ALGOS}[algo]
 
 
 def check_algo(algo: Any) -> str:
