@@ -481,16 +481,11 @@ def plot(agg: dict, settings: dict[str, Any], path: Path) -> None:
         ax.set_ylim(-0.03, 1.03)
         ax.grid(alpha=0.3)
     panels[0][0].set_ylabel(f"success rate (last {settings['success_window']} episodes)")
-    _finish(
-        plt,
-        fig,
-        handles,
-        rows(settings),
+    title = (
         f"TwoLinkVE-v0: training success, IQM over {_seed_counts(settings)} seeds"
-        + " with 95 % bootstrap band (grey line: 90 %); "
-        + _budget(settings),
-        path,
+        " with 95 % bootstrap band (grey line: 90 %); " + _budget(settings)
     )
+    _finish(plt, fig, handles, rows(settings), title, path)
 
 
 def plot_profiles(agg: dict, settings: dict[str, Any], path: Path) -> None:
@@ -515,14 +510,8 @@ def plot_profiles(agg: dict, settings: dict[str, Any], path: Path) -> None:
         ax.set_ylim(-0.03, 1.03)
         ax.grid(alpha=0.3)
     panels[0][0].set_ylabel("fraction of runs with success rate > τ")
-    _finish(
-        plt,
-        fig,
-        handles,
-        rows(settings),
-        "Performance profiles over seeds, with 95 % bootstrap bands",
-        path,
-    )
+    title = "Performance profiles over seeds, with 95 % bootstrap bands"
+    _finish(plt, fig, handles, rows(settings), title, path)
 
 
 def _seed_counts(settings: dict[str, Any]) -> str:
