@@ -264,7 +264,7 @@ def _make_vec(kind: str, n: int, env_kwargs: dict[str, Any]):
     return NativeVecEnv(n, env_kwargs) if kind == "native" else make_dummy_vec_env(n, env_kwargs)
 
 
-def _callbacks(p: Prepared, eval_env: Any, log: dict[str, Any]):
+def _recorder(p: Prepared, eval_env: Any):
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.evaluation import evaluate_policy
 
@@ -320,7 +320,6 @@ def _callbacks(p: Prepared, eval_env: Any, log: dict[str, Any]):
         def _on_training_end(self) -> None:
             if not self.evals or self.evals[-1]["env_steps"] != self.num_timesteps:
                 self.evaluate()
-            log["record"] = self
 
     return Record()
 
@@ -365,11 +364,10 @@ def run(p: Prepared, *, quiet: bool = False) -> dict[str, Any]:
         seed=cfg.seed,
         tensorboard_log=str(p.run_dir / "tb") if cfg.tensorboard else None,
     )
-    log: dict[str, Any] = {}
+    rec = _recorder(p, eval_env)
     t0 = time.perf_counter()
-    model.learn(total_timesteps=p.timesteps, callback=_callbacks(p, eval_env, log))
+    model.learn(total_timesteps=p.timesteps, callback=rec)
     wall = time.perf_counter() - t0
-    rec = log["record"]
     if cfg.save_model:
         model.save(p.run_dir / "model.zip")
     venv.close()
