@@ -19,18 +19,13 @@ import numpy as np
 from twolink_ve import ENV_ID
 from twolink_ve.baselines import hyperparams as hp
 from twolink_ve.baselines.provenance import command, provenance
-from twolink_ve.baselines.train import make_agent
-from twolink_ve.baselines.vec_env import NativeVecEnv, make_dummy_vec_env
+from twolink_ve.baselines.train import make_agent, make_vec
 
 KWARGS = {"obs_mode": "continuous"}
 
 
-def _make(kind: str, n: int):
-    return NativeVecEnv(n, KWARGS) if kind == "native" else make_dummy_vec_env(n, KWARGS)
-
-
 def step_rate(kind: str, n: int, steps: int) -> float:
-    venv = _make(kind, n)
+    venv = make_vec(kind, n, KWARGS)
     venv.seed(0)
     venv.reset()
     rng = np.random.default_rng(0)
@@ -45,7 +40,7 @@ def train_rate(kind: str, algo: str, n: int, steps: int) -> float:
     import torch
 
     torch.set_num_threads(1)
-    model = make_agent(algo, hp.load(algo, ENV_ID), _make(kind, n), seed=0)
+    model = make_agent(algo, hp.load(algo, ENV_ID), make_vec(kind, n, KWARGS), seed=0)
     t0 = time.perf_counter()
     model.learn(steps)
     return model.num_timesteps / (time.perf_counter() - t0)

@@ -245,7 +245,7 @@ def _check_model(
     number of sub-envs, both of which would otherwise fail after the run folder exists."""
     import torch
 
-    venv = _make_vec(cfg.vec_env, n_envs, env_kwargs)  # a TwoLinkError names the bad value
+    venv = make_vec(cfg.vec_env, n_envs, env_kwargs)  # a TwoLinkError names the bad value
     try:
         with torch.random.fork_rng(devices=[]):  # the caller's torch RNG is left as it was
             make_agent(cfg.algo, params, venv)
@@ -258,7 +258,9 @@ def _check_model(
         venv.close()
 
 
-def _make_vec(kind: str, n: int, env_kwargs: dict[str, Any]):
+def make_vec(kind: str, n: int, env_kwargs: dict[str, Any]):
+    """``n`` sub-envs of ``TwoLinkVE-v0`` as a ``native`` (:class:`NativeVecEnv`) or a
+    ``dummy`` (SB3's ``DummyVecEnv``) vector env."""
     from twolink_ve.baselines.vec_env import NativeVecEnv, make_dummy_vec_env
 
     return NativeVecEnv(n, env_kwargs) if kind == "native" else make_dummy_vec_env(n, env_kwargs)
@@ -353,9 +355,9 @@ def run(p: Prepared, *, quiet: bool = False) -> dict[str, Any]:
     write_file(p.run_dir / "config.yml", text.encode())
 
     venv = VecMonitor(
-        _make_vec(cfg.vec_env, p.n_envs, p.env_kwargs), str(p.run_dir / "monitor.csv")
+        make_vec(cfg.vec_env, p.n_envs, p.env_kwargs), str(p.run_dir / "monitor.csv")
     )
-    eval_env = _make_vec(cfg.vec_env, 1, p.env_kwargs)
+    eval_env = make_vec(cfg.vec_env, 1, p.env_kwargs)
     eval_env.seed(cfg.seed + 1_000_000)
     model = make_agent(
         cfg.algo,
