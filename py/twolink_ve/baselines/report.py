@@ -25,6 +25,7 @@ import numpy as np
 
 from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import stats
+from twolink_ve.baselines.compare import cells_of, load_cells, read_meta, split_variant
 from twolink_ve.baselines.files import write_csv, write_file
 
 __all__ = ["aggregate", "write"]
@@ -43,8 +44,8 @@ drawn dashed in the same colour)."""
 
 def label(row: str) -> str:
     """A row's name in the report: the learner, and its control step when not 1 ms."""
-    learner, _, fs = row.partition("-fs")
-    return LABELS_AND_COLORS[learner][0] + (f", {fs} ms control step" if fs else "")
+    learner, fs = split_variant(row)
+    return LABELS_AND_COLORS[learner][0] + (f", {fs} ms control step" if fs != 1 else "")
 
 
 def rows(settings: dict[str, Any]) -> list[str]:
@@ -406,11 +407,11 @@ def _budget(settings: dict[str, Any]) -> str:
 
 
 def _style(row: str) -> dict[str, Any]:
-    learner, _, fs = row.partition("-fs")
+    learner, fs = split_variant(row)
     color = LABELS_AND_COLORS[learner][1]
     if learner == "passive":
         return {"color": color, "linestyle": ":", "linewidth": 2.0}
-    return {"color": color, "linestyle": "--" if fs else "-", "linewidth": 1.4}
+    return {"color": color, "linestyle": "--" if fs != 1 else "-", "linewidth": 1.4}
 
 
 def _panels(settings: dict[str, Any], height: float):
@@ -545,8 +546,6 @@ def _versions(meta: dict[str, Any]) -> str:
 
 
 def write(out: Path) -> Path:
-    from twolink_ve.baselines.compare import cells_of, load_cells, read_meta
-
     out = Path(out)
     meta = read_meta(out)
     settings = meta["settings"]
