@@ -192,6 +192,16 @@ def table(agg: dict, settings: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _poi(agg: dict, body: str, x: str, y: str) -> stats.Interval:
+    """P(a run of row ``x`` beats a run of row ``y``) on ``body``, with its interval: the
+    one seeding of it, so the headline and the table agree."""
+    return stats.probability_of_improvement(
+        {body: agg[body, x]["scores"]},
+        {body: agg[body, y]["scores"]},
+        rng=rng_for(body, x, y, "poi"),
+    )
+
+
 def improvement(agg: dict, settings: dict[str, Any]) -> list[str]:
     """Per body, P(row learner's run beats column learner's run) on the final success rate."""
     lines = []
@@ -209,17 +219,7 @@ def improvement(agg: dict, settings: dict[str, Any]) -> list[str]:
             "|---" * (len(present) + 1) + "|",
         ]
         for x in present:
-            row = []
-            for y in present:
-                if x == y:
-                    row.append("")
-                    continue
-                p = stats.probability_of_improvement(
-                    {name: agg[name, x]["scores"]},
-                    {name: agg[name, y]["scores"]},
-                    rng=rng_for(name, x, y, "poi"),
-                )
-                row.append(_fmt_interval(p))
+            row = ["" if x == y else _fmt_interval(_poi(agg, name, x, y)) for y in present]
             lines.append(f"| {label(x)} | " + " | ".join(row) + " |")
     return lines
 
@@ -247,10 +247,7 @@ def tabular_against_deep(agg: dict, settings: dict[str, Any]) -> tuple | None:
     if not deep or q is None or not q["scores"]:
         return None
     x, d = max(deep, key=lambda t: (t[1]["success_rate"]["iqm"][0], t[0]))
-    poi = stats.probability_of_improvement(
-        {"bare": q["scores"]}, {"bare": d["scores"]}, rng=rng_for("bare", "qlearning", x, "poi")
-    )
-    return x, q, d, poi
+    return x, q, d, _poi(agg, "bare", "qlearning", x)
 
 
 def _decided(poi: stats.Interval, other: str) -> str:
