@@ -19,29 +19,23 @@ import argparse
 import csv
 import json
 import os
-import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from machine import cpu_model
+from machine import EVOLVE, RESULTS, ROOT, cargo, cpu_model, evolve_into, example, generations
 
-ROOT = Path(__file__).resolve().parent.parent
 MODES = ("free", "off", "on")
+SIZES = ("generations", "population", "trials")
 
 
 def run_folder(evolve: Path, d: Path, mode: str, seed: int, a: argparse.Namespace) -> None:
     """Makes or continues one run."""
-    if (d / "checkpoint.json").exists():
-        cfg = json.loads((d / "checkpoint.json").read_text())["settings"]
-        want = {
-            "seed": seed,
-            "population": a.population,
-            "generations": a.generations,
-            "trials": a.trials,
-            "learning": mode,
-        }
+    want = {"seed": seed, **{k: getattr(a, k) for k in ("population", "generations", "trials")}}
+    want["learning"] = mode
+
+    def check(cfg: dict) -> None:
         have = {
             "seed": cfg["seed"],
             "population": cfg["ga"]["population"],
@@ -51,34 +45,9 @@ def run_folder(evolve: Path, d: Path, mode: str, seed: int, a: argparse.Namespac
         }
         if want != have:
             sys.exit(f"{d} holds a run of other settings ({have}, wanted {want}): move it away")
-        cmd = [str(evolve), "--resume", str(d)]
-    else:
-        if d.exists():
-            # A folder without a checkpoint died before its first generation: start anew.
-            shutil.rmtree(d)
-        cmd = [
-            str(evolve),
-            "--learning",
-            mode,
-            "--seed",
-            str(seed),
-            "--generations",
-            str(a.generations),
-            "--population",
-            str(a.population),
-            "--trials",
-            str(a.trials),
-            "--out",
-            str(d),
-        ]
-    cmd += ["--threads", str(a.threads), "--quiet"]
-    print(" ".join(cmd), flush=True)
-    subprocess.run(cmd, check=True)
 
-
-def rows(d: Path) -> list[dict]:
-    with open(d / "generations.csv", newline="") as f:
-        return list(csv.DictReader(f))
+    sizes = [f for k in SIZES for f in (f"--{k}", str(getattr(a, k)))]
+    evolve_into(evolve, d, ["--learning", mode, "--seed", str(seed), *sizes], a.threads, check)
 
 
 def learning_free_from(history: list[dict]) -> int | None:
@@ -115,7 +84,7 @@ def main() -> int:
     ap.add_argument("--population", type=int, default=20)
     ap.add_argument("--trials", type=int, default=2000)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "ablation")
+    ap.add_argument("--out", type=Path, default=RESULTS / "ablation")
     ap.add_argument(
         "--evolve",
         type=Path,
@@ -129,12 +98,8 @@ def main() -> int:
     if min(a.seeds) < 0:
         ap.error(f"--seeds must be whole numbers (0, 1, 2, ...), got {a.seeds}")
     if a.evolve is None:
-        subprocess.run(
-            ["cargo", "build", "-q", "--release", "--bin", "evolve"],
-            cwd=ROOT,
-            check=True,
-        )
-        a.evolve = ROOT / "target" / "release" / "evolve"
+        cargo("build", "-q", "--release", "--bin", "evolve")
+        a.evolve = EVOLVE
     runs = a.out / "runs"
     runs.mkdir(parents=True, exist_ok=True)
     for mode in MODES:
@@ -142,46 +107,42 @@ def main() -> int:
             run_folder(a.evolve, runs / f"{mode}__seed{seed}", mode, seed, a)
 
     max_f = 100 * a.trials
-    curves = []
-    table = []
-    for mode in MODES:
-        hist = {s: rows(runs / f"{mode}__seed{s}") for s in a.seeds}
-        best = [json.loads((runs / f"{mode}__seed{s}" / "best.json").read_text()) for s in a.seeds]
-        for s, h in hist.items():
-            for r in h:
-                curves.append(
-                    {
-                        "mode": mode,
-                        "seed": s,
-                        "generation": r["generation"],
-                        "mean_fitness": r["mean_fitness"],
-                        "best_fitness": r["best_fitness"],
-                    }
-                )
-        table.append(table_row(mode, list(hist.values()), best, max_f))
-    paper = ROOT / "benchmarks" / "results" / "evolve_paper_seed0"
+    hist = {m: {s: generations(runs / f"{m}__seed{s}") for s in a.seeds} for m in MODES}
+    curves = [
+        {"mode": m, "seed": s, **{k: r[k] for k in ("generation", "mean_fitness", "best_fitness")}}
+        for m in MODES
+        for s, h in hist[m].items()
+        for r in h
+    ]
+    table = [
+        table_row(
+            m,
+            list(hist[m].values()),
+            [json.loads((runs / f"{m}__seed{s}" / "best.json").read_text()) for s in a.seeds],
+            max_f,
+        )
+        for m in MODES
+    ]
+    paper = RESULTS / "evolve_paper_seed0"
     if (paper / "best.json").exists():
         cfg = json.loads((paper / "checkpoint.json").read_text())["settings"]
         table.append(
             table_row(
                 "free, the paper's scale (seed 0, `../evolve_paper_seed0`)",
-                [rows(paper)],
+                [generations(paper)],
                 [json.loads((paper / "best.json").read_text())],
                 100 * cfg["learning"]["trials"],
             )
         )
-    every = [rows(runs / f"{m}__seed{s}") for m in MODES for s in a.seeds]
+    every = [hist[m][s] for m in MODES for s in a.seeds]
     steps = sum(float(r["steps"]) for h in every for r in h)
     runs_total = sum(int(r["learning_runs"]) for h in every for r in h)
     wall = sum(float(r["seconds"]) for h in every for r in h)
     wall_by_mode = {
-        m: sum(float(r["seconds"]) for s in a.seeds for r in rows(runs / f"{m}__seed{s}"))
-        for m in MODES
+        m: sum(float(r["seconds"]) for s in a.seeds for r in hist[m][s]) for m in MODES
     }
     final_mean = {
-        m: sum(float(rows(runs / f"{m}__seed{s}")[-1]["mean_fitness"]) for s in a.seeds)
-        / len(a.seeds)
-        / max_f
+        m: sum(float(hist[m][s][-1]["mean_fitness"]) for s in a.seeds) / len(a.seeds) / max_f
         for m in MODES
     }
     ranking = ", ".join(
@@ -192,24 +153,7 @@ def main() -> int:
         w = csv.DictWriter(f, fieldnames=list(curves[0]))
         w.writeheader()
         w.writerows(curves)
-    subprocess.run(
-        [
-            "cargo",
-            "run",
-            "-q",
-            "--release",
-            "-p",
-            "twolink-ve-app",
-            "--example",
-            "fitness_bands",
-            "--",
-            str(csv_path),
-            str(a.out / "fitness.png"),
-            str(a.trials),
-        ],
-        cwd=ROOT,
-        check=True,
-    )
+    example("fitness_bands", str(csv_path), str(a.out / "fitness.png"), str(a.trials))
     version = subprocess.run(
         [str(a.evolve), "--version"], capture_output=True, text=True, check=True
     ).stdout.strip()

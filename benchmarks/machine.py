@@ -1,10 +1,23 @@
-"""The machine a benchmark ran on, for its results file (standard library only, so that the
-benchmarks run with any Python 3)."""
+"""What the benchmarks share: the machine a benchmark ran on, for its results file; the
+repository's paths, cargo and the `evolve` binary's run folders; the writing of a results file
+(standard library only, so that the benchmarks run with any Python 3)."""
 
 from __future__ import annotations
 
+import csv
+import datetime as dt
+import json
 import platform
+import shutil
+import subprocess
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TypeVar
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "benchmarks" / "results"
+EVOLVE = ROOT / "target" / "release" / "evolve"
+T = TypeVar("T")
 
 
 def cpu_model() -> str:
@@ -16,3 +29,65 @@ def cpu_model() -> str:
     except OSError:
         pass
     return platform.processor() or platform.machine()
+
+
+def utc_now() -> str:
+    """Now, as the results files say when they were made: `2025-01-31 12:34 UTC`."""
+    return f"{dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC"
+
+
+def load_span(start: Sequence[float], end: Sequence[float]) -> str:
+    """The 1-minute load average at the start and at the end of a measurement, from two
+    `os.getloadavg()`."""
+    return f"load average (1 min) {start[0]:.2f} at the start and {end[0]:.2f} at the end"
+
+
+def in_turns(items: Sequence[T], k: int) -> list[T]:
+    """The order of round `k` when rounds take turns: `items` rotated by `k`, so that drift
+    of a shared machine's speed falls on all."""
+    k %= len(items)
+    return [*items[k:], *items[:k]]
+
+
+def write_whole(path: Path, text: str) -> None:
+    """Writes `text` to `path` through a temporary file beside it: whole or not at all."""
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def cargo(*args: str, **kw) -> subprocess.CompletedProcess:
+    """Runs `cargo ARGS` in the repository; raises when it fails."""
+    return subprocess.run(["cargo", *args], cwd=ROOT, check=True, **kw)
+
+
+def example(name: str, *args: str, **kw) -> subprocess.CompletedProcess:
+    """Runs the app crate's example `name` (release build) with `args`."""
+    return cargo(
+        "run", "-q", "--release", "-p", "twolink-ve-app", "--example", name, "--", *args, **kw
+    )
+
+
+def generations(run: Path) -> list[dict]:
+    """The rows of a run folder's `generations.csv`."""
+    with open(run / "generations.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def evolve_into(
+    evolve: Path, run: Path, start: list[str], threads: int, check: Callable[[dict], None]
+) -> None:
+    """Makes or continues one run folder: a folder with a checkpoint is continued with
+    `evolve --resume` (a finished run finishes at once and only redraws its figures) after
+    `check(its settings)`, which stops the script when they are not the run wanted; any other
+    is started anew with the flags `start`."""
+    if (run / "checkpoint.json").exists():
+        check(json.loads((run / "checkpoint.json").read_text())["settings"])
+        cmd = [str(evolve), "--resume", str(run)]
+    else:
+        if run.exists():
+            shutil.rmtree(run)  # died before its first checkpoint: nothing to keep
+        cmd = [str(evolve), *start, "--out", str(run)]
+    cmd += ["--threads", str(threads), "--quiet"]
+    print(" ".join(cmd), flush=True)
+    subprocess.run(cmd, check=True)

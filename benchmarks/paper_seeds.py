@@ -16,20 +16,15 @@ as they are (an unfinished run is marked so). Only the standard library is used.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
-import shutil
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 from ablation import learning_free_from
-from machine import cpu_model
+from machine import EVOLVE, RESULTS, cargo, cpu_model, evolve_into, generations
 
-REPO = Path(__file__).resolve().parents[1]
-RESULTS = REPO / "benchmarks" / "results"
 GENERATIONS = 100
 TRIALS = 20_000
 MAX_FITNESS = 100 * TRIALS
@@ -40,29 +35,16 @@ def folder(seed: int) -> Path:
 
 
 def run(evolve: Path, seed: int, threads: int) -> None:
-    d = folder(seed)
-    if (d / "checkpoint.json").exists():
-        settings = json.loads((d / "checkpoint.json").read_text())["settings"]
+    def check(settings: dict) -> None:
         if settings["seed"] != seed or settings["ga"]["generations"] != GENERATIONS:
-            sys.exit(f"{d} holds a run of other settings: move it away")
-        cmd = [str(evolve), "--resume", str(d)]
-    else:
-        if d.exists():
-            shutil.rmtree(d)  # died before its first checkpoint: nothing to keep
-        cmd = [str(evolve), "--seed", str(seed), "--out", str(d)]
-    cmd += ["--threads", str(threads), "--quiet"]
-    print(" ".join(cmd), flush=True)
-    subprocess.run(cmd, check=True)
+            sys.exit(f"{folder(seed)} holds a run of other settings: move it away")
 
-
-def history(d: Path) -> list[dict]:
-    with open(d / "generations.csv", newline="") as f:
-        return list(csv.DictReader(f))
+    evolve_into(evolve, folder(seed), ["--seed", str(seed)], threads, check)
 
 
 def row(seed: int) -> str:
     d = folder(seed)
-    hist = history(d)
+    hist = generations(d)
     done = len(hist)
     best_path = d / "best.json"
     finished = done == GENERATIONS and best_path.exists()
@@ -113,16 +95,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--evolve", type=Path, default=REPO / "target" / "release" / "evolve")
+    ap.add_argument("--evolve", type=Path, default=EVOLVE)
     ap.add_argument("--table-only", action="store_true")
     a = ap.parse_args()
     if not a.table_only:
         if not a.evolve.exists():
-            subprocess.run(
-                ["cargo", "build", "--release", "--bin", "evolve"],
-                cwd=REPO,
-                check=True,
-            )
+            cargo("build", "--release", "--bin", "evolve")
         for seed in a.seeds:
             run(a.evolve, seed, a.threads)
     out = RESULTS / "paper_seeds.md"
