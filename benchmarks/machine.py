@@ -56,6 +56,14 @@ def write_whole(path: Path, text: str) -> None:
     tmp.replace(path)
 
 
+def output(*cmd: str, **kw) -> str:
+    """The standard output of `cmd` run in the repository; raises when it fails (unless
+    `check=False`)."""
+    return subprocess.run(
+        cmd, **{"check": True, "capture_output": True, "text": True, "cwd": ROOT, **kw}
+    ).stdout
+
+
 def cargo(*args: str, **kw) -> subprocess.CompletedProcess:
     """Runs `cargo ARGS` in the repository; raises when it fails."""
     return subprocess.run(["cargo", *args], cwd=ROOT, check=True, **kw)

@@ -38,8 +38,6 @@ benchmarks/results/rust_speed.md (or --out).
 from __future__ import annotations
 
 import argparse
-import csv
-import datetime as dt
 import json
 import os
 import random
@@ -50,18 +48,35 @@ import tempfile
 import time
 from pathlib import Path
 
-from machine import cpu_model
-
-ROOT = Path(__file__).resolve().parent.parent
-EVOLVE = ROOT / "target" / "release" / "evolve"
-
+from machine import (
+    EVOLVE,
+    RESULTS,
+    ROOT,
+    cpu_model,
+    example,
+    generations,
+    in_turns,
+    load_span,
+    utc_now,
+    write_whole,
+)
+from machine import output as sh
 
 LOCK_FLOOR = "lockstep_8_arms_classify_index/semi-implicit-euler"
 N8 = "8_runs_1117845_table5"
+GROUPS = {"physics": "physics_step", "learning": "learning_step"}
 
 
-def sh(*cmd: str, **kw) -> str:
-    return subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT, **kw).stdout
+def criterion_means(home: Path, keep) -> dict[str, float]:
+    """ns per element (per step) of every criterion benchmark under `home` whose
+    benchmark.json `keep` accepts, by its full id."""
+    out = {}
+    for est in home.glob("**/new/estimates.json"):
+        meta = json.loads((est.parent / "benchmark.json").read_text())
+        if keep(meta):
+            per = (meta.get("throughput") or {}).get("Elements", 1)
+            out[meta["full_id"]] = json.loads(est.read_text())["mean"]["point_estimate"] / per
+    return out
 
 
 def criterion(package: str, bench: str, seconds: float) -> dict[str, float]:
@@ -70,32 +85,21 @@ def criterion(package: str, bench: str, seconds: float) -> dict[str, float]:
         "cargo", "bench", "-q", "-p", package, "--bench", bench, "--",
         "--warm-up-time", "1", "--measurement-time", str(seconds),
     )  # fmt: skip
-    out = {}
-    base = ROOT / "target" / "criterion"
-    for est in base.glob("*/*/new/estimates.json"):
-        group, name = est.parts[-4], est.parts[-3]
-        bench_json = est.parent / "benchmark.json"
-        meta = json.loads(bench_json.read_text())
-        if meta.get("group_id") != group or not _belongs(group, bench):
-            continue
-        ns = json.loads(est.read_text())["mean"]["point_estimate"]
-        per = (meta.get("throughput") or {}).get("Elements", 1)
-        out[f"{group}/{meta.get('function_id', name)}"] = ns / per
-    return out
+    home = ROOT / "target" / "criterion"
+    return criterion_means(home, lambda meta: meta.get("group_id") == GROUPS[bench])
 
 
-def _belongs(group: str, bench: str) -> bool:
-    return {"physics": "physics_step", "learning": "learning_step"}[bench] == group
+def timed_json(exe: Path, args: list[str], env: dict | None = None) -> tuple[float, dict]:
+    """Wall time of one run of `exe ARGS` and its JSON output."""
+    t0 = time.perf_counter()
+    out = sh(str(exe), *args, env=env)
+    return time.perf_counter() - t0, json.loads(out)
 
 
 def median_run(args: list[str], repeat: int) -> tuple[float, dict]:
     """Wall time (median of `repeat`) of an evolve command, and its JSON output."""
-    times, last = [], {}
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        last = json.loads(sh(str(EVOLVE), *args))
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), last
+    runs = [timed_json(EVOLVE, args) for _ in range(repeat)]
+    return statistics.median(t for t, _ in runs), runs[-1][1]
 
 
 def evolve_wall(extra: list[str]) -> tuple[float, int, str]:
@@ -106,8 +110,7 @@ def evolve_wall(extra: list[str]) -> tuple[float, int, str]:
         t0 = time.perf_counter()
         sh(str(EVOLVE), "-q", "--out", str(out), *extra)
         wall = time.perf_counter() - t0
-        with open(out / "generations.csv") as f:
-            rows = list(csv.DictReader(f))
+        rows = generations(out)
         runs = sum(int(r["learning_runs"]) for r in rows)
         results = (
             "\n".join(",".join(v for k, v in r.items() if k != "seconds") for r in rows)
@@ -139,11 +142,7 @@ def sampled_step_cost(run: Path, n: int, seed: int) -> list[tuple[str, int, floa
 
 def schedule_bound(run: Path) -> str:
     """The replay of the run's schedule (trainers/app/examples/schedule.rs), its summary line."""
-    res = subprocess.run(
-        ["cargo", "run", "-q", "--release", "-p", "twolink-ve-app", "--example", "schedule",
-         "--", str(run), "2"],
-        check=True, capture_output=True, text=True, cwd=ROOT,
-    )  # fmt: skip
+    res = example("schedule", str(run), "2", capture_output=True, text=True)
     return res.stderr.strip().splitlines()[-1]
 
 
@@ -155,8 +154,7 @@ def paper_run_summary(
     learn four at a time in lockstep (criterion), for the projected whole-run time; `floors`
     the costs of what every learner's step does before any learning (criterion), for what a
     10-minute run would need."""
-    with open(run / "generations.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = generations(run)
     best = (run / "best.json").exists()
     last = rows[-1]
     total_s = sum(float(r["seconds"]) for r in rows)
@@ -234,6 +232,23 @@ SAME_TITLE = "## This tree against an earlier commit, the same build"
 V3_FLAGS = "-C target-cpu=x86-64-v3"
 LOCKSTEP_ID = "learning_step/lockstep/" + N8
 BATCH_IDS = ["batch_step/threads_1/4096", "batch_step/threads_2/4096"]
+#: The rows of the build comparison: what each measures (`{}`: its steps), its name in the
+#: list of every round's values, and its decimals.
+AB_ROWS = {
+    "eval": (
+        "`evolve eval --genome 1,1,1,7,8,4,5` (20 000 trials, {:,} steps), wall s",
+        "eval",
+        2,
+    ),
+    "compare": ("`evolve compare` (20 000 trials, {:,} steps), wall s", "compare", 2),
+    "lockstep": (
+        "GA's lockstep learning step, eight runs of 1117845 (600 trials), ns per step",
+        "lockstep",
+        1,
+    ),
+    BATCH_IDS[0]: ("batch step, 4 096 envs, 1 thread, ns per env", "batch, 1 thread", 1),
+    BATCH_IDS[1]: ("batch step, 4 096 envs, 2 threads, ns per env", "batch, 2 threads", 1),
+}
 
 
 def ab_build(src: Path, target: Path, rustflags: str) -> dict[str, Path]:
@@ -260,19 +275,12 @@ def ab_build(src: Path, target: Path, rustflags: str) -> dict[str, Path]:
 
 def ab_criterion(exe: Path, ids: list[str], seconds: float, env: dict) -> dict[str, float]:
     """ns per element of the criterion benchmarks `ids` of the bench binary `exe`."""
-    out = {}
     with tempfile.TemporaryDirectory() as home:
         for bid in ids:
             subprocess.run([str(exe), "--bench", "--warm-up-time", "1", "--measurement-time",
                             str(seconds), f"^{bid}$"], check=True, capture_output=True,
                            env={**env, "CRITERION_HOME": home})  # fmt: skip
-        for est in Path(home).glob("**/new/estimates.json"):
-            meta = json.loads((est.parent / "benchmark.json").read_text())
-            per = (meta.get("throughput") or {}).get("Elements", 1)
-            full = meta["full_id"]
-            if full in ids:
-                out[full] = json.loads(est.read_text())["mean"]["point_estimate"] / per
-    return out
+        return criterion_means(Path(home), lambda meta: meta["full_id"] in ids)
 
 
 def ab_results(evolve: Path, env: dict, tmp: Path) -> str:
@@ -308,8 +316,6 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
     the code, not of the build."""
     load_start = os.getloadavg()
     short = sh("git", "rev-parse", "--short", rev).strip()
-    here = sh("git", "rev-parse", "--short", "HEAD").strip()
-    dirty = bool(sh("git", "status", "--porcelain", "--untracked-files=no").strip())
     src = ROOT / "target" / "ab" / f"src-{short}"
     if not src.is_dir():
         src.parent.mkdir(parents=True, exist_ok=True)
@@ -321,32 +327,20 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
     v3 = ab_build(src, ROOT / "target" / "ab" / ("rev-baseline" if same_build else "v3"), flags)
     base = ab_build(ROOT, ROOT / "target" / "ab" / "baseline", "")
     plain = {k: v for k, v in os.environ.items() if k != "TWOLINK_SIMD"}
-    variants = [
-        (f"{short}, {'baseline' if same_build else 'x86-64-v3'}", v3, plain),
-        (f"{here}{'+' if dirty else ''}, baseline, dispatched", base, plain),
-        (f"{here}{'+' if dirty else ''}, baseline, TWOLINK_SIMD=portable", base,
-         {**plain, "TWOLINK_SIMD": "portable"}),
-    ]  # fmt: skip
-    rows = ["eval", "compare", "lockstep", *BATCH_IDS]
+    # A: commit REV; B: this tree, dispatched; C: this tree, the portable path forced.
+    variants = [(v3, plain), (base, plain), (base, {**plain, "TWOLINK_SIMD": "portable"})]
     times: dict[tuple[int, str], list[float]] = {
-        (i, r): [] for i in range(len(variants)) for r in rows
+        (i, r): [] for i in range(len(variants)) for r in AB_ROWS
     }
     steps = {}
     for k in range(rounds):
-        # Each round in another order, so that drift of the machine's speed falls on all.
-        order = list(range(len(variants)))
-        order = order[k % len(order) :] + order[: k % len(order)]
-        for i in order:
-            _, exes, env = variants[i]
+        for i in in_turns(range(len(variants)), k):
+            exes, env = variants[i]
             for name, args in [("eval", ["eval", "--genome", "1,1,1,7,8,4,5", "--json"]),
                                ("compare", ["compare", "--json"])]:  # fmt: skip
                 with tempfile.TemporaryDirectory() as tmp:
-                    t0 = time.perf_counter()
-                    res = subprocess.run([str(exes["evolve"]), *args, "--out", f"{tmp}/o"],
-                                         check=True, capture_output=True, text=True,
-                                         env=env)  # fmt: skip
-                    wall = time.perf_counter() - t0
-                steps[name] = json.loads(res.stdout)["steps"]
+                    wall, j = timed_json(exes["evolve"], [*args, "--out", f"{tmp}/o"], env)
+                steps[name] = j["steps"]
                 times[(i, name)].append(wall)
             crit = ab_criterion(exes["learning"], [LOCKSTEP_ID], seconds, env)
             crit |= ab_criterion(exes["batch"], BATCH_IDS, seconds, env)
@@ -355,28 +349,12 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
                 times[(i, b)].append(crit[b])
     with tempfile.TemporaryDirectory() as tmp:
         results = []
-        for i, (_, exes, env) in enumerate(variants):
+        for i, (exes, env) in enumerate(variants):
             (Path(tmp) / str(i)).mkdir()
             results.append(ab_results(exes["evolve"], env, Path(tmp) / str(i)))
     same = len(set(results)) == 1
     load_end = os.getloadavg()
     med = {key: statistics.median(v) for key, v in times.items()}
-    what = {
-        "eval": f"`evolve eval --genome 1,1,1,7,8,4,5` (20 000 trials, {steps['eval']:,} "
-        "steps), wall s",
-        "compare": f"`evolve compare` (20 000 trials, {steps['compare']:,} steps), wall s",
-        "lockstep": "GA's lockstep learning step, eight runs of 1117845 (600 trials), ns per step",
-        BATCH_IDS[0]: "batch step, 4 096 envs, 1 thread, ns per env",
-        BATCH_IDS[1]: "batch step, 4 096 envs, 2 threads, ns per env",
-    }
-    unit = {"eval": 2, "compare": 2}
-    short_name = {
-        "eval": "eval",
-        "compare": "compare",
-        "lockstep": "lockstep",
-        BATCH_IDS[0]: "batch, 1 thread",
-        BATCH_IDS[1]: "batch, 2 threads",
-    }
     title = SAME_TITLE if same_build else AB_TITLE
     a_is = (
         f"A is commit {short} built for the baseline x86-64 target, as B is (the A/B of a "
@@ -390,11 +368,9 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         title,
         "",
         f"Made by `python3 benchmarks/rust_speed.py --ab {rev} --rounds {rounds}"
-        f"{' --same-build' if same_build else ''}` on "
-        f"{dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC. Machine: {cpu_model()}, "
-        f"{os.cpu_count()} cores shared with other work, load average (1 min) "
-        f"{load_start[0]:.2f} at the start and {load_end[0]:.2f} at the end. Toolchain: "
-        f"{sh('rustc', '--version').strip()}; release profile (fat LTO).",
+        f"{' --same-build' if same_build else ''}` on {utc_now()}. Machine: {cpu_model()}, "
+        f"{os.cpu_count()} cores shared with other work, {load_span(load_start, load_end)}. "
+        f"Toolchain: {sh('rustc', '--version').strip()}; release profile (fat LTO).",
         "",
         a_is + "B is this tree built for the baseline x86-64 "
         "target (no target-cpu flag: the wheel's build); its learner, lockstep GA and batch "
@@ -408,12 +384,11 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         f"| what | {a_col} | B: baseline | B ÷ A | B ÷ A, fastest rounds | C: portable | C ÷ A |",
         "|---|---|---|---|---|---|---|",
     ]
-    for r in rows:
+    for r, (what, _, d) in AB_ROWS.items():
         a, b, c = (med[(i, r)] for i in range(3))
         fa, fb = (min(times[(i, r)]) for i in range(2))
-        d = unit.get(r, 1)
-        lines.append(f"| {what[r]} | {a:.{d}f} | {b:.{d}f} | {b / a:.3f} | {fb / fa:.3f} | "
-                     f"{c:.{d}f} | {c / a:.2f} |")  # fmt: skip
+        lines.append(f"| {what.format(steps.get(r))} | {a:.{d}f} | {b:.{d}f} | {b / a:.3f} | "
+                     f"{fb / fa:.3f} | {c:.{d}f} | {c / a:.2f} |")  # fmt: skip
     lines += [
         "",
         "Results: "
@@ -428,11 +403,9 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         "Every round's values (A, B, C):",
         "",
     ]
-    for r in rows:
-        vals = "; ".join(
-            ", ".join(f"{v:.{unit.get(r, 1)}f}" for v in times[(i, r)]) for i in range(3)
-        )
-        lines.append(f"- {short_name[r]}: {vals}")
+    for r, (_, short_name, d) in AB_ROWS.items():
+        vals = "; ".join(", ".join(f"{v:.{d}f}" for v in times[(i, r)]) for i in range(3))
+        lines.append(f"- {short_name}: {vals}")
     text = out_file.read_text() if out_file.exists() else "# Native speed\n"
     section = "\n".join(lines) + "\n"
     if title in text:
@@ -444,9 +417,7 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         text = text[:i] + section + "\n" + text[i:]
     else:
         text = text.rstrip("\n") + "\n\n" + section
-    tmp = out_file.with_suffix(".tmp")
-    tmp.write_text(text)
-    tmp.replace(out_file)
+    write_whole(out_file, text)
     print(f"wrote {out_file}")
     if not same:
         print("error: the variants gave different results", file=sys.stderr)
@@ -458,7 +429,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="shorter measurements (noisier)")
     ap.add_argument("--paper-run", type=Path, help="a paper-scale evolve run folder to report")
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "rust_speed.md")
+    ap.add_argument("--out", type=Path, default=RESULTS / "rust_speed.md")
     ap.add_argument("--ab", metavar="REV", help="only the build comparison against REV")
     ap.add_argument("--rounds", type=int, default=3, help="rounds of the build comparison")
     ap.add_argument(
@@ -483,12 +454,11 @@ def main() -> int:
     phys = criterion("twolink-env-core", "physics", secs)
     learn = criterion("twolink-trainers", "learning", secs)
     eval_s, eval_j = median_run(["eval", "--genome", "1,1,1,7,8,4,5", "--json"], rep)
-    cmp_times = []
     with tempfile.TemporaryDirectory() as tmp:
-        for i in range(rep):
-            t, cmp_j = median_run(["compare", "--json", "--out", f"{tmp}/c{i}"], 1)
-            cmp_times.append(t)
-    cmp_s = statistics.median(cmp_times)
+        cmp = [
+            timed_json(EVOLVE, ["compare", "--json", "--out", f"{tmp}/c{i}"]) for i in range(rep)
+        ]
+    cmp_s, cmp_j = statistics.median(t for t, _ in cmp), cmp[-1][1]
     # The speed-up on a generation of the paper's shape, its learners as many as in the
     # paper's first generation; each pair back to back, as the machine's speed drifts.
     gen1 = ["--generations", "1", "--population", "100", "--seed", "0", "--trials", "2000"]
@@ -512,7 +482,6 @@ def main() -> int:
     def lstep(kind: str, name: str) -> float:
         return learn.get(f"learning_step/{kind}/{name}", float("nan"))
 
-    cpu = cpu_model()
     rustc = sh("rustc", "--version").strip()
     rev = sh("git", "rev-parse", "--short", "HEAD").strip()
     load_end = os.getloadavg()
@@ -524,11 +493,9 @@ def main() -> int:
         "# Native speed",
         "",
         f"Made by `python3 benchmarks/rust_speed.py{' --quick' if a.quick else ''}"
-        f"{f' --paper-run {a.paper_run}' if a.paper_run else ''}` on "
-        f"{dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC, commit {rev}.",
-        f"Machine: {cpu}, {os.cpu_count()} cores, load average (1 min) {load_start[0]:.2f} "
-        f"at the start and {load_end[0]:.2f} at the end; ratios to the anchor come from the "
-        "same run.",
+        f"{f' --paper-run {a.paper_run}' if a.paper_run else ''}` on {utc_now()}, commit {rev}.",
+        f"Machine: {cpu_model()}, {os.cpu_count()} cores, {load_span(load_start, load_end)}; "
+        "ratios to the anchor come from the same run.",
         f"Toolchain: {rustc}; release profile (fat LTO, baseline target, run-time dispatch).",
         "",
         "## One step",
@@ -622,9 +589,7 @@ def main() -> int:
         lines += ["## The paper-scale run", "",
                   *paper_run_summary(a.paper_run, eval_ns, lock_gain, floors), ""]  # fmt: skip
     a.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = a.out.with_suffix(".tmp")
-    tmp.write_text("\n".join(lines))
-    tmp.replace(a.out)
+    write_whole(a.out, "\n".join(lines))
     print(f"wrote {a.out}")
     if not same:
         print("error: 1 and 2 threads gave different results", file=sys.stderr)
