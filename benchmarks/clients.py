@@ -61,10 +61,10 @@ ZOO_TINY = ["n_envs:2", "n_steps:256", "batch_size:64", "n_epochs:1"]
 #: Every episode cut at 0.5 s (500 steps of 1 ms) so that videos and rollouts stay small.
 ENV_KWARGS = {"max_time": 0.5}
 
-# Each snippet runs in the venv as `python -I -c`, from the work folder, and prints one line
-# of JSON with what it measured.
+# Each snippet, by its row's name, runs in the venv as `python -I -c`, from the work folder,
+# and prints one line of JSON with what it measured.
 SNIPPETS = {
-    "torchrl_gymenv": """
+    "TorchRL GymEnv (single env)": """
         import json
         import twolink_ve
         from torchrl.envs import GymEnv
@@ -75,7 +75,7 @@ SNIPPETS = {
         steps = td.batch_size[0]
         print(json.dumps({"detail": f"check_env_specs passed; rollout of {steps} steps"}))
     """,
-    "torchrl_vector": """
+    "TorchRL GymWrapper over the native vector env": """
         import json
         import gymnasium as gym
         import twolink_ve
@@ -87,7 +87,7 @@ SNIPPETS = {
         td = env.rollout(100, break_when_any_done=False)
         print(json.dumps({"detail": f"rollout batch size {list(td.batch_size)}"}))
     """,
-    "sb3_native_ppo": """
+    "SB3 PPO on NativeVecEnv": """
         import json
         from stable_baselines3 import PPO
         from twolink_ve.baselines.vec_env import NativeVecEnv
@@ -96,7 +96,7 @@ SNIPPETS = {
         model.learn(1024)
         print(json.dumps({"detail": f"PPO learned {model.num_timesteps} env steps on 4 sub-envs"}))
     """,
-    "sb3_video": """
+    "SB3 VecVideoRecorder on NativeVecEnv": """
         import json, pathlib
         from stable_baselines3.common.vec_env import VecVideoRecorder
         from twolink_ve.baselines.vec_env import NativeVecEnv
@@ -212,45 +212,26 @@ def run_client(name: str, argv: list, work: Path, env: dict[str, str], timeout: 
 
 
 def clients(python: Path, work: Path, env: dict[str, str]) -> list[dict]:
-    zoo = [
-        "--algo",
-        "ppo",
-        "--env",
-        ENV_ID,
-        "--gym-packages",
-        "twolink_ve",
-        "-f",
-        "zoo_logs",
-    ]
+    def run(name: str, argv: list, timeout: float = 900) -> dict:
+        return run_client(name, argv, work, env, timeout)
+
+    zoo = ["--algo", "ppo", "--env", ENV_ID, "--gym-packages", "twolink_ve", "-f", "zoo_logs"]
     env_kwargs = ["--env-kwargs", *(f"{k}:{v}" for k, v in ENV_KWARGS.items())]
-    results = [
-        run_client(
-            "rl-zoo3 train",
-            [
-                *(python, "-m", "rl_zoo3.train", *zoo, "-n", "1024", "--seed", "0"),
-                *("--hyperparams", *ZOO_TINY, *env_kwargs),
-                *("--eval-freq", "-1", "--log-interval", "-1"),
-            ],
-            work,
-            env,
-            600,
-        ),
-        run_client(
-            "rl-zoo3 enjoy",
-            [
-                *(python, "-m", "rl_zoo3.enjoy", *zoo, "--exp-id", "1", "-n", "600"),
-                *("--no-render", *env_kwargs),
-            ],
-            work,
-            env,
-            600,
-        ),
-    ]
-    train, enjoy = results
+    train = run(
+        "rl-zoo3 train",
+        [
+            *(python, "-m", "rl_zoo3.train", *zoo, "-n", "1024", "--seed", "0"),
+            *("--hyperparams", *ZOO_TINY, *env_kwargs),
+            *("--eval-freq", "-1", "--log-interval", "-1"),
+        ],
+        600,
+    )
+    play = [python, "-m", "rl_zoo3.enjoy", *zoo, "--exp-id", "1", "-n", "600", "--no-render"]
+    enjoy = run("rl-zoo3 enjoy", [*play, *env_kwargs], 600)
     if train["ok"]:
-        run = work / "zoo_logs" / "ppo" / f"{ENV_ID}_1"
-        model = run / f"{ENV_ID}.zip"
-        episodes = sum(len(p.read_text().splitlines()) - 2 for p in run.glob("*.monitor.csv"))
+        run_dir = work / "zoo_logs" / "ppo" / f"{ENV_ID}_1"
+        model = run_dir / f"{ENV_ID}.zip"
+        episodes = sum(len(p.read_text().splitlines()) - 2 for p in run_dir.glob("*.monitor.csv"))
         train["detail"] = (
             f"saved {model.name} ({model.stat().st_size / 1e3:.0f} kB); {episodes} training "
             "episodes in its monitor files"
@@ -267,28 +248,22 @@ def clients(python: Path, work: Path, env: dict[str, str]) -> list[dict]:
     # run after `import twolink_ve` (which registers it) is what a user can do instead.
     record = ["--algo", "ppo", "--env", ENV_ID, "-f", "zoo_logs", "--exp-id", "1", "-n", "600"]
     record += ["-o", "zoo_videos"]
-    results.append(
-        run_client(
-            "rl-zoo3 record_video (with --gym-packages)",
-            [python, "-m", "rl_zoo3.record_video", *zoo, *record[6:], *env_kwargs],
-            work,
-            env,
-            900,
-        )
-    )
     runpy = (
         "import runpy, sys, twolink_ve; sys.argv = ['record_video', *sys.argv[1:]]; "
         "runpy.run_module('rl_zoo3.record_video', run_name='__main__')"
     )
-    results.append(
-        run_client(
+    results = [
+        train,
+        enjoy,
+        run(
+            "rl-zoo3 record_video (with --gym-packages)",
+            [python, "-m", "rl_zoo3.record_video", *zoo, *record[6:], *env_kwargs],
+        ),
+        run(
             "rl-zoo3 record_video (run after `import twolink_ve`)",
             [python, "-I", "-c", runpy, *record, *env_kwargs],
-            work,
-            env,
-            900,
-        )
-    )
+        ),
+    ]
     # That first form fails in rl-zoo3's own argument parser, before our code runs: the row
     # is shown as rl-zoo3's limitation, not as a failure of the env, and only for that error.
     if "unrecognized arguments: --gym-packages" in results[-2].get("error", ""):
@@ -300,14 +275,9 @@ def clients(python: Path, work: Path, env: dict[str, str]) -> list[dict]:
                 rec.update(video=str(videos[-1]), steps=600, sim_seconds=0.6)
             else:
                 rec.update(ok=False, error="record_video exited 0 but wrote no .mp4")
-    for name, label in (
-        ("torchrl_gymenv", "TorchRL GymEnv (single env)"),
-        ("torchrl_vector", "TorchRL GymWrapper over the native vector env"),
-        ("sb3_native_ppo", "SB3 PPO on NativeVecEnv"),
-        ("sb3_video", "SB3 VecVideoRecorder on NativeVecEnv"),
-    ):
-        code = textwrap.dedent(SNIPPETS[name])
-        results.append(run_client(label, [python, "-I", "-c", code], work, env, 900))
+    results += [
+        run(name, [python, "-I", "-c", textwrap.dedent(code)]) for name, code in SNIPPETS.items()
+    ]
     for r in results:
         if r.get("video"):
             frames, secs = video_frames(python, env, r["video"])
