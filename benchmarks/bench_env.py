@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import datetime as dt
 import os
 import pathlib
 import platform
@@ -37,10 +36,14 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from machine import cpu_model
+from machine import cpu_model, utc_now
 
 import twolink_ve
 
+try:
+    import envpool
+except ImportError:
+    envpool = None
 SIZES = [1, 4, 16, 64, 256, 1024, 4096, 16384, 65536]
 CONTINUOUS = {"actions": "continuous", "obs_mode": "continuous"}
 """Torques and state as SAC or TD3 use them; Pendulum-v1 is their classic anchor."""
@@ -197,12 +200,7 @@ def versions() -> dict[str, str]:
         "gymnasium": gym.__version__,
         "twolink_ve": twolink_ve.__version__,
     }
-    try:
-        import envpool
-
-        v["envpool"] = envpool.__version__
-    except ImportError:
-        v["envpool"] = "not installed"
+    v["envpool"] = envpool.__version__ if envpool is not None else "not installed"
     return v
 
 
@@ -228,17 +226,15 @@ def main() -> None:
         rows.append(Row(kind, env, n, rate))
         print(f"{kind:7s} {env:38s} {n:6d} {rate:14,.0f} steps/s", flush=True)
 
-    add("single", "TwoLinkVE-v0", 1, single("TwoLinkVE-v0", a.seconds, a.repeats))
-    add(
-        "single",
-        "TwoLinkVE-v0 (obs_mode=index)",
-        1,
-        single("TwoLinkVE-v0", a.seconds, a.repeats, obs_mode="index"),
-    )
-    add("single", "Acrobot-v1", 1, single("Acrobot-v1", a.seconds, a.repeats))
-    add("single", "no-op env, same wrappers", 1, single("BenchNoOp-v0", a.seconds, a.repeats))
-    add("single", CONT, 1, single("TwoLinkVE-v0", a.seconds, a.repeats, **CONTINUOUS))
-    add("single", "Pendulum-v1", 1, single("Pendulum-v1", a.seconds, a.repeats))
+    for name, env_id, kw in [
+        ("TwoLinkVE-v0", "TwoLinkVE-v0", {}),
+        ("TwoLinkVE-v0 (obs_mode=index)", "TwoLinkVE-v0", {"obs_mode": "index"}),
+        ("Acrobot-v1", "Acrobot-v1", {}),
+        ("no-op env, same wrappers", "BenchNoOp-v0", {}),
+        (CONT, "TwoLinkVE-v0", CONTINUOUS),
+        ("Pendulum-v1", "Pendulum-v1", {}),
+    ]:
+        add("single", name, 1, single(env_id, a.seconds, a.repeats, **kw))
 
     def native(copy: bool, infos: bool = True, **kw: Any) -> Callable[[int], Any]:
         return lambda n: gym.make_vec(
@@ -250,11 +246,6 @@ def main() -> None:
             **kw,
         )
 
-    try:
-        import envpool
-    except ImportError:
-        envpool = None
-
     def sync(n: int) -> Any:
         return gym.make_vec("Acrobot-v1", num_envs=n, vectorization_mode="sync")
 
@@ -264,27 +255,21 @@ def main() -> None:
     def pool(n: int) -> Any:
         return envpool.make("Acrobot-v1", env_type="gymnasium", num_envs=n)
 
-    s = a.seconds, a.repeats
+    # Each vector env: its row, how to make it and its actions (0: torques, a Box).
+    vectors = [
+        ("TwoLinkVE-v0 native (copy=False)", native(False), 9),
+        ("TwoLinkVE-v0 native (copy=False, infos=False)", native(False, infos=False), 9),
+        ("TwoLinkVE-v0 native (copy=True)", native(True), 9),
+        ("TwoLinkVE-v0 native (copy=False, continuous)", native(False, **CONTINUOUS), 0),
+        ("Acrobot-v1 SyncVectorEnv", sync, 3),
+        ("CartPole-v1 NumPy vector env", cart, 2),
+        *([("Acrobot-v1 EnvPool", pool, 3)] if envpool is not None else []),
+    ]
     for n in a.sizes:
-        add("vector", "TwoLinkVE-v0 native (copy=False)", n, vector(native(False), n, 9, *s))
-        add(
-            "vector",
-            "TwoLinkVE-v0 native (copy=False, infos=False)",
-            n,
-            vector(native(False, infos=False), n, 9, *s),
-        )
-        add("vector", "TwoLinkVE-v0 native (copy=True)", n, vector(native(True), n, 9, *s))
-        add(
-            "vector",
-            "TwoLinkVE-v0 native (copy=False, continuous)",
-            n,
-            vector(native(False, **CONTINUOUS), n, 0, *s),
-        )
-        if n <= a.max_sync:
-            add("vector", "Acrobot-v1 SyncVectorEnv", n, vector(sync, n, 3, *s))
-        add("vector", "CartPole-v1 NumPy vector env", n, vector(cart, n, 2, *s))
-        if envpool is not None:
-            add("vector", "Acrobot-v1 EnvPool", n, vector(pool, n, 3, *s, np.int32))
+        for name, make, n_actions in vectors:
+            if make is not sync or n <= a.max_sync:
+                dtype = np.int32 if make is pool else np.int64
+                add("vector", name, n, vector(make, n, n_actions, a.seconds, a.repeats, dtype))
     a.info_cost = info_cost()
     print(
         "CPU time per step at 4 096 sub-envs, with / without infos: "
@@ -306,11 +291,10 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
         return next((r.steps_per_s for r in rows if r.env == env and r.num_envs == n), None)
 
     fast = "TwoLinkVE-v0 native (copy=False)"
-    now = dt.datetime.now(dt.timezone.utc)
     lines = [
         "# Environment speed",
         "",
-        f"Made by `benchmarks/bench_env.py` on {now:%Y-%m-%d %H:%M} UTC"
+        f"Made by `benchmarks/bench_env.py` on {utc_now()}"
         f" (`{' '.join(sys.argv[1:]) or 'default arguments'}`): best of {a.repeats} windows of"
         f" {a.seconds} s per figure, all in one run.",
         "",
@@ -389,10 +373,7 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
     lines.append("| num_envs | " + " | ".join(envs) + " |")
     lines.append("|---:|" + "---:|" * len(envs))
     for n in sizes:
-        cells = []
-        for e in envs:
-            v = get(e, n)
-            cells.append(f"{v:,.0f}" if v else "–")
+        cells = (f"{v:,.0f}" if (v := get(e, n)) else "–" for e in envs)
         lines.append(f"| {n:,} | " + " | ".join(cells) + " |")
     lines += [
         "",
