@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import datetime as dt
 import os
 import statistics
 import subprocess
@@ -25,9 +24,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from machine import cpu_model
+from machine import RESULTS, ROOT, cpu_model, in_turns, load_span, utc_now, write_whole
 
-ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "benchmarks" / "bench_env.py"
 ACROBOT = ("single", "Acrobot-v1", 1)
 SINGLE = ("single", "TwoLinkVE-v0", 1)
@@ -63,9 +61,7 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--repeats", type=int, default=5, help="timed windows per figure and run")
     ap.add_argument("--sizes", type=int, nargs="*", default=[1, 64, 4096, 65536])
-    ap.add_argument(
-        "--out", type=Path, default=ROOT / "benchmarks" / "results" / "env_speed_ab.md"
-    )
+    ap.add_argument("--out", type=Path, default=RESULTS / "env_speed_ab.md")
     a = ap.parse_args()
     if a.rounds < 1:
         ap.error(f"invalid --rounds {a.rounds}: expected at least 1")
@@ -77,7 +73,7 @@ def main() -> int:
     load_start = os.getloadavg()
     runs: dict[str, list[dict[tuple, float]]] = {"a": [], "b": []}
     for k in range(a.rounds):
-        for side in ("a", "b") if k % 2 == 0 else ("b", "a"):
+        for side in in_turns("ab", k):
             print(f"round {k + 1}/{a.rounds}: {getattr(a, 'label_' + side)}", file=sys.stderr)
             runs[side].append(one_round(getattr(a, side), a.sizes, a.repeats))
     load_end = os.getloadavg()
@@ -87,9 +83,8 @@ def main() -> int:
         "",
         f"Made by `python3 benchmarks/env_ab.py --label-a '{a.label_a}' --label-b "
         f"'{a.label_b}' --rounds {a.rounds} --repeats {a.repeats} --sizes "
-        f"{' '.join(map(str, a.sizes))}` on {dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} "
-        f"UTC. Machine: {cpu_model()}, {os.cpu_count()} cores shared with other work, load "
-        f"average (1 min) {load_start[0]:.2f} at the start and {load_end[0]:.2f} at the end.",
+        f"{' '.join(map(str, a.sizes))}` on {utc_now()}. Machine: {cpu_model()}, "
+        f"{os.cpu_count()} cores shared with other work, {load_span(load_start, load_end)}.",
         "",
         f"A: {a.label_a}. B: {a.label_b}. Each round runs `benchmarks/bench_env.py` under A "
         f"and under B, in alternating order; every figure is the best of {a.repeats} windows "
@@ -117,9 +112,7 @@ def main() -> int:
             ratios = ", ".join(f"{r[SINGLE] / r[ACROBOT]:.1f}×" for r in runs[side])
             lines.append(f"- {getattr(a, 'label_' + side)}: {ratios}")
     lines.append("")
-    tmp = a.out.with_suffix(".tmp")
-    tmp.write_text("\n".join(lines))
-    tmp.replace(a.out)
+    write_whole(a.out, "\n".join(lines))
     print(f"wrote {a.out}", file=sys.stderr)
     return 0
 
