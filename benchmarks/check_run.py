@@ -19,25 +19,14 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-EVOLVE = ROOT / "target" / "release" / "evolve"
+from machine import EVOLVE, cargo
 
 
 def relearn(genome: list[int], run_seed: int) -> dict:
     """The `evolve eval --json` summary of one genome under the run's seed."""
-    res = subprocess.run(
-        [
-            str(EVOLVE),
-            "eval",
-            "--genome",
-            ",".join(map(str, genome)),
-            "--seed",
-            str(run_seed),
-            "--json",
-        ],
-        capture_output=True,
-        text=True,
-    )
+    code = ",".join(map(str, genome))
+    cmd = [str(EVOLVE), "eval", "--genome", code, "--seed", str(run_seed), "--json"]
+    res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
         sys.exit(f"evolve eval --genome {genome} failed: {res.stderr.strip()}")
     return json.loads(res.stdout)
@@ -59,7 +48,7 @@ def main() -> int:
         run_seed = int(cp["settings"]["seed"])
     except (OSError, ValueError, KeyError, TypeError, IndexError) as e:
         sys.exit(f"{cp_path}: not a readable run checkpoint ({e})")
-    subprocess.run(["cargo", "build", "-q", "--release", "--bin", "evolve"], cwd=ROOT, check=True)
+    cargo("build", "-q", "--release", "--bin", "evolve")
     if not known:
         sys.exit(f"{cp_path}: the run has no learning genomes to re-learn")
     picked = random.Random(a.seed).sample(known, min(a.sample, len(known)))

@@ -27,7 +27,6 @@ Results go to benchmarks/results/ray_overhead.md (or --out).
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import os
 import platform
 import statistics
@@ -38,9 +37,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from twolink_ve.baselines.provenance import cpu_model
+from machine import EVOLVE, RESULTS, ROOT, cargo, cpu_model, in_turns, utc_now
 
-ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "benchmarks" / "configs" / "paper.toml"
 
 
@@ -83,7 +81,7 @@ def pairs_of(commands: dict[str, list[str]], repeat: int, tmp: Path) -> list[tup
     """``repeat`` runs of the native and the Ray command, the order swapped each time."""
     pairs = []
     for i in range(repeat):
-        order = list(commands) if i % 2 == 0 else list(commands)[::-1]
+        order = in_turns(list(commands), i)
         done = {
             name: timed(name, commands[name], tmp / f"{i}-{j}") for j, name in enumerate(order)
         }
@@ -116,11 +114,11 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=20_000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeat", type=int, default=2, help="pairs of runs [default: 2]")
-    ap.add_argument("--binary", type=Path, default=ROOT / "target" / "release" / "evolve")
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/ray_overhead.md")
+    ap.add_argument("--binary", type=Path, default=EVOLVE)
+    ap.add_argument("--out", type=Path, default=RESULTS / "ray_overhead.md")
     a = ap.parse_args()
     if not a.binary.exists():
-        subprocess.run(["cargo", "build", "--release", "--bin", "evolve"], cwd=ROOT, check=True)
+        cargo("build", "--release", "--bin", "evolve")
     import ray  # here, before minutes of work: fails at once when the extra is missing
 
     def commands(population: int, trials: int) -> dict[str, list[str]]:
@@ -135,7 +133,7 @@ def main() -> None:
             ],
         }  # fmt: skip
 
-    started = dt.datetime.now(dt.timezone.utc)
+    started = utc_now()
     commit = version("git", "-C", str(ROOT), "rev-parse", "--short", "HEAD")
     with tempfile.TemporaryDirectory() as tmp:
         tiny = pairs_of(commands(20, 200), 2, Path(tmp) / "tiny")
@@ -165,7 +163,7 @@ def main() -> None:
         )
     text = f"""# Overhead of the Ray driver
 
-Made by `.venv/bin/python benchmarks/ray_overhead.py` on {started:%Y-%m-%d %H:%M} UTC, commit
+Made by `.venv/bin/python benchmarks/ray_overhead.py` on {started}, commit
 {commit}.
 Machine: {cpu_model()}, {os.cpu_count()} cores, shared with other work: the 1-minute load
 average is given before and after each command (about 2 while one of these runs alone on 2

@@ -17,11 +17,8 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import datetime as dt
 import pathlib
-import platform
 import resource
-import subprocess
 import tempfile
 import time
 from collections.abc import Callable
@@ -29,14 +26,17 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from machine import cpu_model, utc_now
 
 import twolink_ve
 
 RESULTS = pathlib.Path(__file__).parent / "results"
 
 
-def held(frames: list[np.ndarray]) -> int:
-    return sum(f.nbytes for f in {id(f): f for f in frames}.values())
+def held(frames: list[np.ndarray]) -> tuple[int, int, int]:
+    """Frames listed, distinct images among them, and the bytes those images hold."""
+    distinct = {id(f): f for f in frames}.values()
+    return len(frames), len(distinct), sum(f.nbytes for f in distinct)
 
 
 def peak_rss() -> int:
@@ -58,11 +58,9 @@ def record_video(kwargs: dict[str, Any], folder: str) -> tuple[int, int, int]:
         _, _, term, trunc, _ = env.step(0)
         if term or trunc:
             break
-    frames = env.recorded_frames
-    n, size = len(frames), held(frames)
-    distinct = len({id(f) for f in frames})
+    counts = held(env.recorded_frames)
     env.close()
-    return n, distinct, size
+    return counts
 
 
 def vec_video_recorder(make: Callable[[], Any], folder: str) -> tuple[int, int, int]:
@@ -74,22 +72,9 @@ def vec_video_recorder(make: Callable[[], Any], folder: str) -> tuple[int, int, 
     venv.reset()
     for _ in range(9_999):  # the recorder writes after video_length frames
         venv.step(np.zeros(1, dtype=np.int64))
-    frames = venv.recorded_frames
-    n, size = len(frames), held(frames)
-    distinct = len({id(f) for f in frames})
+    counts = held(venv.recorded_frames)
     venv.close()
-    return n, distinct, size
-
-
-def cpu() -> str:
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-        for line in out.splitlines():
-            if line.startswith("Model name:"):
-                return line.split(":", 1)[1].strip()
-    except (OSError, subprocess.CalledProcessError):
-        pass
-    return platform.processor() or "?"
+    return counts
 
 
 def main() -> None:
@@ -140,12 +125,11 @@ def main() -> None:
         )
     except ImportError:
         print("stable-baselines3 is not installed: SB3 rows skipped")
-    now = dt.datetime.now(dt.timezone.utc)
     lines = [
         "# Memory of a recorded 10 s trial",
         "",
-        f"Made by `benchmarks/video_memory.py` on {now:%Y-%m-%d %H:%M} UTC, twolink_ve"
-        f" {twolink_ve.__version__}, gymnasium {gym.__version__}, on {cpu()}. Images are"
+        f"Made by `benchmarks/video_memory.py` on {utc_now()}, twolink_ve"
+        f" {twolink_ve.__version__}, gymnasium {gym.__version__}, on {cpu_model()}. Images are"
         " 500 × 500 × 3 bytes (750 kB) unless the row says otherwise; without `render_fps` a"
         " recorder taking one image per 1 ms step would hold 10 001 of them, 7.5 GB.",
         "",
