@@ -316,22 +316,23 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
         else:
             lines.append(f"| {name} | {value:{fmt}} | {'yes' if value >= goal else 'no'} |")
 
+    def ratio(x: float | None, y: float | None) -> float | None:
+        return x / y if x and y else None
+
     one, acro, noop = get("TwoLinkVE-v0"), get("Acrobot-v1"), get("no-op env, same wrappers")
-    target("single env ≥ 25× Acrobot-v1", one / acro if one and acro else None, 25, ".1f")
-    target("single env ≥ 0.5× the no-op floor", one / noop if one and noop else None, 0.5, ".2f")
+    target("single env ≥ 25× Acrobot-v1", ratio(one, acro), 25, ".1f")
+    target("single env ≥ 0.5× the no-op floor", ratio(one, noop), 0.5, ".2f")
     cont, pend = get(CONT), get("Pendulum-v1")
     if cont and pend:
         lines.append(
             f"| continuous torques and state: single env ÷ Pendulum-v1 | {cont / pend:.1f} | – |"
         )
     v4096 = get(fast, 4096)
-    target(
-        "vector env ≥ 50 M steps/s at 4 096 sub-envs", v4096 / 1e6 if v4096 else None, 50, ".1f"
-    )
-    pools = [r.steps_per_s for r in rows if r.env == "Acrobot-v1 EnvPool"]
+    target("vector env ≥ 50 M steps/s at 4 096 sub-envs", ratio(v4096, 1e6), 50, ".1f")
+    pool = max((r.steps_per_s for r in rows if r.env == "Acrobot-v1 EnvPool"), default=None)
     target(
         "vector env at 4 096 ≥ 100× EnvPool Acrobot-v1 (its best size)",
-        v4096 / max(pools) if v4096 and pools else None,
+        ratio(v4096, pool),
         100,
         ".0f",
     )

@@ -255,16 +255,13 @@ def ab_build(src: Path, target: Path, rustflags: str) -> dict[str, Path]:
     """Builds `evolve` and the learning and batch benches of the tree `src` into `target`
     with exactly `rustflags`; returns the executables by name."""
     env = {**os.environ, "CARGO_TARGET_DIR": str(target), "RUSTFLAGS": rustflags}
-    run = {"cwd": src, "env": env, "check": True, "capture_output": True, "text": True}
     exes = {"evolve": target / "release" / "evolve"}
     # The binary by its name, wherever in the workspace it lives; then the benches, with the
     # release profile (the bench profile is the same).
-    subprocess.run(["cargo", "build", "-q", "--release", "--bin", "evolve"], **run)
+    sh("cargo", "build", "-q", "--release", "--bin", "evolve", cwd=src, env=env)
     for package, bench in [("twolink-trainers", "learning"), ("twolink-env-core", "batch")]:
-        out = subprocess.run(
-            ["cargo", "build", "-q", "--release", "-p", package, "--bench", bench,
-             "--message-format=json"], **run
-        ).stdout  # fmt: skip
+        out = sh("cargo", "build", "-q", "--release", "-p", package, "--bench", bench,
+                 "--message-format=json", cwd=src, env=env)  # fmt: skip
         for line in out.splitlines():
             msg = json.loads(line)
             art = msg.get("reason") == "compiler-artifact" and msg.get("executable")
@@ -294,10 +291,9 @@ def ab_results(evolve: Path, env: dict, tmp: Path) -> str:
                     "--seed", "2", "-q"]),
     ]:  # fmt: skip
         out = tmp / name
-        res = subprocess.run([str(evolve), *args, "--out", str(out)], check=True,
-                             capture_output=True, text=True, env=env)  # fmt: skip
-        if res.stdout.strip():
-            j = json.loads(res.stdout)
+        stdout = sh(str(evolve), *args, "--out", str(out), env=env)
+        if stdout.strip():
+            j = json.loads(stdout)
             j.pop("seconds", None)
             parts.append(json.dumps(j, sort_keys=True))
         for f in sorted(out.glob("*.csv")):
