@@ -178,10 +178,6 @@ def versions(python: Path, env: dict[str, str]) -> dict[str, str | None]:
     return json.loads(must([python, "-I", "-c", code], env=env))
 
 
-def tail(text: str, lines: int = 12) -> str:
-    return "\n".join(text.strip().splitlines()[-lines:])
-
-
 def video_frames(python: Path, env: dict[str, str], video: str) -> tuple[int, float]:
     code = (
         "import sys, json, imageio_ffmpeg as f; "
@@ -202,7 +198,7 @@ def run_client(name: str, argv: list, work: Path, env: dict[str, str], timeout: 
     seconds = time.perf_counter() - t0
     result = {"name": name, "ok": code == 0, "seconds": seconds, "exit": code, "stdout": out}
     if code != 0:
-        result["error"] = tail(err or out)
+        result["error"] = "\n".join((err or out).strip().splitlines()[-12:])  # the last lines
     else:
         last = [line for line in out.strip().splitlines() if line.startswith("{")]
         if last:

@@ -282,7 +282,9 @@ def ab_criterion(exe: Path, ids: list[str], seconds: float, env: dict) -> dict[s
 
 def ab_results(evolve: Path, env: dict, tmp: Path) -> str:
     """What a variant computes: the eval and compare reports (wall times taken out), the
-    last trial of each, and a small evolution's generations.csv and best.json."""
+    last trial of each, and a small evolution's generations.csv and best.json (run in the
+    new folder `tmp`)."""
+    tmp.mkdir()
     parts = []
     for name, args in [
         ("eval", ["eval", "--genome", "1,1,1,7,8,4,5", "--trials", "2000", "--json"]),
@@ -344,11 +346,11 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
             for b in BATCH_IDS:
                 times[(i, b)].append(crit[b])
     with tempfile.TemporaryDirectory() as tmp:
-        results = []
-        for i, (exes, env) in enumerate(variants):
-            (Path(tmp) / str(i)).mkdir()
-            results.append(ab_results(exes["evolve"], env, Path(tmp) / str(i)))
-    same = len(set(results)) == 1
+        results = {
+            ab_results(ex["evolve"], env, Path(tmp, str(i)))
+            for i, (ex, env) in enumerate(variants)
+        }
+    same = len(results) == 1
     load_end = os.getloadavg()
     med = {key: statistics.median(v) for key, v in times.items()}
     title = SAME_TITLE if same_build else AB_TITLE
