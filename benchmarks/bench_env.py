@@ -36,7 +36,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from machine import cpu_model, utc_now
+from machine import cpu_model, table_head, utc_now
 
 import twolink_ve
 
@@ -299,15 +299,13 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
         f" {a.seconds} s per figure, all in one run.",
         "",
         *([a.note, ""] if a.note else []),
-        "| machine | |",
-        "|---|---|",
+        *table_head("machine", ""),
         *[f"| {k} | {v} |" for k, v in machine(a.load_at_start).items()],
         *[f"| {k} | {v} |" for k, v in versions().items()],
         "",
         "## Targets",
         "",
-        "| target | measured | met |",
-        "|---|---|---|",
+        *table_head("target", "measured", "met"),
     ]
 
     def target(name: str, value: float | None, goal: float, fmt: str) -> None:
@@ -358,8 +356,7 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
         "",
         "## Single env (through `gym.make`'s wrappers)",
         "",
-        "| env | steps/s | ns/step |",
-        "|---|---:|---:|",
+        *table_head("env", "steps/s", "ns/step", right=2),
         *[
             f"| {r.env} | {r.steps_per_s:,.0f} | {r.ns_per_step:,.0f} |"
             for r in rows
@@ -371,8 +368,7 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
     ]
     envs = list(dict.fromkeys(r.env for r in rows if r.kind == "vector"))
     sizes = sorted({r.num_envs for r in rows if r.kind == "vector"})
-    lines.append("| num_envs | " + " | ".join(envs) + " |")
-    lines.append("|---:|" + "---:|" * len(envs))
+    lines += table_head("num_envs", *envs, right=len(envs) + 1)
     for n in sizes:
         cells = (f"{v:,.0f}" if (v := get(e, n)) else "–" for e in envs)
         lines.append(f"| {n:,} | " + " | ".join(cells) + " |")

@@ -39,7 +39,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from machine import cpu_model
+from machine import cpu_model, table_head
 
 REPO = Path(__file__).resolve().parents[1]
 ENV_ID = "TwoLinkVE-v0"
@@ -317,8 +317,7 @@ def write_report(out: Path, results: list[dict], vers: dict, argv: list[str], lo
         f"`--hyperparams {' '.join(ZOO_TINY)}`; the recorders record 600 env steps; torch "
         "runs on one thread (`OMP_NUM_THREADS=1`).",
         "",
-        "| client | result | seconds | what it saw |",
-        "|---|---|---|---|",
+        *table_head("client", "result", "seconds", "what it saw"),
     ]
     for r in results:
         if r.get("limitation"):

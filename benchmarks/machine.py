@@ -42,6 +42,13 @@ def load_span(start: Sequence[float], end: Sequence[float]) -> str:
     return f"load average (1 min) {start[0]:.2f} at the start and {end[0]:.2f} at the end"
 
 
+def table_head(*columns: str, right: int = 0) -> list[str]:
+    """The header and rule lines of a Markdown table, the last `right` columns aligned right;
+    an empty heading is written `| |`."""
+    head = "|" + "".join(f" {c} |" if c else " |" for c in columns)
+    return [head, "|---" * (len(columns) - right) + "|---:" * right + "|"]
+
+
 def in_turns(items: Sequence[T], k: int) -> list[T]:
     """The order of round `k` when rounds take turns: `items` rotated by `k`, so that drift
     of a shared machine's speed falls on all."""

@@ -57,6 +57,7 @@ from machine import (
     generations,
     in_turns,
     load_span,
+    table_head,
     utc_now,
     write_whole,
 )
@@ -164,8 +165,7 @@ def paper_run_summary(
     lines = [
         f"Run folder `{run}`: {len(rows)} generations done.",
         "",
-        "| figure | value |",
-        "|---|---|",
+        *table_head("figure", "value"),
         f"| wall time (sum of generations) | {total_s:.0f} s ({total_s / 60:.1f} min) |",
         f"| genomes evaluated (cache misses) | {evals} |",
         f"| of which learning runs (gene 3 = 1) | {runs} |",
@@ -192,8 +192,7 @@ def paper_run_summary(
             "genomes drawn in proportion to their steps, each learned in full on one thread "
             "(`evolve eval --genome G --seed 0`):",
             "",
-            "| genome | steps | ns per step |",
-            "|---|---|---|",
+            *table_head("genome", "steps", "ns per step"),
             *[f"| `{g}` | {st / 1e6:.0f} × 10⁶ | {ns:.1f} |" for g, st, ns in sample],
             "",
             f"Mean: {mean_ns:.1f} ns per step, so the run's steps on two threads project to "
@@ -498,8 +497,7 @@ def main() -> int:
         "",
         "## One step",
         "",
-        "| what | ns per step | anchor ns | anchor ÷ ours | target |",
-        "|---|---|---|---|---|",
+        *table_head("what", "ns per step", "anchor ns", "anchor ÷ ours", "target"),
         f"| physics, one arm serially (latency) | {p('latency/semi-implicit-euler'):.1f} | "
         f"{p('latency/anchor_textbook_euler'):.1f} | "
         f"{p('latency/anchor_textbook_euler') / p('latency/semi-implicit-euler'):.2f} | ≤ 15 |",
@@ -522,8 +520,7 @@ def main() -> int:
         "Learning runs side by side, as the GA runs them (the anchor here is the same eight "
         "runs learned one after another by the native learner):",
         "",
-        "| what | ns per step | anchor ns | anchor ÷ ours |",
-        "|---|---|---|---|",
+        *table_head("what", "ns per step", "anchor ns", "anchor ÷ ours"),
         f"| arms in lockstep: step + classification + state index, eight arms as two `Arms4` "
         f"(throughput) | {p(LOCK_FLOOR):.1f} | "
         f"{p('throughput_8_arms_classify/semi-implicit-euler'):.1f} (one by one, no index) | "
@@ -540,8 +537,7 @@ def main() -> int:
         "",
         "## Whole learning runs (20 000 trials)",
         "",
-        "| command | steps | wall s | ns per step | target |",
-        "|---|---|---|---|---|",
+        *table_head("command", "steps", "wall s", "ns per step", "target"),
         f"| `evolve eval --genome 1,1,1,7,8,4,5` | {eval_j['steps']:,} | {eval_s:.2f} | "
         f"{eval_ns:.1f} | ≤ 1 s |",
         f"| `evolve compare` | {cmp_j['steps']:,} | {cmp_s:.2f} | {cmp_ns:.1f} | ≤ 1 s |",
@@ -552,8 +548,7 @@ def main() -> int:
         f"--seed 0`) at 2 000 trials: {gen1_runs} learning runs. Timed on 1 and on 2 threads, "
         f"{len(pairs)} pair(s) back to back:",
         "",
-        "| pair | 1 thread, wall s | 2 threads, wall s | speed-up |",
-        "|---|---|---|---|",
+        *table_head("pair", "1 thread, wall s", "2 threads, wall s", "speed-up"),
         *(
             f"| {i + 1} | {w1:.1f} | {w2:.1f} | {w1 / w2:.2f}× |"
             for i, (w1, w2) in enumerate(pairs)
@@ -567,8 +562,7 @@ def main() -> int:
         "**Trials and population.** `evolve --generations 3 --population 30 --seed 1` on 2 "
         "threads (and variations):",
         "",
-        "| run | learning runs | wall s |",
-        "|---|---|---|",
+        *table_head("run", "learning runs", "wall s"),
         f"| 2 000 trials | {runs2} | {t2:.1f} |",
         f"| 4 000 trials | {runs2} | {t4k:.1f} |",
         f"| 2 000 trials, population 60 | {runs60} | {p60:.1f} |",
