@@ -89,6 +89,12 @@ def generations(run: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
+def without_seconds(run: Path) -> list[str]:
+    """The lines of a run folder's `generations.csv` without their last column, `seconds`:
+    what two runs of the same settings must give alike."""
+    return [ln.rsplit(",", 1)[0] for ln in (run / "generations.csv").read_text().splitlines()]
+
+
 def evolve_into(
     evolve: Path, run: Path, start: list[str], threads: int, check: Callable[[dict], None]
 ) -> None:

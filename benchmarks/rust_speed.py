@@ -59,6 +59,7 @@ from machine import (
     load_span,
     table_head,
     utc_now,
+    without_seconds,
     write_whole,
 )
 from machine import output as sh
@@ -111,13 +112,8 @@ def evolve_wall(extra: list[str]) -> tuple[float, int, str]:
         t0 = time.perf_counter()
         sh(str(EVOLVE), "-q", "--out", str(out), *extra)
         wall = time.perf_counter() - t0
-        rows = generations(out)
-        runs = sum(int(r["learning_runs"]) for r in rows)
-        results = (
-            "\n".join(",".join(v for k, v in r.items() if k != "seconds") for r in rows)
-            + "\n"
-            + (out / "best.json").read_text()
-        )
+        runs = sum(int(r["learning_runs"]) for r in generations(out))
+        results = "\n".join([*without_seconds(out), (out / "best.json").read_text()])
     return wall, runs, results
 
 
@@ -298,9 +294,8 @@ def ab_results(evolve: Path, env: dict, tmp: Path) -> str:
             j.pop("seconds", None)
             parts.append(json.dumps(j, sort_keys=True))
         for f in sorted(out.glob("*.csv")):
-            rows = f.read_text().splitlines()
-            if f.name == "generations.csv":
-                rows = [r.rsplit(",", 1)[0] for r in rows]
+            gens = f.name == "generations.csv"
+            rows = without_seconds(out) if gens else f.read_text().splitlines()
             parts.append(f.name + "\n" + "\n".join(rows))
         if (out / "best.json").exists():
             parts.append((out / "best.json").read_text())
