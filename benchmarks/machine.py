@@ -10,6 +10,7 @@ import json
 import platform
 import shutil
 import subprocess
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TypeVar
@@ -47,6 +48,13 @@ def table_head(*columns: str, right: int = 0) -> list[str]:
     an empty heading is written `| |`."""
     head = "|" + "".join(f" {c} |" if c else " |" for c in columns)
     return [head, "|---" * (len(columns) - right) + "|---:" * right + "|"]
+
+
+def stopwatch(fn: Callable[..., T], *args, **kw) -> tuple[float, T]:
+    """The wall time of `fn(*args, **kw)` in seconds, and what it returned."""
+    t0 = time.perf_counter()
+    out = fn(*args, **kw)
+    return time.perf_counter() - t0, out
 
 
 def in_turns(items: Sequence[T], k: int) -> list[T]:

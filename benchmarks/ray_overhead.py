@@ -33,11 +33,10 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from machine import EVOLVE, RESULTS, ROOT, cargo, cpu_model, in_turns, utc_now
+from machine import EVOLVE, RESULTS, ROOT, cargo, cpu_model, in_turns, stopwatch, utc_now
 
 CONFIG = ROOT / "benchmarks" / "configs" / "paper.toml"
 
@@ -65,9 +64,8 @@ def timed(name: str, cmd: list[str], out: Path) -> Run:
     """Runs a command writing the run folder ``out``; its wall time, the 1-minute load
     average before and after, and generations.csv without the seconds column."""
     before = os.getloadavg()[0]
-    t0 = time.perf_counter()
-    p = subprocess.run([*cmd, "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
-    wall = time.perf_counter() - t0
+    run = [*cmd, "--out", str(out)]
+    wall, p = stopwatch(subprocess.run, run, cwd=ROOT, capture_output=True, text=True)
     after = os.getloadavg()[0]
     if p.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed ({p.returncode}):\n{p.stderr}")

@@ -45,7 +45,6 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 from machine import (
@@ -57,6 +56,7 @@ from machine import (
     generations,
     in_turns,
     load_span,
+    stopwatch,
     table_head,
     utc_now,
     without_seconds,
@@ -93,9 +93,8 @@ def criterion(package: str, bench: str, seconds: float) -> dict[str, float]:
 
 def timed_json(exe: Path, args: list[str], env: dict | None = None) -> tuple[float, dict]:
     """Wall time of one run of `exe ARGS` and its JSON output."""
-    t0 = time.perf_counter()
-    out = sh(str(exe), *args, env=env)
-    return time.perf_counter() - t0, json.loads(out)
+    wall, out = stopwatch(sh, str(exe), *args, env=env)
+    return wall, json.loads(out)
 
 
 def median_run(args: list[str], repeat: int) -> tuple[float, dict]:
@@ -109,9 +108,7 @@ def evolve_wall(extra: list[str]) -> tuple[float, int, str]:
     `generations.csv` without the `seconds` column, then `best.json`."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
-        t0 = time.perf_counter()
-        sh(str(EVOLVE), "-q", "--out", str(out), *extra)
-        wall = time.perf_counter() - t0
+        wall, _ = stopwatch(sh, str(EVOLVE), "-q", "--out", str(out), *extra)
         runs = sum(int(r["learning_runs"]) for r in generations(out))
         results = "\n".join([*without_seconds(out), (out / "best.json").read_text()])
     return wall, runs, results

@@ -20,13 +20,12 @@ import contextlib
 import pathlib
 import resource
 import tempfile
-import time
 from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from machine import cpu_model, utc_now
+from machine import cpu_model, stopwatch, utc_now
 
 import twolink_ve
 
@@ -86,9 +85,7 @@ def main() -> None:
     def add(recorder: str, setting: str, run: Callable[[str], tuple[int, int, int]]) -> None:
         before = rss()
         with tempfile.TemporaryDirectory() as d:
-            t0 = time.perf_counter()
-            n, distinct, size = run(d)
-            seconds = time.perf_counter() - t0
+            seconds, (n, distinct, size) = stopwatch(run, d)
             files = list(pathlib.Path(d).glob("*.mp4"))
             mb = sum(f.stat().st_size for f in files) / 1e6
         row = (recorder, setting, n, distinct, size / 1e6, before / 1e6, peak_rss() / 1e6)
