@@ -45,13 +45,10 @@ def run(evolve: Path, seed: int, threads: int) -> None:
 def row(seed: int) -> str:
     d = folder(seed)
     hist = generations(d)
-    done = len(hist)
-    best_path = d / "best.json"
-    finished = done == GENERATIONS and best_path.exists()
     name = f"[{seed}]({d.name}/)"
-    if not finished:
-        return f"| {name} | unfinished: {done} of {GENERATIONS} generations | | | | | |"
-    best = json.loads(best_path.read_text())
+    if len(hist) != GENERATIONS or not (d / "best.json").exists():
+        return f"| {name} | unfinished: {len(hist)} of {GENERATIONS} generations | | | | | |"
+    best = json.loads((d / "best.json").read_text())
     genome = "".join(map(str, best["genome"]))
     learns = "learns" if best["genome"][2] == 1 else "learning-free"
     free_from = learning_free_from(hist)

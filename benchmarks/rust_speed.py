@@ -201,8 +201,7 @@ def paper_run_summary(
         verdict = (
             "The step count is fixed by the model (docs/MODEL.md) and the seed (the learning "
             "runs and their trials are the experiment), so the exact method cannot finish this "
-            "run in 10 "
-            "minutes on this machine."
+            "run in 10 minutes on this machine."
         )
     else:
         verdict = f"That leaves {budget_ns - floor_ns:.1f} ns per step for the learning."
