@@ -172,9 +172,7 @@ def info_cost(n: int = 4096, repeats: int = 20, k: int = 100) -> tuple[float, fl
 
 
 def load() -> str:
-    if not hasattr(os, "getloadavg"):
-        return "?"
-    return " / ".join(f"{x:.2f}" for x in os.getloadavg())
+    return " / ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
 
 
 def machine(load_at_start: str) -> dict[str, str]:

@@ -95,11 +95,7 @@ def main() -> None:
     # Loaded before the first row, so that every row starts with the same libraries.
     with contextlib.suppress(ImportError):
         import stable_baselines3  # noqa: F401
-    add(
-        "RecordVideo",
-        "render_fps=25",
-        lambda d: record_video({"render_fps": 25}, d),
-    )
+    add("RecordVideo", "render_fps=25", lambda d: record_video({"render_fps": 25}, d))
     try:
         from twolink_ve.baselines.vec_env import NativeVecEnv, make_dummy_vec_env
 
