@@ -36,10 +36,9 @@ import sysconfig
 import tempfile
 import textwrap
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
-from machine import cpu_model, table_head
+from machine import cpu_model, table_head, utc_now
 
 REPO = Path(__file__).resolve().parents[1]
 ENV_ID = "TwoLinkVE-v0"
@@ -304,7 +303,7 @@ def write_report(out: Path, results: list[dict], vers: dict, argv: list[str], lo
     lines = [
         "# Outside clients against the installed wheel",
         "",
-        f"Made by `{' '.join(argv)}` on {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC: "
+        f"Made by `{' '.join(argv)}` on {utc_now()}: "
         f"{cpu_model()}, {os.cpu_count()} cores, load average {load} at the start (other jobs "
         "share the machine; the seconds are wall time of each client's process, imports "
         f"included). The script ran from the tree at commit {tree_commit()}; twolink_ve was "
