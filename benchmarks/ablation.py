@@ -114,15 +114,11 @@ def main() -> int:
         for s, h in hist[m].items()
         for r in h
     ]
-    table = [
-        table_row(
-            m,
-            list(hist[m].values()),
-            [json.loads((runs / f"{m}__seed{s}" / "best.json").read_text()) for s in a.seeds],
-            max_f,
-        )
+    best = {
+        m: [json.loads((runs / f"{m}__seed{s}" / "best.json").read_text()) for s in a.seeds]
         for m in MODES
-    ]
+    }
+    table = [table_row(m, list(hist[m].values()), best[m], max_f) for m in MODES]
     paper = RESULTS / "evolve_paper_seed0"
     if (paper / "best.json").exists():
         cfg = json.loads((paper / "checkpoint.json").read_text())["settings"]

@@ -235,14 +235,8 @@ def main() -> None:
         add("single", name, 1, single(env_id, a.seconds, a.repeats, **kw))
 
     def native(copy: bool, infos: bool = True, **kw: Any) -> Callable[[int], Any]:
-        return lambda n: gym.make_vec(
-            "TwoLinkVE-v0",
-            num_envs=n,
-            vectorization_mode="vector_entry_point",
-            copy=copy,
-            infos=infos,
-            **kw,
-        )
+        kw |= {"vectorization_mode": "vector_entry_point", "copy": copy, "infos": infos}
+        return lambda n: gym.make_vec("TwoLinkVE-v0", num_envs=n, **kw)
 
     def sync(n: int) -> Any:
         return gym.make_vec("Acrobot-v1", num_envs=n, vectorization_mode="sync")
