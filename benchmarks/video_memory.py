@@ -99,22 +99,17 @@ def main() -> None:
     try:
         from twolink_ve.baselines.vec_env import NativeVecEnv, make_dummy_vec_env
 
-        add(
-            "VecVideoRecorder(NativeVecEnv)",
-            "render_fps=25",
-            lambda d: vec_video_recorder(
-                lambda: NativeVecEnv(1, {"render_mode": "rgb_array", "render_fps": 25}), d
-            ),
-        )
+        def sb3(make: Callable[[int, dict], Any], **kw: Any) -> Callable[[str], Any]:
+            """Records one sub-env of `make` with the render settings `kw`."""
+            return lambda d: vec_video_recorder(
+                lambda: make(1, {"render_mode": "rgb_array", **kw}), d
+            )
+
+        add("VecVideoRecorder(NativeVecEnv)", "render_fps=25", sb3(NativeVecEnv, render_fps=25))
         add(
             "VecVideoRecorder(DummyVecEnv) (rl-zoo3's record_video)",
             "render_size=(80, 80)",
-            lambda d: vec_video_recorder(
-                lambda: make_dummy_vec_env(
-                    1, {"render_mode": "rgb_array", "render_size": (80, 80)}
-                ),
-                d,
-            ),
+            sb3(make_dummy_vec_env, render_size=(80, 80)),
         )
     except ImportError:
         print("stable-baselines3 is not installed: SB3 rows skipped")
