@@ -32,6 +32,7 @@ SIZES = ("generations", "population", "trials")
 
 def run_folder(evolve: Path, d: Path, mode: str, seed: int, a: argparse.Namespace) -> None:
     """Makes or continues one run."""
+    # In the order the message below names them (the flags go in SIZES' order).
     want = {"seed": seed, **{k: getattr(a, k) for k in ("population", "generations", "trials")}}
     want["learning"] = mode
 

@@ -175,8 +175,7 @@ def paper_run_summary(
         "",
         "Learning runs per generation: " + ", ".join(r["learning_runs"] for r in rows) + ".",
     ]
-    has_cp = (run / "checkpoint.json").is_file()
-    sample = sampled_step_cost(run, 8, 1) if has_cp else []
+    sample = sampled_step_cost(run, 8, 1) if (run / "checkpoint.json").is_file() else []
     if sample:
         mean_ns = statistics.mean(ns for _, _, ns in sample)
         lines += [
