@@ -25,7 +25,6 @@ import numpy as np
 
 from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import stats
-from twolink_ve.baselines.compare import cells_of, load_cells, read_meta, split_variant
 from twolink_ve.baselines.files import write_csv, write_file
 
 __all__ = ["aggregate", "write"]
@@ -44,8 +43,8 @@ drawn dashed in the same colour)."""
 
 def label(row: str) -> str:
     """A row's name in the report: the learner, and its control step when not 1 ms."""
-    learner, fs = split_variant(row)
-    return LABELS_AND_COLORS[learner][0] + (f", {fs} ms control step" if fs != 1 else "")
+    learner, _, fs = row.partition("-fs")
+    return LABELS_AND_COLORS[learner][0] + (f", {fs} ms control step" if fs else "")
 
 
 def rows(settings: dict[str, Any]) -> list[str]:
@@ -404,11 +403,11 @@ def _budget(settings: dict[str, Any]) -> str:
 
 
 def _style(row: str) -> dict[str, Any]:
-    learner, fs = split_variant(row)
+    learner, _, fs = row.partition("-fs")
     color = LABELS_AND_COLORS[learner][1]
     if learner == "passive":
         return {"color": color, "linestyle": ":", "linewidth": 2.0}
-    return {"color": color, "linestyle": "--" if fs != 1 else "-", "linewidth": 1.4}
+    return {"color": color, "linestyle": "--" if fs else "-", "linewidth": 1.4}
 
 
 def _panels(settings: dict[str, Any], height: float):
@@ -543,6 +542,8 @@ def _versions(meta: dict[str, Any]) -> str:
 
 
 def write(out: Path) -> Path:
+    from twolink_ve.baselines.compare import cells_of, load_cells, read_meta
+
     out = Path(out)
     meta = read_meta(out)
     settings = meta["settings"]
