@@ -130,7 +130,7 @@ def load(algo: str, env_id: str, body: str | None = None, directory: Path | None
         if not isinstance(params.get(k, {}), dict):
             raise InvalidParameterError(f"{path}: `{k}` must be a mapping")
     act = params.get("policy_kwargs", {}).get("activation_fn")
-    if act is not None and act not in _ACTIVATIONS:
+    if act is not None and not (isinstance(act, str) and act in _ACTIVATIONS):
         raise InvalidParameterError(
             f"{path}: activation_fn {act!r}: expected one of {', '.join(_ACTIVATIONS)}"
         )
