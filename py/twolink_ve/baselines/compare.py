@@ -462,7 +462,7 @@ def _sb3_cell(plan: Plan, body: Body, row: str, seed: int) -> dict[str, Any]:
 
 def compute_cell(plan: Plan, body: str, row: str, seed: int) -> dict[str, Any]:
     """One cell, from scratch: an unfinished SB3 run folder of it is removed first."""
-    the_body = next(b for b in plan.bodies if b.name == body)
+    the_body = {b.name: b for b in plan.bodies}[body]
     if split_variant(row)[0] in SB3_LEARNERS:
         for d in (plan.out / "runs" / body).glob(f"{ENV_ID}__{row}__{seed}__*"):
             if d.is_dir():
