@@ -14,12 +14,19 @@ use pyo3::types::{PyBool, PyByteArray, PyBytes, PyDict, PyString};
 use twolink_env_core::{ArmState, EnvConfig, EnvError, IMAGE_SIDE, Observed, TaskParams};
 use twolink_trainers::{Genome, LearnConfig};
 
-use crate::errors::{IntoPy, Kind, err, guard};
+use crate::errors::{IntoPy, Kind, err, error, guard};
 
 pub fn repr(v: &Bound<'_, PyAny>) -> String {
     v.repr()
         .map(|r| r.to_string())
         .unwrap_or_else(|_| "?".into())
+}
+
+/// An array's shape as Python writes it: `(10, 7)`, `(3,)`.
+pub fn shape(a: &Bound<'_, PyUntypedArray>) -> String {
+    a.getattr("shape")
+        .map(|s| repr(&s))
+        .unwrap_or_else(|_| format!("{:?}", a.shape()))
 }
 
 /// Bad input: a `TwoLinkError` (a `ValueError`) with `msg`.
@@ -156,29 +163,35 @@ fn two<'py>(v: &Bound<'py, PyAny>) -> Option<[Bound<'py, PyAny>; 2]> {
 /// An integer from `lo` to `hi`: a count the core stores in a fixed width, or a size the
 /// binding allots (sub-envs, threads). Not a bool, a float or a string.
 pub fn integer(name: &str, v: &Bound<'_, PyAny>, lo: u64, hi: u64) -> PyResult<u64> {
-    let n = if v.is_instance_of::<PyBool>() {
-        None
-    } else {
-        v.extract::<u64>().ok().filter(|n| (lo..=hi).contains(n))
-    };
-    n.ok_or_else(|| bad_arg(name, v, format_args!("an integer from {lo} to {hi}")))
+    int::<u64>(v)
+        .filter(|n| (lo..=hi).contains(n))
+        .ok_or_else(|| bad_arg(name, v, format_args!("an integer from {lo} to {hi}")))
+}
+
+/// `v` as an integer of type `T`, when it is one that `T` holds and no bool (which Python
+/// counts as an integer).
+pub fn int<'a, 'py, T: FromPyObject<'a, 'py>>(v: &'a Bound<'py, PyAny>) -> Option<T> {
+    if v.is_instance_of::<PyBool>() {
+        return None;
+    }
+    v.extract().ok()
 }
 
 /// An integer from 0 to `hi`, the largest the core's type `T` stores (a seed, a size, a
 /// thread count): the core checks its range.
 pub fn whole<T: TryFrom<u64>>(name: &str, v: &Bound<'_, PyAny>, hi: u64) -> PyResult<T> {
     let n = integer(name, v, 0, hi)?;
-    T::try_from(n).map_err(|_| err(Kind::Internal, format!("`{name}` = {n} does not fit")))
+    T::try_from(n).map_err(|_| error!(Kind::Internal, "`{name}` = {n} does not fit"))
 }
 
-/// `whole` for an argument that may be left out (None: `default`).
-pub fn whole_or<T: TryFrom<u64>>(
+/// The argument `name` as `read` reads it, or `default` when it is left out (None).
+pub fn given<T>(
     name: &str,
     v: Option<&Bound<'_, PyAny>>,
-    hi: u64,
     default: T,
+    read: impl FnOnce(&str, &Bound<'_, PyAny>) -> PyResult<T>,
 ) -> PyResult<T> {
-    v.map_or(Ok(default), |v| whole(name, v, hi))
+    v.map_or(Ok(default), |v| read(name, v))
 }
 
 /// A `str` (or, where `bytes` are allowed, UTF-8 bytes) such as a TOML or JSON text.
@@ -233,7 +246,7 @@ pub fn type_name(v: &Bound<'_, PyAny>) -> String {
 /// not fit `T` (`-1`, `2**70`) as for one that fits but is out of range (`0`).
 pub fn positive<T: TryFrom<u64>>(name: &str, v: &Bound<'_, PyAny>, hi: u64) -> PyResult<T> {
     let n = integer(name, v, 1, hi)?;
-    T::try_from(n).map_err(|_| err(Kind::Internal, format!("`{name}` = {n} does not fit")))
+    T::try_from(n).map_err(|_| error!(Kind::Internal, "`{name}` = {n} does not fit"))
 }
 
 /// A step count, stored by the core as a `u32`.
@@ -262,45 +275,29 @@ impl Args<'_, '_> {
     /// The validated configuration.
     pub fn config(&self) -> PyResult<EnvConfig> {
         let d = EnvConfig::default();
-        let or = |v: Option<&Bound<'_, PyAny>>, name, default| match v {
-            Some(v) => real(name, v),
-            None => Ok(default),
-        };
-        let counted = |v: Option<&Bound<'_, PyAny>>, name, default| match v {
-            Some(v) => count(name, v),
-            None => Ok(default),
-        };
-        fn named<T: FromStr<Err = EnvError>>(
-            v: Option<&Bound<'_, PyAny>>,
-            name: &str,
-            default: T,
-        ) -> PyResult<T> {
-            v.map_or(Ok(default), |v| option(name, v))
-        }
-        let [k1, k2] = match self.stiffness {
-            Some(v) => pair("stiffness", v)?,
-            None => [d.params.k1, d.params.k2],
-        };
-        let [c1, c2] = match self.damping {
-            Some(v) => pair("damping", v)?,
-            None => [d.params.c1, d.params.c2],
-        };
+        let [k1, k2] = given(
+            "stiffness",
+            self.stiffness,
+            [d.params.k1, d.params.k2],
+            pair,
+        )?;
+        let [c1, c2] = given("damping", self.damping, [d.params.c1, d.params.c2], pair)?;
         let cfg = EnvConfig {
             params: d.params.with_springs(k1, k2).with_dampers(c1, c2),
             task: TaskParams {
-                dt: or(self.dt, "dt", d.task.dt)?,
-                max_steps: counted(self.max_steps, "max_steps", d.task.max_steps)?,
+                dt: given("dt", self.dt, d.task.dt, real)?,
+                max_steps: given("max_steps", self.max_steps, d.task.max_steps, count)?,
                 start: ArmState::PAPER_START,
             },
-            integrator: named(self.integrator, "integrator", d.integrator)?,
+            integrator: given("integrator", self.integrator, d.integrator, option)?,
             observed: Observed {
                 angles: self.angles.unwrap_or(d.observed.angles),
                 rates: self.rates.unwrap_or(d.observed.rates),
             },
-            obs_mode: named(self.obs_mode, "obs_mode", d.obs_mode)?,
-            action_mode: named(self.actions, "actions", d.action_mode)?,
-            frame_skip: counted(self.frame_skip, "frame_skip", d.frame_skip)?,
-            start_noise: or(self.start_noise, "start_noise", d.start_noise)?,
+            obs_mode: given("obs_mode", self.obs_mode, d.obs_mode, option)?,
+            action_mode: given("actions", self.actions, d.action_mode, option)?,
+            frame_skip: given("frame_skip", self.frame_skip, d.frame_skip, count)?,
+            start_noise: given("start_noise", self.start_noise, d.start_noise, real)?,
         };
         // Name the keyword argument beside the core's field name (k1 is `stiffness[0]`…).
         if let Err(e) = cfg.params.validate() {
@@ -332,34 +329,27 @@ pub fn parse_genome(genome: &Bound<'_, PyAny>) -> PyResult<Genome> {
     // no string rather than read as genes 48, 48, ...
     let bytes = genome.is_instance_of::<PyBytes>() || genome.is_instance_of::<PyByteArray>();
     if !bytes && let Ok(items) = genome.extract::<Vec<Bound<'_, PyAny>>>() {
-        let ints: Option<Vec<i128>> = items
-            .iter()
-            .map(|g| (!g.is_instance_of::<PyBool>()).then(|| g.extract::<i128>().ok())?)
-            .collect();
+        let ints: Option<Vec<i128>> = items.iter().map(int::<i128>).collect();
         if let Some(ints) = ints {
             let Ok(genes) = ints
                 .into_iter()
                 .map(i64::try_from)
                 .collect::<Result<Vec<_>, _>>()
             else {
-                return Err(err(
+                return Err(error!(
                     Kind::Genome,
-                    format!(
-                        "invalid genome {}: a gene does not fit an integer (expected 0 or 1 for \
-                         genes 1 to 3, 0 to 9 for genes 4 to 7)",
-                        genome.repr()?
-                    ),
+                    "invalid genome {}: a gene does not fit an integer (expected 0 or 1 for \
+                     genes 1 to 3, 0 to 9 for genes 4 to 7)",
+                    genome.repr()?
                 ));
             };
             return Genome::from_ints(&genes).py_err();
         }
     }
-    Err(err(
+    Err(error!(
         Kind::Genome,
-        format!(
-            "invalid genome {}: expected a string such as \"0007845\" or a sequence of 7 integers",
-            genome.repr()?
-        ),
+        "invalid genome {}: expected a string such as \"0007845\" or a sequence of 7 integers",
+        genome.repr()?
     ))
 }
 
@@ -380,10 +370,7 @@ pub fn image_size(size: &Bound<'_, PyAny>) -> PyResult<(usize, usize)> {
         // out of range.
         let (lo, hi) = (*IMAGE_SIDE.start(), *IMAGE_SIDE.end());
         let side = |name: &str, v: &Bound<'_, PyAny>| {
-            let n = (!v.is_instance_of::<PyBool>())
-                .then(|| v.extract::<usize>().ok())
-                .flatten()
-                .filter(|n| IMAGE_SIDE.contains(n));
+            let n = int::<usize>(v).filter(|n| IMAGE_SIDE.contains(n));
             n.ok_or_else(|| {
                 bad_arg(
                     name,

@@ -14,7 +14,7 @@ use twolink_env_core::{
 };
 
 use crate::config::{Args, invalid, real_array, repr};
-use crate::errors::{IntoPy, Kind, err, exclusive, guard};
+use crate::errors::{IntoPy, Kind, err, error, exclusive, guard};
 
 /// One simulated arm with the task, as the Gymnasium env drives it.
 #[pyclass(module = "twolink_ve._core", name = "CoreEnv")]
@@ -73,13 +73,11 @@ fn pair_of<T: Copy + Into<f64>>(v: numpy::ndarray::ArrayView1<'_, T>) -> Option<
 /// A discrete action: a Python or NumPy integer (or a 0-d integer array).
 pub fn action_index(action: &Bound<'_, PyAny>, n: usize) -> PyResult<i64> {
     action.extract::<i64>().map_err(|_| {
-        err(
+        error!(
             Kind::Action,
-            format!(
-                "invalid action {}: expected an integer from 0 to {}",
-                repr(action),
-                n.saturating_sub(1)
-            ),
+            "invalid action {}: expected an integer from 0 to {}",
+            repr(action),
+            n.saturating_sub(1)
         )
     })
 }
@@ -155,20 +153,17 @@ impl CoreEnv {
     fn started<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         self.has_reset = true;
         self.last = Outcome::Running;
-        self.reset_result(py)
+        PyTuple::new(py, [self.observation(py)?, self.info(py)?.into_any()])
     }
 
-    fn reset_result<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let obs = self.observation(py)?;
-        PyTuple::new(py, [obs, self.info(py)?.into_any()])
-    }
-
-    /// The trial ended (terminated, or truncated by the time limit) and wants a reset.
-    #[inline]
     /// `Ok` when a step may be taken; before the first reset, and after a trial ended
-    /// until the next, Gymnasium's `ResetNeeded`.
+    /// (terminated, or truncated by the time limit) until the next, Gymnasium's
+    /// `ResetNeeded`.
+    #[inline]
     fn ready(&self, py: Python<'_>) -> PyResult<()> {
-        if self.has_reset && !self.ended() {
+        let arm = self.env.arm();
+        let ended = self.last.is_terminal() || arm.steps() >= arm.task().max_steps;
+        if self.has_reset && !ended {
             return Ok(());
         }
         let msg = if self.has_reset {
@@ -179,16 +174,6 @@ impl CoreEnv {
         };
         let cls = py.import("gymnasium.error")?.getattr("ResetNeeded")?;
         Err(PyErr::from_value(cls.call1((msg,))?))
-    }
-
-    fn ended(&self) -> bool {
-        let arm = self.env.arm();
-        self.last.is_terminal() || arm.steps() >= arm.task().max_steps
-    }
-
-    /// The core env (shared with the vector env for tests).
-    pub fn env(&self) -> &Env {
-        &self.env
     }
 }
 
@@ -218,7 +203,7 @@ fn info_template(py: Python<'_>) -> PyResult<&Bound<'_, PyDict>> {
 
 /// The integer code of an outcome in `info["outcome"]`: 0 running, 1 success, 2 failure
 /// (the Python package names them `twolink_ve.Outcome`).
-pub const fn outcome_code(o: Outcome) -> i64 {
+pub const fn outcome_code(o: Outcome) -> u8 {
     match o {
         Outcome::Running => 0,
         Outcome::Success => 1,
@@ -451,26 +436,22 @@ impl CoreEnv {
     fn restore(slf: &Bound<'_, Self>, snapshot: &Bound<'_, PyAny>) -> PyResult<()> {
         guard(|| {
             let bad = |why: &str| {
-                err(
+                error!(
                     Kind::State,
-                    format!(
-                        "invalid env snapshot {}: {why}; expected (state: four finite \
-                         numbers, steps: an integer, rng: an integer from 0 to \
-                         18446744073709551615, has_reset: a bool, last outcome: \
-                         \"running\", \"success\" or \"failure\")",
-                        repr(snapshot)
-                    ),
+                    "invalid env snapshot {}: {why}; expected (state: four finite \
+                     numbers, steps: an integer, rng: an integer from 0 to \
+                     18446744073709551615, has_reset: a bool, last outcome: \
+                     \"running\", \"success\" or \"failure\")",
+                    repr(snapshot)
                 )
             };
             let (s, n, rng, has_reset, last) = snapshot
                 .extract::<([f64; 4], u32, u64, bool, String)>()
                 .map_err(|_| bad("not of that form"))?;
-            let last = match last.as_str() {
-                "running" => Outcome::Running,
-                "success" => Outcome::Success,
-                "failure" => Outcome::Failure,
-                _ => return Err(bad("unknown outcome")),
-            };
+            let last = [Outcome::Running, Outcome::Success, Outcome::Failure]
+                .into_iter()
+                .find(|o| o.name() == last)
+                .ok_or_else(|| bad("unknown outcome"))?;
             let state = ArmState::from_array(s);
             let mut this = exclusive(slf)?;
             if !has_reset && (n != 0 || last != Outcome::Running) {
@@ -513,13 +494,11 @@ pub fn image<'py>(
 /// A state from a length-4 sequence or array of numbers.
 pub fn state_of(state: &Bound<'_, PyAny>) -> PyResult<ArmState> {
     let bad = |read: String| {
-        err(
+        error!(
             Kind::State,
-            format!(
-                "invalid state {}: expected four real numbers [q1, q2, dq1, dq2] (rad, \
-                 rad/s){read}",
-                repr(state)
-            ),
+            "invalid state {}: expected four real numbers [q1, q2, dq1, dq2] (rad, \
+             rad/s){read}",
+            repr(state)
         )
     };
     let a = real_array(state)?.map_err(|read| bad(format!(", not {read}")))?;

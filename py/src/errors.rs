@@ -92,27 +92,19 @@ fn make_classes(py: Python<'_>) -> PyResult<[Py<PyType>; 6]> {
     Ok([root, param, genome, action, state, internal])
 }
 
+fn classes(py: Python<'_>) -> PyResult<&[Py<PyType>; 6]> {
+    CLASSES.get_or_try_init(py, || make_classes(py))
+}
+
 /// The exception class of `kind`.
 pub fn class(py: Python<'_>, kind: Kind) -> PyResult<Bound<'_, PyType>> {
-    let classes = CLASSES.get_or_try_init(py, || make_classes(py))?;
-    Ok(classes[kind as usize].bind(py).clone())
+    Ok(classes(py)?[kind as usize].bind(py).clone())
 }
 
 /// Adds the classes to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    let py = m.py();
-    for (i, kind) in [
-        Kind::Root,
-        Kind::Parameter,
-        Kind::Genome,
-        Kind::Action,
-        Kind::State,
-        Kind::Internal,
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        m.add(DOCS[i].0, class(py, kind)?)?;
+    for ((name, _), class) in DOCS.iter().zip(classes(m.py())?) {
+        m.add(*name, class.bind(m.py()))?;
     }
     Ok(())
 }
@@ -125,6 +117,14 @@ pub fn err(kind: Kind, msg: impl Into<String>) -> PyErr {
         Err(e) => e,
     })
 }
+
+/// `err(kind, format!(...))`: a `PyErr` of class `kind` with the formatted message.
+macro_rules! error {
+    ($kind:expr, $($message:tt)+) => {
+        $crate::errors::err($kind, format!($($message)+))
+    };
+}
+pub(crate) use error;
 
 fn env_kind(e: &EnvError) -> Kind {
     match e {
@@ -209,9 +209,9 @@ pub fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
                 .map(|s| (*s).to_owned())
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".to_owned());
-            Err(err(
+            Err(error!(
                 Kind::Internal,
-                format!("internal error in the native core: {what}"),
+                "internal error in the native core: {what}"
             ))
         }
     }

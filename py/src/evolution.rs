@@ -12,20 +12,20 @@ use numpy::{
     PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
+use pyo3::type_object::PyTypeCheck;
 use pyo3::types::{PyByteArray, PyBytes, PyDict, PyFrozenSet, PyMapping, PySet, PyString};
-use twolink_env_core::Integrator;
 use twolink_trainers::{
     Column, Evaluate, Evaluation, Evaluator, Evolution, EvolveSettings, GENOME_LEN,
     GenerationRecord, Genome, Learning, MAX_POPULATION, MAX_THREADS, MAX_TRIALS,
 };
-use twolink_ve_app::output::{self, OutputError};
+use twolink_ve_app::output::{self, GenomeSummary, OutputError};
 use twolink_ve_app::run_dir::{RunDir, RunError};
 
 use crate::config::{
-    bad_arg, callable, flag, invalid, option, param, parse_genome, path, positive, real, repr,
-    text, type_name, whole, whole_or,
+    bad_arg, callable, flag, given, int, invalid, option, param, parse_genome, path, positive,
+    real, repr, shape, text, type_name, whole,
 };
-use crate::errors::{CoreError, IntoPy, Kind, err, guard};
+use crate::errors::{CoreError, IntoPy, Kind, err, error, guard};
 use crate::vector::matrix;
 
 /// A file error of the run folder: bad input (`Parameter`) when opening or creating, a
@@ -64,13 +64,6 @@ const EVALUATION_KEYS: [&str; 6] = [
     "steps",
 ];
 
-/// An array's shape as Python writes it: `(10, 7)`, `(3,)`.
-fn shape(a: &Bound<'_, PyUntypedArray>) -> String {
-    a.getattr("shape")
-        .map(|s| repr(&s))
-        .unwrap_or_else(|_| format!("{:?}", a.shape()))
-}
-
 /// Genomes as Python gives them: an `(n, 7)` integer array, or a sequence of genomes
 /// (strings such as "0007845", rows of seven ints, `Genome`s), or one genome string; every
 /// gene checked by the genome's parser.
@@ -85,14 +78,12 @@ fn genomes_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<Genome>> {
     if let Ok(a) = v.cast::<PyUntypedArray>() {
         let kind = a.dtype().kind();
         if a.ndim() != 2 || a.shape()[1] != GENOME_LEN || !(a.is_empty() || b"iu".contains(&kind)) {
-            return Err(err(
+            return Err(error!(
                 Kind::Genome,
-                format!(
-                    "invalid genomes of shape {} and dtype {}: expected an (n, 7) array of \
-                     integer genes, one genome per row",
-                    shape(a),
-                    a.dtype()
-                ),
+                "invalid genomes of shape {} and dtype {}: expected an (n, 7) array of \
+                 integer genes, one genome per row",
+                shape(a),
+                a.dtype()
             ));
         }
         let a = a.call_method1("astype", ("int64",))?;
@@ -129,6 +120,12 @@ fn column<T: TryFrom<i128>>(
     n: usize,
     expected: &str,
 ) -> PyResult<Vec<T>> {
+    let no_column = || {
+        param(format!(
+            "invalid `{name}` {}: expected {n} integers, one per genome",
+            repr(v)
+        ))
+    };
     let list = match v.cast::<PyUntypedArray>() {
         Ok(a) if a.shape() == [n] && (n == 0 || b"iu".contains(&a.dtype().kind())) => {
             a.call_method0("tolist")?
@@ -142,21 +139,13 @@ fn column<T: TryFrom<i128>>(
             )));
         }
         // Text is no column of figures, though Python iterates it letter by letter.
-        Err(_) if v.is_instance_of::<PyString>() || unordered(v) => {
-            return Err(param(format!(
-                "invalid `{name}` {}: expected {n} integers, one per genome",
-                repr(v)
-            )));
-        }
+        Err(_) if v.is_instance_of::<PyString>() || unordered(v) => return Err(no_column()),
         Err(_) => v.clone(),
     };
-    let values: Vec<Bound<'_, PyAny>> =
-        list.try_iter().and_then(|it| it.collect()).map_err(|_| {
-            param(format!(
-                "invalid `{name}` {}: expected {n} integers, one per genome",
-                repr(v)
-            ))
-        })?;
+    let values: Vec<Bound<'_, PyAny>> = list
+        .try_iter()
+        .and_then(|it| it.collect())
+        .map_err(|_| no_column())?;
     if values.len() != n {
         return Err(param(format!(
             "invalid `{name}` of length {}: expected {n}, one value per genome",
@@ -167,10 +156,8 @@ fn column<T: TryFrom<i128>>(
         .iter()
         .enumerate()
         .map(|(i, x)| {
-            let as_int = (!x.is_instance_of::<pyo3::types::PyBool>())
-                .then(|| x.extract::<i128>().ok())
-                .flatten();
-            as_int.and_then(|k| T::try_from(k).ok()).ok_or_else(|| {
+            let as_int = int::<i128>(x).and_then(|k| T::try_from(k).ok());
+            as_int.ok_or_else(|| {
                 param(format!(
                     "invalid `{name}[{i}]` = {}: expected {expected}",
                     repr(x)
@@ -266,18 +253,14 @@ pub fn row_dict<'py>(py: Python<'py>, r: &GenerationRecord) -> PyResult<Bound<'p
 }
 
 /// The figures of one genome (as in `best.json`, without the phenotype).
-pub fn evaluation_dict<'py>(
-    py: Python<'py>,
-    g: &Genome,
-    e: &Evaluation,
-) -> PyResult<Bound<'py, PyDict>> {
+pub fn figures_dict<'py>(py: Python<'py>, s: &GenomeSummary) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("genome", g.to_string())?;
-    d.set_item("fitness", e.fitness)?;
-    d.set_item("successes", e.successes)?;
-    d.set_item("failures", e.failures)?;
-    d.set_item("timeouts", e.timeouts)?;
-    d.set_item("steps", e.steps)?;
+    d.set_item("genome", s.genome.to_string())?;
+    d.set_item("fitness", s.fitness)?;
+    d.set_item("successes", s.successes)?;
+    d.set_item("failures", s.failures)?;
+    d.set_item("timeouts", s.timeouts)?;
+    d.set_item("steps", s.steps)?;
     Ok(d)
 }
 
@@ -328,23 +311,19 @@ impl PyEvolution {
     }
 }
 
-fn apply<T>(slot: &mut T, value: Option<T>) {
-    if let Some(v) = value {
-        *slot = v;
-    }
-}
-
 /// A thread count (0: every core), whose range the trainers check.
 fn threads_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
-    whole_or("threads", v, MAX_THREADS as u64, 0usize)
+    given("threads", v, 0, |name, v| {
+        whole(name, v, MAX_THREADS as u64)
+    })
 }
 
 /// Gene 3 in the run, as `--learning` takes it.
-fn learning_arg(v: &Bound<'_, PyAny>) -> PyResult<Learning> {
+fn learning_arg(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Learning> {
     v.cast::<PyString>()
         .ok()
         .and_then(|s| s.to_str().ok()?.parse().ok())
-        .ok_or_else(|| bad_arg("learning", v, format_args!("one of {}", Learning::NAMES)))
+        .ok_or_else(|| bad_arg(name, v, format_args!("one of {}", Learning::NAMES)))
 }
 
 fn settings_arg(v: &Bound<'_, PyAny>) -> PyResult<EvolveSettings> {
@@ -352,33 +331,40 @@ fn settings_arg(v: &Bound<'_, PyAny>) -> PyResult<EvolveSettings> {
     output::parse_settings(&s).map_err(|m| param(format!("invalid evolve settings: {m}")))
 }
 
-fn evolution_arg<'a, 'py>(v: &'a Bound<'py, PyAny>) -> PyResult<&'a Bound<'py, PyEvolution>> {
-    v.cast::<PyEvolution>().map_err(|_| {
+/// `v` as the native class `T`, named `class` in Python, or bad input named `name`.
+fn native<'a, 'py, T: PyTypeCheck>(
+    name: &str,
+    v: &'a Bound<'py, PyAny>,
+    class: &str,
+) -> PyResult<&'a Bound<'py, T>> {
+    v.cast::<T>().map_err(|_| {
         param(format!(
-            "invalid evolution {}: expected a twolink_ve.Evolution",
+            "invalid {name} {}: expected a twolink_ve.{class}",
             type_name(v)
         ))
     })
 }
 
-/// The fitness of `genomes` under `settings` on `threads` threads, the GIL released.
-fn evaluate_under(
-    py: Python<'_>,
+fn evolution_arg<'a, 'py>(v: &'a Bound<'py, PyAny>) -> PyResult<&'a Bound<'py, PyEvolution>> {
+    native("evolution", v, "Evolution")
+}
+
+/// The evaluations dict of `genomes` under `settings` on `threads` threads, the GIL released.
+fn evaluate_under<'py>(
+    py: Python<'py>,
     genomes: &[Genome],
     settings: EvolveSettings,
     threads: usize,
-) -> PyResult<Vec<Evaluation>> {
-    py.detach(|| {
-        let mut ev = Evaluator::new(settings.learning, settings.seed, threads)?;
-        ev.evaluate(genomes)?;
-        Ok::<_, twolink_trainers::TrainError>(
-            genomes
-                .iter()
-                .map(|x| *ev.get(x).expect("just evaluated"))
-                .collect(),
-        )
-    })
-    .py_err()
+) -> PyResult<Bound<'py, PyDict>> {
+    let evals = py
+        .detach(|| {
+            let mut ev = Evaluator::new(settings.learning, settings.seed, threads)?;
+            ev.evaluate(genomes)?;
+            let evals = genomes.iter().map(|x| *ev.get(x).expect("just evaluated"));
+            Ok::<_, twolink_trainers::TrainError>(evals.collect::<Vec<_>>())
+        })
+        .py_err()?;
+    evaluations_dict(py, genomes, &evals)
 }
 
 #[pymethods]
@@ -411,29 +397,22 @@ impl PyEvolution {
                     .map_err(|e| output_err(e, Kind::Parameter))?,
                 None => EvolveSettings::default(),
             };
-            let size = |name, v: Option<&Bound<'_, PyAny>>, hi: usize| {
-                v.map(|v| positive::<usize>(name, v, hi as u64)).transpose()
-            };
-            let rate = |name, v: Option<&Bound<'_, PyAny>>| v.map(|v| real(name, v)).transpose();
-            let seed = seed.map(|v| whole("seed", v, u64::MAX));
-            apply(&mut s.seed, seed.transpose()?);
-            apply(
-                &mut s.ga.population,
-                size("population", population, MAX_POPULATION)?,
-            );
-            apply(
-                &mut s.ga.generations,
-                size("generations", generations, usize::MAX)?,
-            );
-            apply(&mut s.ga.crossover, rate("crossover", crossover)?);
-            apply(&mut s.ga.mutation, rate("mutation", mutation)?);
-            let elitism = elitism.map(|v| whole::<usize>("elitism", v, u64::MAX));
-            apply(&mut s.ga.elitism, elitism.transpose()?);
-            apply(&mut s.ga.learning, learning.map(learning_arg).transpose()?);
-            let trials = trials.map(|v| positive("trials", v, u64::from(MAX_TRIALS)));
-            apply(&mut s.learning.trials, trials.transpose()?);
-            let integrator = integrator.map(|v| option::<Integrator>("integrator", v));
-            apply(&mut s.learning.integrator, integrator.transpose()?);
+            let (g, l) = (&mut s.ga, &mut s.learning);
+            s.seed = given("seed", seed, s.seed, |n, v| whole(n, v, u64::MAX))?;
+            g.population = given("population", population, g.population, |n, v| {
+                positive(n, v, MAX_POPULATION as u64)
+            })?;
+            g.generations = given("generations", generations, g.generations, |n, v| {
+                positive(n, v, usize::MAX as u64)
+            })?;
+            g.crossover = given("crossover", crossover, g.crossover, real)?;
+            g.mutation = given("mutation", mutation, g.mutation, real)?;
+            g.elitism = given("elitism", elitism, g.elitism, |n, v| whole(n, v, u64::MAX))?;
+            g.learning = given("learning", learning, g.learning, learning_arg)?;
+            l.trials = given("trials", trials, l.trials, |n, v| {
+                positive(n, v, MAX_TRIALS.into())
+            })?;
+            l.integrator = given("integrator", integrator, l.integrator, option)?;
             let threads = threads_arg(threads)?;
             let evo = py.detach(|| Evolution::new(s, threads)).py_err()?;
             Ok(Self::of(evo))
@@ -500,8 +479,7 @@ impl PyEvolution {
         guard(|| {
             let (g, threads) = (genomes_from(genomes)?, threads_arg(threads)?);
             let settings = *self.evo()?.settings();
-            let evals = evaluate_under(py, &g, settings, threads)?;
-            evaluations_dict(py, &g, &evals)
+            evaluate_under(py, &g, settings, threads)
         })
     }
 
@@ -556,18 +534,9 @@ impl PyEvolution {
                 own("on_generation", on_generation)?,
                 own("log", log)?,
             );
-            let run = match run_dir {
-                None => None,
-                Some(v) => {
-                    let r = v.cast::<PyRunDir>().map_err(|_| {
-                        param(format!(
-                            "invalid run_dir {}: expected a twolink_ve.RunDir",
-                            type_name(v)
-                        ))
-                    })?;
-                    Some(r.get().run()?)
-                }
-            };
+            let run = run_dir
+                .map(|v| native::<PyRunDir>("run_dir", v, "RunDir")?.get().run())
+                .transpose()?;
             let mut held = self.evo()?;
             if let Some(run) = &run {
                 // Another run's folder is refused before a generation is learned for it.
@@ -712,7 +681,7 @@ impl PyEvolution {
         guard(|| {
             self.evo()?
                 .best()
-                .map(|(g, e)| evaluation_dict(py, &g, &e))
+                .map(|(g, e)| figures_dict(py, &GenomeSummary::new(g, &e)))
                 .transpose()
         })
     }
@@ -747,12 +716,10 @@ impl PyRunDir {
 
     fn run(&self) -> PyResult<RunDir> {
         self.held().clone().ok_or_else(|| {
-            err(
+            error!(
                 Kind::Root,
-                format!(
-                    "the run folder `{}` is closed: open it again to write it",
-                    self.path.display()
-                ),
+                "the run folder `{}` is closed: open it again to write it",
+                self.path.display()
             )
         })
     }
@@ -780,15 +747,14 @@ impl PyRunDir {
     ) -> PyResult<Self> {
         guard(|| {
             let dir = crate::config::path("path", path)?;
-            let settings = *evolution_arg(evolution)?.get().evo()?.settings();
+            let evo = evolution_arg(evolution)?.get().evo()?;
             let run = if unique.map(|v| flag("unique", v)).transpose()? == Some(true) {
-                RunDir::create_unique(&dir, &settings)
+                RunDir::create_unique(&dir, evo.settings())
             } else {
-                RunDir::create(&dir, &settings)
+                RunDir::create(&dir, evo.settings())
             }
             .map_err(|e| run_err(e, Kind::Parameter))?;
             // A run that has begun is the folder's from the start: its generations so far.
-            let evo = evolution_arg(evolution)?.get().evo()?;
             if !evo.history().is_empty() {
                 run.save_generation(&evo)
                     .map_err(|e| run_err(e, Kind::Root))?;
@@ -881,15 +847,7 @@ impl PyRunDir {
             let best = py
                 .detach(|| run.finish(evo))
                 .map_err(|e| run_err(e, Kind::Root))?;
-            let s = &best.summary;
-            let e = Evaluation {
-                fitness: s.fitness,
-                successes: s.successes,
-                failures: s.failures,
-                timeouts: s.timeouts,
-                steps: s.steps,
-            };
-            let d = evaluation_dict(py, &s.genome, &e)?;
+            let d = figures_dict(py, &best.summary)?;
             d.set_item("generation", best.generation)?;
             d.set_item("seed", best.seed)?;
             Ok(d)
@@ -914,8 +872,7 @@ pub fn evaluate_genomes<'py>(
     guard(|| {
         let g = genomes_from(genomes)?;
         let (s, threads) = (settings_arg(settings)?, threads_arg(threads)?);
-        let evals = evaluate_under(py, &g, s, threads)?;
-        evaluations_dict(py, &g, &evals)
+        evaluate_under(py, &g, s, threads)
     })
 }
 

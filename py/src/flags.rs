@@ -15,14 +15,11 @@ use crate::errors::guard;
 
 /// An error and its causes on one line, `error: cause: cause`, as `evolve` prints them.
 fn chain(e: &dyn Error) -> String {
-    let mut text = e.to_string();
-    let mut source = e.source();
-    while let Some(s) = source {
-        text.push_str(": ");
-        text.push_str(&s.to_string());
-        source = s.source();
-    }
-    text
+    let causes = std::iter::successors(Some(e), |&e| e.source());
+    causes
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(": ")
 }
 
 /// Parses `args` as `evolve`'s flags of a run. Flags that do not parse, `--help` and

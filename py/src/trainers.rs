@@ -5,23 +5,15 @@
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use twolink_env_core::{ActionSet, Observed, Outcome, TaskParams};
+use twolink_env_core::{Observed, TaskParams};
 use twolink_trainers::{
     Budget, LearnConfig, LearnReport, Learner, MAX_TRIALS, evaluate_genome, learn, learn_for,
 };
 
-use crate::config::{count, flag, option, pair, param, parse_genome, positive, real, whole_or};
+use crate::config::{count, flag, given, option, pair, param, parse_genome, positive, real, whole};
+use crate::env::outcome_code;
 use crate::errors::{IntoPy, guard};
 use crate::vector::matrix;
-
-/// Outcome codes of `outcomes` arrays: 0 timeout, 1 success, 2 failure.
-fn outcome_code(o: Outcome) -> u8 {
-    match o {
-        Outcome::Running => 0,
-        Outcome::Success => 1,
-        Outcome::Failure => 2,
-    }
-}
 
 /// A learning report as a dict of plain values and NumPy arrays.
 pub fn report_dict<'py>(py: Python<'py>, r: &LearnReport) -> PyResult<Bound<'py, PyDict>> {
@@ -76,21 +68,24 @@ fn learn_config(
     max_trials: u32,
 ) -> PyResult<LearnConfig> {
     let d = LearnConfig::default();
-    let number = |v: Arg<'_, '_>, name, default| v.map_or(Ok(default), |v| real(name, v));
+    let trials_of = |name: &str, v: &Bound<'_, PyAny>| positive(name, v, u64::from(max_trials));
     Ok(LearnConfig {
-        alpha: number(alpha, "alpha", d.alpha)?,
-        gamma: number(gamma, "gamma", d.gamma)?,
-        epsilon: number(epsilon, "epsilon", d.epsilon)?,
-        trials: trials.map_or(Ok(d.trials), |v| {
-            positive("trials", v, u64::from(max_trials))
-        })?,
+        alpha: given("alpha", alpha, d.alpha, real)?,
+        gamma: given("gamma", gamma, d.gamma, real)?,
+        epsilon: given("epsilon", epsilon, d.epsilon, real)?,
+        trials: given("trials", trials, d.trials, trials_of)?,
         task: TaskParams {
-            dt: number(dt, "dt", d.task.dt)?,
-            max_steps: max_steps.map_or(Ok(d.task.max_steps), |v| count("max_steps", v))?,
+            dt: given("dt", dt, d.task.dt, real)?,
+            max_steps: given("max_steps", max_steps, d.task.max_steps, count)?,
             start: d.task.start,
         },
-        integrator: integrator.map_or(Ok(d.integrator), |v| option("integrator", v))?,
+        integrator: given("integrator", integrator, d.integrator, option)?,
     })
+}
+
+/// A seed, 0 when left out.
+fn seed_arg(name: &str, v: Arg<'_, '_>) -> PyResult<u64> {
+    given(name, v, 0, |name, v| whole(name, v, u64::MAX))
 }
 
 /// One Q-learning run (equation 3) from an empty table: the trainers' `learn`. Every
@@ -123,15 +118,15 @@ fn learn_py<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
         let d = Learner::paper_comparison();
-        let [k1, k2] = stiffness.map_or(Ok([d.body.k1, d.body.k2]), |v| pair("stiffness", v))?;
-        let [c1, c2] = damping.map_or(Ok([d.body.c1, d.body.c2]), |v| pair("damping", v))?;
+        let [k1, k2] = given("stiffness", stiffness, [d.body.k1, d.body.k2], pair)?;
+        let [c1, c2] = given("damping", damping, [d.body.c1, d.body.c2], pair)?;
         let learner = Learner {
             body: d.body.with_springs(k1, k2).with_dampers(c1, c2),
             observed: Observed {
                 angles: angles.unwrap_or(d.observed.angles),
                 rates: rates.unwrap_or(d.observed.rates),
             },
-            actions: actions.map_or(Ok(d.actions), |v| option::<ActionSet>("actions", v))?,
+            actions: given("actions", actions, d.actions, option)?,
         };
         let cfg = learn_config(
             alpha,
@@ -143,11 +138,11 @@ fn learn_py<'py>(
             integrator,
             u32::MAX,
         )?;
-        let seed = whole_or("seed", seed, u64::MAX, 0u64)?;
-        let record = record.map_or(Ok(false), |v| flag("record", v))?;
-        let budget = budget.map(|v| positive::<u64>("budget", v, u64::MAX));
-        let greedy_every = greedy_every.map(|v| positive::<u64>("greedy_every", v, u64::MAX));
-        let (budget, greedy_every) = (budget.transpose()?, greedy_every.transpose()?);
+        let seed = seed_arg("seed", seed)?;
+        let record = given("record", record, false, flag)?;
+        let steps = |name: &str, v: &Bound<'_, PyAny>| positive(name, v, u64::MAX).map(Some);
+        let budget = given("budget", budget, None, steps)?;
+        let greedy_every = given("greedy_every", greedy_every, None, steps)?;
         let report = match budget {
             None if greedy_every.is_some() => {
                 return Err(param(
@@ -198,8 +193,8 @@ fn evaluate_genome_py<'py>(
         let cfg = learn_config(
             alpha, gamma, epsilon, trials, dt, max_steps, integrator, MAX_TRIALS,
         )?;
-        let run_seed = whole_or("run_seed", run_seed, u64::MAX, 0u64)?;
-        let record = record.map_or(Ok(false), |v| flag("record", v))?;
+        let run_seed = seed_arg("run_seed", run_seed)?;
+        let record = given("record", record, false, flag)?;
         let report = py
             .detach(|| evaluate_genome(&g, &cfg, run_seed, record))
             .py_err()?;

@@ -2,8 +2,8 @@
 //! sub-env with the GIL released, writing into NumPy arrays the caller allocated once.
 
 use numpy::{
-    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
-    PyUntypedArray, PyUntypedArrayMethods,
+    PyArray1, PyArray2, PyArray3, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
 };
 use pyo3::intern;
 use pyo3::prelude::*;
@@ -14,9 +14,9 @@ use twolink_env_core::{
     Outputs,
 };
 
-use crate::config::{Args, bad_arg, count, integer, pair, param, real_array, repr, whole};
+use crate::config::{Args, bad_arg, count, integer, pair, param, real_array, repr, shape, whole};
 use crate::env::{image, outcome_code, state_of};
-use crate::errors::{IntoPy, Kind, err, exclusive, guard, shared};
+use crate::errors::{IntoPy, Kind, err, error, exclusive, guard, shared};
 
 /// Many arms stepped together with next-step autoreset; the Python vector env builds the
 /// other autoreset modes from `reset_some` and the infos from `fill_info`.
@@ -45,44 +45,22 @@ fn per_env(
             format_args!("a pair or an array of shape ({n}, 2) of real numbers, not {read}"),
         )
     })?;
-    let bad = || {
+    let a = a.cast_into::<PyArrayDyn<f64>>().map_err(|_| {
         bad_arg(
             name,
             v,
             format_args!("a pair or an array of shape ({n}, 2)"),
         )
-    };
-    let shape = a
-        .cast::<PyUntypedArray>()
-        .map_err(|_| bad())?
-        .shape()
-        .to_vec();
-    if let Ok(a) = a.cast::<PyArray1<f64>>()
-        && shape == [2]
-    {
-        let a = a.readonly();
-        let v = a.as_array();
-        return Ok(vec![[v[0], v[1]]; n]);
-    }
-    match a.cast::<PyArray2<f64>>() {
-        Ok(a) if shape == [n, 2] => {
-            let a = a.readonly();
-            Ok(a.as_array()
-                .rows()
-                .into_iter()
-                .map(|r| [r[0], r[1]])
-                .collect())
-        }
-        _ => {
-            let dims: Vec<String> = shape.iter().map(usize::to_string).collect();
-            let shown = match dims.len() {
-                1 => format!("({},)", dims[0]),
-                _ => format!("({})", dims.join(", ")),
-            };
-            Err(param(format!(
-                "invalid parameter `{name}` of shape {shown}: expected (2,) or ({n}, 2)"
-            )))
-        }
+    })?;
+    let rows = a.readonly();
+    let rows = rows.as_array();
+    match *rows.shape() {
+        [2] => Ok(vec![[rows[[0]], rows[[1]]]; n]),
+        [m, 2] if m == n => Ok(rows.outer_iter().map(|r| [r[[0]], r[[1]]]).collect()),
+        _ => Err(param(format!(
+            "invalid parameter `{name}` of shape {}: expected (2,) or ({n}, 2)",
+            shape(a.as_untyped())
+        ))),
     }
 }
 
@@ -102,18 +80,16 @@ fn in_index_order<'a, T: Copy, D: numpy::ndarray::Dimension>(
 /// allowed box) before any is returned; the error names the first bad sub-env.
 fn start_states(states: &PyReadonlyArray2<'_, f64>, n: usize) -> PyResult<Vec<ArmState>> {
     if states.shape() != [n, 4] {
-        return Err(err(
+        return Err(error!(
             Kind::State,
-            format!(
-                "invalid init_state of shape {:?}: expected ({n}, 4)",
-                states.shape()
-            ),
+            "invalid init_state of shape {:?}: expected ({n}, 4)",
+            states.shape()
         ));
     }
     let rows = states.as_array();
     let mut out = Vec::with_capacity(n);
     for (index, r) in rows.rows().into_iter().enumerate() {
-        let s = ArmState::from_array([r[0], r[1], r[2], r[3]]);
+        let s = arm_state(r);
         Env::check_start(&s)
             .map_err(|source| BatchError { index, source })
             .py_err()?;
@@ -122,37 +98,36 @@ fn start_states(states: &PyReadonlyArray2<'_, f64>, n: usize) -> PyResult<Vec<Ar
     Ok(out)
 }
 
-/// A mutable C-contiguous view of a NumPy array of `T`, or an error naming `what`.
+/// The state of a row `[q1, q2, dq1, dq2]`.
+fn arm_state(r: numpy::ndarray::ArrayView1<'_, f64>) -> ArmState {
+    ArmState::from_array([r[0], r[1], r[2], r[3]])
+}
+
+/// Shadows the NumPy array `$name` with a mutable C-contiguous slice of its `$ty`s, borrowed
+/// to the end of the block; an error names the array.
 macro_rules! slice_mut {
-    ($obj:expr, $ty:ty, $what:expr, $guard:ident) => {
-        let arr = $obj.cast::<numpy::PyArrayDyn<$ty>>().map_err(|_| {
+    ($name:ident: $ty:ty) => {
+        let what = stringify!($name);
+        let arr = $name.cast::<numpy::PyArrayDyn<$ty>>().map_err(|_| {
             param(format!(
-                "{} must be a NumPy array of {}",
-                $what,
+                "{what} must be a NumPy array of {}",
                 stringify!($ty)
             ))
         })?;
-        let mut $guard = arr.try_readwrite().map_err(|e| match e {
+        let mut guard = arr.try_readwrite().map_err(|e| match e {
             // The env's own buffer, borrowed already: the caller gave it as the actions.
-            numpy::BorrowError::AlreadyBorrowed => err(
+            numpy::BorrowError::AlreadyBorrowed => error!(
                 Kind::Action,
-                format!(
-                    "invalid actions: they are the env's own `{}` array, which the step \
-                     writes (with copy=False the arrays returned are the env's buffers): \
-                     pass a copy, e.g. obs.copy()",
-                    $what
-                ),
+                "invalid actions: they are the env's own `{what}` array, which the step \
+                 writes (with copy=False the arrays returned are the env's buffers): \
+                 pass a copy, e.g. obs.copy()"
             ),
             e => param(e.to_string()),
         })?;
+        let $name = guard
+            .as_slice_mut()
+            .map_err(|_| param(format!("{what} must be C-contiguous")))?;
     };
-}
-
-fn contiguous<'a, T>(
-    s: Result<&'a mut [T], numpy::AsSliceError>,
-    what: &str,
-) -> PyResult<&'a mut [T]> {
-    s.map_err(|_| param(format!("{what} must be C-contiguous")))
 }
 
 /// Runs `f` on `obs` as an observation buffer: int64 for the integer modes, else float32;
@@ -163,11 +138,11 @@ fn with_obs<R>(
     f: impl FnOnce(ObsBuf<'_>) -> PyResult<R>,
 ) -> PyResult<R> {
     if integer {
-        slice_mut!(obs, i64, "obs", g);
-        f(ObsBuf::Int(contiguous(g.as_slice_mut(), "obs")?))
+        slice_mut!(obs: i64);
+        f(ObsBuf::Int(obs))
     } else {
-        slice_mut!(obs, f32, "obs", g);
-        f(ObsBuf::Float(contiguous(g.as_slice_mut(), "obs")?))
+        slice_mut!(obs: f32);
+        f(ObsBuf::Float(obs))
     }
 }
 
@@ -195,15 +170,6 @@ pub fn matrix<T: numpy::Element>(
         .map_err(|e| err(Kind::Internal, e.to_string()))
 }
 
-impl CoreBatch {
-    /// Writes every sub-env's current observation into `obs`.
-    fn write_obs(&self, obs: &Bound<'_, PyAny>) -> PyResult<()> {
-        with_obs(self.cfg.obs_mode.is_integer(), obs, |o| {
-            self.batch.observe(o).py_err()
-        })
-    }
-}
-
 /// A sub-env index as Python gives it: a whole number, whose range the batch checks (the
 /// message of a negative one or of another type says the same range).
 fn index_arg(v: &Bound<'_, PyAny>, len: usize) -> PyResult<usize> {
@@ -218,12 +184,6 @@ fn index_arg(v: &Bound<'_, PyAny>, len: usize) -> PyResult<usize> {
 
 /// The most threads a batch steps on.
 const MAX_BATCH_THREADS: usize = 256;
-
-/// The threads of a batch left to choose: one per CPU of the `cpus` this process may use, at
-/// most [`MAX_BATCH_THREADS`] (a machine with more CPUs still makes its env).
-fn default_threads(cpus: usize) -> usize {
-    cpus.clamp(1, MAX_BATCH_THREADS)
-}
 
 #[pymethods]
 impl CoreBatch {
@@ -259,9 +219,11 @@ impl CoreBatch {
             let n = as_usize(integer("num_envs", num_envs, 1, 1 << 24)?);
             let threads = match threads {
                 Some(t) => as_usize(integer("threads", t, 1, MAX_BATCH_THREADS as u64)?),
-                None => {
-                    default_threads(std::thread::available_parallelism().map_or(1, |n| n.get()))
-                }
+                // One per CPU this process may use, at most `MAX_BATCH_THREADS` (a machine
+                // with more CPUs still makes its env).
+                None => std::thread::available_parallelism()
+                    .map_or(1, |n| n.get())
+                    .clamp(1, MAX_BATCH_THREADS),
             };
             let d = ArmParams::default();
             let ks = per_env("stiffness", stiffness, n, [d.k1, d.k2])?;
@@ -339,9 +301,10 @@ impl CoreBatch {
     ) -> PyResult<()> {
         guard(|| {
             let bad_actions = |what: &str| {
-                err(
+                error!(
                     Kind::Action,
-                    format!("invalid actions: expected {what} (got {})", repr(actions)),
+                    "invalid actions: expected {what} (got {})",
+                    repr(actions)
                 )
             };
             // Torques that are no float32 or float64 array are converted first, with no
@@ -404,12 +367,9 @@ impl CoreBatch {
             if given != n {
                 return Err(bad_actions(&format!("one action per sub-env, {n} in all")));
             }
-            slice_mut!(reward, f64, "reward", rg);
-            slice_mut!(terminated, bool, "terminated", teg);
-            slice_mut!(truncated, bool, "truncated", trg);
-            let reward = contiguous(rg.as_slice_mut(), "reward")?;
-            let terminated = contiguous(teg.as_slice_mut(), "terminated")?;
-            let truncated = contiguous(trg.as_slice_mut(), "truncated")?;
+            slice_mut!(reward: f64);
+            slice_mut!(terminated: bool);
+            slice_mut!(truncated: bool);
             let batch = &mut this.batch;
             with_obs(this.cfg.obs_mode.is_integer(), obs, |obs| {
                 let out = Outputs {
@@ -433,13 +393,11 @@ impl CoreBatch {
         guard(|| {
             let (py, n) = (slf.py(), shared(slf)?.batch.len());
             let bad = |read: &str| {
-                err(
+                error!(
                     Kind::State,
-                    format!(
-                        "invalid init_state {}: expected real numbers of shape (4,) or ({n}, \
-                         4){read}",
-                        repr(init)
-                    ),
+                    "invalid init_state {}: expected real numbers of shape (4,) or ({n}, \
+                     4){read}",
+                    repr(init)
                 )
             };
             let a = real_array(init)?.map_err(|read| bad(&format!(", not {read}")))?;
@@ -575,7 +533,10 @@ impl CoreBatch {
                     None => this.batch.reset_one(i).py_err()?,
                 }
             }
-            this.write_obs(obs)
+            let batch = &this.batch;
+            with_obs(this.cfg.obs_mode.is_integer(), obs, |o| {
+                batch.observe(o).py_err()
+            })
         })
     }
 
@@ -594,39 +555,33 @@ impl CoreBatch {
         guard(|| {
             let this = shared(slf)?;
             let n = this.batch.len();
-            slice_mut!(state, f64, "state", sg);
-            slice_mut!(time, f64, "time", tg);
-            slice_mut!(outcome, i64, "outcome", og);
-            let st = contiguous(sg.as_slice_mut(), "state")?;
-            let ti = contiguous(tg.as_slice_mut(), "time")?;
-            let oc = contiguous(og.as_slice_mut(), "outcome")?;
+            slice_mut!(state: f64);
+            slice_mut!(time: f64);
+            slice_mut!(outcome: i64);
             let term = opt_slice(&terminated, "terminated")?;
-            if st.len() != 4 * n
-                || ti.len() != n
-                || oc.len() != n
+            if state.len() != 4 * n
+                || time.len() != n
+                || outcome.len() != n
                 || term.is_some_and(|t| t.len() != n)
             {
                 return Err(param(format!(
                     "info buffers must hold {n} sub-envs (state of shape ({n}, 4))"
                 )));
             }
-            for (s, st) in this.batch.states().zip(st.chunks_exact_mut(4)) {
+            for (s, st) in this.batch.states().zip(state.chunks_exact_mut(4)) {
                 st.copy_from_slice(&s.to_array());
             }
-            for (t, ti) in this.batch.times().zip(ti.iter_mut()) {
+            for (t, ti) in this.batch.times().zip(time.iter_mut()) {
                 *ti = t;
             }
-            match term {
-                None => oc.fill(outcome_code(Outcome::Running)),
-                Some(term) => {
-                    for ((s, &te), oc) in this.batch.states().zip(term).zip(oc.iter_mut()) {
-                        *oc = if te {
-                            outcome_code(Outcome::of(s))
-                        } else {
-                            outcome_code(Outcome::Running)
-                        };
-                    }
-                }
+            for (i, (s, oc)) in this.batch.states().zip(outcome).enumerate() {
+                let ended = term.is_some_and(|t| t[i]);
+                let o = if ended {
+                    Outcome::of(s)
+                } else {
+                    Outcome::Running
+                };
+                *oc = i64::from(outcome_code(o));
             }
             Ok(())
         })
@@ -647,24 +602,18 @@ impl CoreBatch {
     )> {
         let this = shared(slf)?;
         let n = this.batch.len();
-        let (mut st, mut steps, mut rngs, mut pending) = (
-            Vec::with_capacity(4 * n),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-        );
-        for i in 0..n {
-            let (s, k, r, p) = this.batch.snapshot(i).unwrap_or_default();
-            st.extend(s.to_array());
-            steps.push(k);
-            rngs.push(r);
-            pending.push(p);
-        }
+        let snaps: Vec<_> = (0..n)
+            .map(|i| this.batch.snapshot(i).unwrap_or_default())
+            .collect();
         Ok((
-            matrix(py, st, [n, 4])?,
-            PyArray1::from_vec(py, steps),
-            PyArray1::from_vec(py, rngs),
-            PyArray1::from_vec(py, pending),
+            matrix(
+                py,
+                snaps.iter().flat_map(|s| s.0.to_array()).collect(),
+                [n, 4],
+            )?,
+            PyArray1::from_iter(py, snaps.iter().map(|s| s.1)),
+            PyArray1::from_iter(py, snaps.iter().map(|s| s.2)),
+            PyArray1::from_iter(py, snaps.iter().map(|s| s.3)),
         ))
     }
 
@@ -681,21 +630,16 @@ impl CoreBatch {
             let n = this.batch.len();
             if states.shape() != [n, 4] || steps.len() != n || rngs.len() != n || pending.len() != n
             {
-                return Err(err(
+                return Err(error!(
                     Kind::State,
-                    format!("invalid snapshot: expected {n} sub-envs"),
+                    "invalid snapshot: expected {n} sub-envs"
                 ));
             }
-            let (s, k, r, p) = (
-                states.as_array(),
-                steps.as_array(),
-                rngs.as_array(),
-                pending.as_array(),
-            );
             let old: Vec<_> = (0..n).filter_map(|i| this.batch.snapshot(i)).collect();
+            let (s, k) = (states.as_array(), steps.as_array());
+            let (r, p) = (rngs.as_array(), pending.as_array());
             for i in 0..n {
-                let state = ArmState::from_array([s[[i, 0]], s[[i, 1]], s[[i, 2]], s[[i, 3]]]);
-                let snap = (state, k[i], r[i], p[i]);
+                let snap = (arm_state(s.row(i)), k[i], r[i], p[i]);
                 if let Err(e) = this.batch.restore(i, snap) {
                     for (j, o) in old.into_iter().enumerate().take(i) {
                         let _ = this.batch.restore(j, o);
