@@ -7,6 +7,7 @@ from typing import Any, Literal, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Unpack
 
 __version__: str
 TORQUE_LIMIT: float
@@ -28,6 +29,19 @@ _Snapshot = tuple[list[float], int, int, bool, str]
 _ObsMode = Literal["discrete", "index", "continuous"]
 _Actions = Literal["table8", "table5", "none", "continuous"]
 _Integrator = Literal["semi-implicit-euler", "euler", "rk4"]
+
+class _EnvOptions(TypedDict, total=False):
+    """The options of every env constructor besides the body (None: the core's default)."""
+
+    angles: bool | None
+    rates: bool | None
+    obs_mode: _ObsMode | None
+    actions: _Actions | None
+    integrator: _Integrator | None
+    dt: float | None
+    max_steps: int | None
+    frame_skip: int | None
+    start_noise: float | None
 
 class _Defaults(TypedDict):
     """The core's default of every env and learner argument."""
@@ -76,15 +90,7 @@ class CoreEnv:
         *,
         stiffness: tuple[float, float] | None = None,
         damping: tuple[float, float] | None = None,
-        angles: bool | None = None,
-        rates: bool | None = None,
-        obs_mode: _ObsMode | None = None,
-        actions: _Actions | None = None,
-        integrator: _Integrator | None = None,
-        dt: float | None = None,
-        max_steps: int | None = None,
-        frame_skip: int | None = None,
-        start_noise: float | None = None,
+        **options: Unpack[_EnvOptions],
     ) -> CoreEnv: ...
     def seed(self, seed: int) -> None: ...
     def reset(self) -> tuple[Any, _Info]: ...
@@ -120,6 +126,10 @@ class CoreEnv:
     def __copy__(self) -> CoreEnv: ...
     def __deepcopy__(self, memo: Any) -> CoreEnv: ...
 
+_BatchSnapshot = tuple[
+    npt.NDArray[np.float64], npt.NDArray[np.uint32], npt.NDArray[np.uint64], npt.NDArray[np.bool_]
+]
+
 @final
 class CoreBatch:
     """Many arms stepped together with next-step autoreset."""
@@ -130,17 +140,9 @@ class CoreBatch:
         *,
         stiffness: npt.ArrayLike | None = None,
         damping: npt.ArrayLike | None = None,
-        angles: bool | None = None,
-        rates: bool | None = None,
-        obs_mode: _ObsMode | None = None,
-        actions: _Actions | None = None,
-        integrator: _Integrator | None = None,
-        dt: float | None = None,
-        max_steps: int | None = None,
         max_episode_steps: int | None = None,
-        frame_skip: int | None = None,
-        start_noise: float | None = None,
         threads: int | None = None,
+        **options: Unpack[_EnvOptions],
     ) -> CoreBatch: ...
     def reset(self, seeds: npt.NDArray[np.uint64] | None, obs: npt.NDArray[Any]) -> None: ...
     def step(
@@ -175,14 +177,7 @@ class CoreBatch:
         time: npt.NDArray[np.float64],
         outcome: npt.NDArray[np.int64],
     ) -> None: ...
-    def snapshot(
-        self,
-    ) -> tuple[
-        npt.NDArray[np.float64],
-        npt.NDArray[np.uint32],
-        npt.NDArray[np.uint64],
-        npt.NDArray[np.bool_],
-    ]: ...
+    def snapshot(self) -> _BatchSnapshot: ...
     def restore(
         self,
         states: npt.NDArray[np.float64],
@@ -240,6 +235,18 @@ class _Report(TypedDict, total=False):
     genome: str
     """``evaluate_genome`` only: the genome's seven digits."""
 
+class _LearnOptions(TypedDict, total=False):
+    """The options of every learning run (None: the trainers' default, Table 2)."""
+
+    alpha: float | None
+    gamma: float | None
+    epsilon: float | None
+    trials: int | None
+    dt: float | None
+    max_steps: int | None
+    integrator: _Integrator | None
+    record: bool | None
+
 def learn(
     *,
     stiffness: tuple[float, float] | None = None,
@@ -247,17 +254,10 @@ def learn(
     angles: bool | None = None,
     rates: bool | None = None,
     actions: _LearnActions | None = None,
-    alpha: float | None = None,
-    gamma: float | None = None,
-    epsilon: float | None = None,
-    trials: int | None = None,
-    dt: float | None = None,
-    max_steps: int | None = None,
-    integrator: _Integrator | None = None,
     seed: int | None = None,
-    record: bool | None = None,
     budget: int | None = None,
     greedy_every: int | None = None,
+    **options: Unpack[_LearnOptions],
 ) -> _Report:
     """One Q-learning run from an empty table; every argument left out is the trainers'
     default (the paper's comparison learner, Table 2)."""
@@ -266,14 +266,7 @@ def evaluate_genome(
     genome: str | Sequence[int],
     *,
     run_seed: int | None = None,
-    alpha: float | None = None,
-    gamma: float | None = None,
-    epsilon: float | None = None,
-    trials: int | None = None,
-    dt: float | None = None,
-    max_steps: int | None = None,
-    integrator: _Integrator | None = None,
-    record: bool | None = None,
+    **options: Unpack[_LearnOptions],
 ) -> _Report:
     """The GA's fitness of one genome, exactly as ``evolve`` computes it."""
 
