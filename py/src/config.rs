@@ -36,10 +36,7 @@ pub fn param(msg: impl Into<String>) -> PyErr {
 
 /// Bad input of `kind`: "invalid WHAT VALUE: expected EXPECTED", the value as Python writes it.
 pub fn invalid(kind: Kind, what: &str, v: &Bound<'_, PyAny>, expected: impl Display) -> PyErr {
-    err(
-        kind,
-        format!("invalid {what} {}: expected {expected}", repr(v)),
-    )
+    error!(kind, "invalid {what} {}: expected {expected}", repr(v))
 }
 
 /// A keyword argument of the wrong type or out of range: "invalid parameter `NAME` = VALUE:

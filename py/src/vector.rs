@@ -14,7 +14,7 @@ use twolink_env_core::{
     Outputs,
 };
 
-use crate::config::{Args, bad_arg, count, integer, pair, param, real_array, repr, shape, whole};
+use crate::config::{Args, bad_arg, count, pair, param, positive, real_array, repr, shape, whole};
 use crate::env::{image, outcome_code, state_of};
 use crate::errors::{IntoPy, Kind, err, error, exclusive, guard, shared};
 
@@ -215,10 +215,9 @@ impl CoreBatch {
         threads: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         guard(|| {
-            let as_usize = |v: u64| usize::try_from(v).unwrap_or(usize::MAX);
-            let n = as_usize(integer("num_envs", num_envs, 1, 1 << 24)?);
+            let n = positive("num_envs", num_envs, 1 << 24)?;
             let threads = match threads {
-                Some(t) => as_usize(integer("threads", t, 1, MAX_BATCH_THREADS as u64)?),
+                Some(t) => positive("threads", t, MAX_BATCH_THREADS as u64)?,
                 // One per CPU this process may use, at most `MAX_BATCH_THREADS` (a machine
                 // with more CPUs still makes its env).
                 None => std::thread::available_parallelism()
