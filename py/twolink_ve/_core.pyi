@@ -24,6 +24,7 @@ class InvalidStateError(TwoLinkError, ValueError): ...
 class InternalError(TwoLinkError, RuntimeError): ...
 
 _Snapshot = tuple[list[float], int, int, bool, str]
+_StrPath = str | os.PathLike[str]
 
 # The names of the core's options (an unknown one raises InvalidParameterError).
 _ObsMode = Literal["discrete", "index", "continuous"]
@@ -332,7 +333,7 @@ class Evolution:
 
     def __new__(
         cls,
-        config: str | os.PathLike[str] | None = None,
+        config: _StrPath | None = None,
         *,
         seed: int | None = None,
         population: int | None = None,
@@ -420,17 +421,13 @@ class RunDir:
     run's ``Evolution``."""
 
     @staticmethod
-    def create(
-        path: str | os.PathLike[str], evolution: Evolution, *, unique: bool | None = None
-    ) -> RunDir:
+    def create(path: _StrPath, evolution: Evolution, *, unique: bool | None = None) -> RunDir:
         """Creates the folder, its ``config.toml`` and first checkpoint."""
     @staticmethod
-    def check(path: str | os.PathLike[str]) -> None:
+    def check(path: _StrPath) -> None:
         """Refuses, creating nothing, a path ``create`` would refuse."""
     @staticmethod
-    def open(
-        path: str | os.PathLike[str], *, threads: int | None = None
-    ) -> tuple[RunDir, Evolution]:
+    def open(path: _StrPath, *, threads: int | None = None) -> tuple[RunDir, Evolution]:
         """Opens a run folder and continues its run from the checkpoint."""
     @property
     def path(self) -> pathlib.Path:
