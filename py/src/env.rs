@@ -21,6 +21,8 @@ use crate::errors::{IntoPy, Kind, err, error, exclusive, guard};
 #[derive(Clone)]
 pub struct CoreEnv {
     env: Env,
+    /// Whether `reset` has been called.
+    #[pyo3(get)]
     has_reset: bool,
     last: Outcome,
     // The modes, read once: every step needs them.
@@ -82,31 +84,6 @@ pub fn action_index(action: &Bound<'_, PyAny>, n: usize) -> PyResult<i64> {
     })
 }
 
-impl CoreEnv {
-    /// The observation as a Python object: an int (`index`), an int64 array (`discrete`)
-    /// or a float32 array (`continuous`).
-    fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let (env, w) = (&self.env, self.width);
-        match self.obs_mode {
-            ObsMode::Index => {
-                let mut o = [0i64; 1];
-                env.write_int_obs(&mut o);
-                o[0].into_bound_py_any(py)
-            }
-            ObsMode::Discrete => {
-                let mut o = [0i64; 4];
-                env.write_int_obs(&mut o[..w]);
-                Ok(PyArray1::from_slice(py, &o[..w]).into_any())
-            }
-            ObsMode::Continuous => {
-                let mut o = [0f32; 4];
-                env.write_float_obs(&mut o[..w]);
-                Ok(PyArray1::from_slice(py, &o[..w]).into_any())
-            }
-        }
-    }
-}
-
 /// What `step` returns, `(obs, reward, terminated, truncated, info)`: pyo3 makes the tuple
 /// from its items directly.
 type StepResult<'py> = (
@@ -137,6 +114,29 @@ fn reward_float(py: Python<'_>, r: f64) -> Bound<'_, PyFloat> {
 }
 
 impl CoreEnv {
+    /// The observation as a Python object: an int (`index`), an int64 array (`discrete`)
+    /// or a float32 array (`continuous`).
+    fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let (env, w) = (&self.env, self.width);
+        match self.obs_mode {
+            ObsMode::Index => {
+                let mut o = [0i64; 1];
+                env.write_int_obs(&mut o);
+                o[0].into_bound_py_any(py)
+            }
+            ObsMode::Discrete => {
+                let mut o = [0i64; 4];
+                env.write_int_obs(&mut o[..w]);
+                Ok(PyArray1::from_slice(py, &o[..w]).into_any())
+            }
+            ObsMode::Continuous => {
+                let mut o = [0f32; 4];
+                env.write_float_obs(&mut o[..w]);
+                Ok(PyArray1::from_slice(py, &o[..w]).into_any())
+            }
+        }
+    }
+
     /// `info`: a new dict `{"state": float64 [q1, q2, dq1, dq2], "time": s, "outcome": int
     /// code}` with a new state array, as Gymnasium wants every step's results to be.
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -356,12 +356,6 @@ impl CoreEnv {
     #[getter]
     fn time(&self) -> f64 {
         self.env.arm().time()
-    }
-
-    /// Whether `reset` has been called.
-    #[getter]
-    fn has_reset(&self) -> bool {
-        self.has_reset
     }
 
     /// The observation mode's name: "discrete", "index" or "continuous".

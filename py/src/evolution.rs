@@ -702,6 +702,8 @@ pub struct PyRunDir {
     /// None once closed. A write works on its own handle (a clone sharing the lock), so a
     /// `close()` meanwhile lets the write end and the lock go with it.
     run: Mutex<Option<RunDir>>,
+    /// The folder.
+    #[pyo3(get)]
     path: std::path::PathBuf,
 }
 
@@ -791,12 +793,6 @@ impl PyRunDir {
                 .map_err(|e| run_err(e, Kind::Parameter))?;
             Ok((Self::of(run), PyEvolution::of(evo)))
         })
-    }
-
-    /// The folder.
-    #[getter]
-    fn path(&self) -> std::path::PathBuf {
-        self.path.clone()
     }
 
     /// Whether `close()` was called.
