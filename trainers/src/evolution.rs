@@ -394,8 +394,6 @@ pub struct Evolution {
     ga: Ga,
     evaluator: Evaluator,
     history: Vec<GenerationRecord>,
-    last_fitness: Vec<i64>,
-    last_population: Vec<Genome>,
 }
 
 impl Evolution {
@@ -407,8 +405,6 @@ impl Evolution {
             evaluator: Evaluator::new(settings.learning, settings.seed, threads)?,
             settings,
             history: Vec::new(),
-            last_fitness: Vec::new(),
-            last_population: Vec::new(),
         })
     }
 
@@ -428,8 +424,6 @@ impl Evolution {
             evaluator,
             settings: cp.settings,
             history: cp.history,
-            last_fitness: Vec::new(),
-            last_population: Vec::new(),
         })
     }
 
@@ -467,9 +461,8 @@ impl Evolution {
     pub fn step(&mut self) -> Result<&GenerationRecord, TrainError> {
         self.check_not_finished()?;
         let start = Instant::now();
-        let population = self.ga.population().to_vec();
-        let (fitness, cost) = self.evaluator.evaluate(&population)?;
-        self.record(population, fitness, cost, start)
+        let (fitness, cost) = self.evaluator.evaluate(self.ga.population())?;
+        self.record(&fitness, cost, start)
     }
 
     /// Like [`Evolution::step`] with fitness computed elsewhere (e.g. on a cluster): `known`
@@ -482,14 +475,13 @@ impl Evolution {
         self.check_not_finished()?;
         let start = Instant::now();
         self.evaluator.preload(known);
-        let population = self.ga.population().to_vec();
-        let (fitness, extra) = self.evaluator.evaluate(&population)?;
+        let (fitness, extra) = self.evaluator.evaluate(self.ga.population())?;
         let cost = BatchCost {
             evaluations: cost.evaluations + extra.evaluations,
             learning_runs: cost.learning_runs + extra.learning_runs,
             steps: cost.steps + extra.steps,
         };
-        self.record(population, fitness, cost, start)
+        self.record(&fitness, cost, start)
     }
 
     /// The genomes of the current generation whose fitness is not known yet, each once,
@@ -596,12 +588,11 @@ impl Evolution {
 
     fn record(
         &mut self,
-        population: Vec<Genome>,
-        fitness: Vec<i64>,
+        fitness: &[i64],
         cost: BatchCost,
         start: Instant,
     ) -> Result<&GenerationRecord, TrainError> {
-        let stats = self.ga.tell(&fitness)?;
+        let stats = self.ga.tell(fitness)?;
         self.history.push(GenerationRecord {
             stats,
             evaluations: cost.evaluations,
@@ -609,8 +600,6 @@ impl Evolution {
             steps: cost.steps,
             seconds: start.elapsed().as_secs_f64(),
         });
-        self.last_fitness = fitness;
-        self.last_population = population;
         Ok(self.history.last().expect("just pushed"))
     }
 
