@@ -91,12 +91,10 @@ impl std::str::FromStr for Learning {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "free" => Ok(Learning::Free),
-            "off" => Ok(Learning::Off),
-            "on" => Ok(Learning::On),
-            _ => Err(format!("expected {}, got `{s}`", Self::NAMES)),
-        }
+        [Learning::Free, Learning::Off, Learning::On]
+            .into_iter()
+            .find(|l| l.to_string() == s)
+            .ok_or_else(|| format!("expected {}, got `{s}`", Self::NAMES))
     }
 }
 
@@ -136,20 +134,9 @@ impl GaConfig {
                            file holds)",
             });
         }
-        in_range(
-            "crossover",
-            self.crossover,
-            0.0,
-            1.0,
-            "a probability in [0, 1]",
-        )?;
-        in_range(
-            "mutation",
-            self.mutation,
-            0.0,
-            1.0,
-            "a probability in [0, 1]",
-        )?;
+        for (name, p) in [("crossover", self.crossover), ("mutation", self.mutation)] {
+            in_range(name, p, 0.0, 1.0, "a probability in [0, 1]")?;
+        }
         if self.elitism > self.population {
             return Err(TrainError::InvalidSetting {
                 name: "elitism",
