@@ -1,19 +1,19 @@
 //! What each command does. Bad input is refused (exit code 2) before anything is written.
 
 use std::ops::ControlFlow;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
-use crate::output::{self, GenomeSummary};
+use crate::output::{self, DirLock, GenomeSummary};
 use crate::run_dir::{self, RunDir, RunError};
 use crate::{plots, run_figures};
 use anyhow::Context;
 use serde::Serialize;
 use twolink_trainers::{
-    Evolution, Genome, LearnConfig, LearnReport, Learner, TrainError, evaluate_genome, learn, mix,
+    Evolution, Genome, LearnConfig, Learner, TrainError, evaluate_genome, learn, mix,
 };
 
-use super::cli::{Cli, Command, CompareArgs, EvalArgs, RunArgs};
+use super::cli::{Cli, Command, CompareArgs, EvalArgs, LearnFlags, RunArgs};
 use super::progress::{Progress, note, result};
 use crate::run_flags::RunRequest;
 
@@ -30,7 +30,7 @@ fn bad_input(error: impl Into<anyhow::Error>) -> Failure {
     }
 }
 
-fn failed(error: impl Into<anyhow::Error>) -> Failure {
+pub(super) fn failed(error: impl Into<anyhow::Error>) -> Failure {
     Failure {
         error: error.into(),
         code: 1,
@@ -64,7 +64,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
     }
 }
 
-fn unix_time() -> u64 {
+pub(super) fn unix_time() -> u64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map_or(0, |d| d.as_secs())
@@ -132,15 +132,6 @@ fn evolve(args: &RunArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-fn write_response(
-    dir: &Path,
-    report: &LearnReport,
-    start: [f64; 4],
-    title: &str,
-) -> Result<(), Failure> {
-    run_dir::write_response(dir, report, start, title).map_err(failed)
-}
-
 #[derive(Serialize)]
 struct RunSummary {
     #[serde(flatten)]
@@ -150,17 +141,52 @@ struct RunSummary {
     seconds: f64,
 }
 
-/// The settings of one learning run, checked before anything is written (the flags'
-/// parser has held `--trials` to what a run keeps in memory).
-fn check_learning(cfg: &LearnConfig) -> Result<(), Failure> {
-    cfg.validate().map_err(bad_input)
+/// The settings and seed of one learning run from the flags, checked before anything is
+/// written (the flags' parser has held `--trials` to what a run keeps in memory).
+fn learning(flags: &LearnFlags) -> Result<(LearnConfig, u64), Failure> {
+    let (mut cfg, mut seed) = (LearnConfig::default(), 0);
+    flags.apply(&mut cfg, &mut seed);
+    cfg.validate().map_err(bad_input)?;
+    Ok((cfg, seed))
+}
+
+/// The folder `out`, or else a new one named after `base`, created empty and locked.
+pub(super) fn claim(
+    out: Option<&PathBuf>,
+    base: impl FnOnce() -> PathBuf,
+) -> Result<(PathBuf, DirLock), Failure> {
+    match out {
+        Some(dir) => output::claim_dir(dir).map(|lock| (dir.clone(), lock)),
+        None => output::claim_unique_dir(&base()),
+    }
+    .map_err(folder_err)
+}
+
+/// A result line on stdout (see [`result`]): a closed stdout fails the command.
+pub(super) fn say(line: std::fmt::Arguments<'_>) -> Result<(), Failure> {
+    result(line)
+        .context("writing the result to stdout")
+        .map_err(failed)
+}
+
+/// Prints `summary` on stdout as one JSON object with `json`, else the line `text`.
+fn print(
+    summary: &impl Serialize,
+    json: bool,
+    text: impl FnOnce() -> String,
+) -> Result<(), Failure> {
+    if json {
+        let text = serde_json::to_string(summary)
+            .context("encoding the summary")
+            .map_err(failed)?;
+        say(format_args!("{text}"))
+    } else {
+        say(format_args!("{}", text()))
+    }
 }
 
 fn eval(args: &EvalArgs) -> Result<(), Failure> {
-    let mut cfg = LearnConfig::default();
-    let mut seed = 0;
-    args.learn.apply(&mut cfg, &mut seed);
-    check_learning(&cfg)?;
+    let (cfg, seed) = learning(&args.learn)?;
     let _lock = args
         .out
         .as_deref()
@@ -179,7 +205,7 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
     if let Some(dir) = &args.out {
         output::write_json(&dir.join("summary.json"), &summary).map_err(failed)?;
         let title = format!("Genome {}: last of {} trials", args.genome, cfg.trials);
-        write_response(dir, &report, cfg.task.start.to_array(), &title)?;
+        run_dir::write_response(dir, &report, cfg.task.start.to_array(), &title).map_err(failed)?;
         let caption = run_figures::genome_caption(&args.genome);
         run_figures::write_response_gif(
             dir,
@@ -190,39 +216,21 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
         )
         .map_err(failed)?;
     }
-    print_summary(&summary, args.json)
-}
-
-fn print_summary(s: &RunSummary, json: bool) -> Result<(), Failure> {
-    if json {
-        let text = serde_json::to_string(s)
-            .context("encoding the summary")
-            .map_err(failed)?;
-        result(format_args!("{text}"))
-    } else {
-        let g = &s.summary;
-        result(format_args!(
+    print(&summary, args.json, || {
+        let g = &summary.summary;
+        format!(
             "genome {}: fitness {} over {} trials ({} successes, {} failures, {} timeouts), {} steps simulated in {:.3} s",
-            g.genome, g.fitness, s.trials, g.successes, g.failures, g.timeouts, g.steps, s.seconds
-        ))
-    }
-    .context("writing the result to stdout")
-    .map_err(failed)
+            g.genome, g.fitness, cfg.trials, g.successes, g.failures, g.timeouts, g.steps, seconds
+        )
+    })
 }
 
 /// Seed stream of the comparison learner, apart from every genome's.
 const COMPARE_STREAM: u64 = 2 << 32;
 
 fn compare(args: &CompareArgs) -> Result<(), Failure> {
-    let mut cfg = LearnConfig::default();
-    let mut seed = 0;
-    args.learn.apply(&mut cfg, &mut seed);
-    check_learning(&cfg)?;
-    let (dir, _lock) = match &args.out {
-        Some(dir) => output::claim_dir(dir).map(|lock| (dir.clone(), lock)),
-        None => output::claim_unique_dir(&default_base("compare", seed)),
-    }
-    .map_err(folder_err)?;
+    let (cfg, seed) = learning(&args.learn)?;
+    let (dir, _lock) = claim(args.out.as_ref(), || default_base("compare", seed))?;
     let start = Instant::now();
     let learner = Learner::paper_comparison();
     let report = learn(&learner, &cfg, mix(seed, COMPARE_STREAM), true).map_err(failed)?;
@@ -234,7 +242,7 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
     )
     .map_err(failed)?;
     plots::success_rate_png(&dir.join("success_rate.png"), &rates, args.window).map_err(failed)?;
-    write_response(
+    run_dir::write_response(
         &dir,
         &report,
         cfg.task.start.to_array(),
@@ -242,7 +250,8 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
             "Bare arm after {} trials of Q-learning: the last trial (cf. Fig. 8)",
             cfg.trials
         ),
-    )?;
+    )
+    .map_err(failed)?;
     let caption = format!(
         "bare arm (no springs, no dampers), trial {} of Q-learning",
         cfg.trials
@@ -279,13 +288,8 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
         seconds,
     };
     output::write_json(&dir.join("summary.json"), &summary).map_err(failed)?;
-    if args.json {
-        let text = serde_json::to_string(&summary)
-            .context("encoding the summary")
-            .map_err(failed)?;
-        result(format_args!("{text}"))
-    } else {
-        result(format_args!(
+    print(&summary, args.json, || {
+        format!(
             "compare: {} trials, {} successes, {} failures, {} timeouts, {} steps in {:.3} s → {}",
             cfg.trials,
             report.successes,
@@ -294,8 +298,6 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
             report.steps,
             seconds,
             dir.display()
-        ))
-    }
-    .context("writing the result to stdout")
-    .map_err(failed)
+        )
+    })
 }

@@ -11,7 +11,7 @@ use twolink_trainers::landscape::{landscape_csv, passive_landscape, shares};
 use twolink_trainers::{LearnConfig, MAX_THREADS};
 
 use super::cli::whole;
-use super::commands::Failure;
+use super::commands::{Failure, claim, failed, say, unix_time};
 
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
@@ -32,37 +32,21 @@ pub struct LandscapeArgs {
 }
 
 pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
-    let fail = |code| {
-        move |e: crate::output::OutputError| Failure {
-            error: e.into(),
-            code,
-        }
-    };
     let mut cfg = LearnConfig::default();
     if let Some(i) = args.integrator {
         cfg.integrator = i;
     }
-    let (dir, _lock) = match &args.out {
-        Some(dir) => output::claim_dir(dir).map(|lock| (dir.clone(), lock)),
-        None => {
-            let t = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_secs());
-            output::claim_unique_dir(&PathBuf::from(format!("runs/landscape__{t}")))
-        }
-    }
-    .map_err(super::commands::folder_err)?;
-    let start = Instant::now();
-    let bodies = passive_landscape(&cfg, args.threads).map_err(|e| Failure {
-        error: e.into(),
-        code: 1,
+    let (dir, _lock) = claim(args.out.as_ref(), || {
+        PathBuf::from(format!("runs/landscape__{}", unix_time()))
     })?;
+    let start = Instant::now();
+    let bodies = passive_landscape(&cfg, args.threads).map_err(failed)?;
     let seconds = start.elapsed().as_secs_f64();
     output::write_atomic(
         &dir.join("landscape.csv"),
         landscape_csv(&bodies).as_bytes(),
     )
-    .map_err(fail(1))?;
+    .map_err(failed)?;
     let subtitle = format!(
         "genome 0 0 0 c1 c2 k1 k2: no state, no torque; start q1 = q2 = π/6 rad at rest; {} integrator, dt = {} s",
         cfg.integrator, cfg.task.dt
@@ -74,18 +58,14 @@ pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
         cfg.task.dt,
         &subtitle,
     )
-    .map_err(fail(1))?;
+    .map_err(failed)?;
     if !args.quiet {
         let [s, f, t] = shares(&bodies).map(|x| 100.0 * x);
-        super::progress::result(format_args!(
+        say(format_args!(
             "landscape: {} bodies in {seconds:.2} s: {s:.1} % success, {f:.1} % failure, {t:.1} % timeout → {}",
             bodies.len(),
             dir.display()
-        ))
-        .map_err(|e| Failure {
-            error: anyhow::Error::from(e).context("writing the result to stdout"),
-            code: 1,
-        })?;
+        ))?;
     }
     Ok(())
 }
