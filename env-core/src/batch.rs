@@ -18,8 +18,8 @@ use crate::rng::SplitMix64;
 use crate::state::ArmState;
 use crate::task::Outcome;
 
-use crate::env::{Env, write_float_obs, write_int_obs};
-use crate::modes::{ActionMode, EnvConfig, ObsMode};
+use crate::env::{Env, ObsLayout, write_float_obs, write_int_obs};
+use crate::modes::{ActionMode, EnvConfig};
 
 use bodies::Bodies;
 use kernel::{Chunk, ObsChunk, SharedSettings, SubEnvRecord, step_chunk};
@@ -99,8 +99,6 @@ pub struct Batch {
     /// The distinct bodies of the sub-envs, which their [`SubEnvRecord`] records name.
     bodies: Bodies,
     shared: SharedSettings,
-    obs_mode: ObsMode,
-    action_mode: ActionMode,
     threads: usize,
     /// `threads − 1` workers: the calling thread does its share too.
     workers: Option<Workers>,
@@ -110,8 +108,8 @@ impl fmt::Debug for Batch {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("Batch")
             .field("num_envs", &self.records.len())
-            .field("obs_mode", &self.obs_mode)
-            .field("action_mode", &self.action_mode)
+            .field("obs_mode", &self.config.obs_mode)
+            .field("action_mode", &self.config.action_mode)
             .field("threads", &self.threads())
             .finish()
     }
@@ -172,7 +170,6 @@ impl Batch {
         }
         let mut bodies = Bodies::default();
         let mut records = Vec::with_capacity(configs.len());
-        let mut e0 = None;
         for (index, c) in configs.iter().enumerate() {
             let same = c.obs_mode == first.obs_mode
                 && c.observed == first.observed
@@ -204,11 +201,7 @@ impl Batch {
             }
             let env = Env::new(*c).map_err(|source| BatchError { index, source })?;
             records.push(record_of(index, &env, &mut bodies)?);
-            e0.get_or_insert(env);
         }
-        let e0 = e0
-            .as_ref()
-            .unwrap_or_else(|| unreachable!("at least one sub-env"));
         let workers = if threads > 1 {
             Some(Workers::new(threads).map_err(|_| BatchError {
                 index: 0,
@@ -226,12 +219,12 @@ impl Batch {
             dt: first.task.dt,
             max_steps: first.task.max_steps,
             time_limit_after: u32::MAX,
-            frame_skip: e0.frame_skip(),
+            frame_skip: first.frame_skip,
             start: first.task.start,
-            start_noise: e0.start_noise(),
-            layout: e0.cfg.layout,
+            start_noise: first.start_noise,
+            layout: ObsLayout::of(first.obs_mode, first.observed),
             width: first.obs_width(),
-            observed: e0.observed(),
+            observed: first.observed,
             pairs: match first.action_mode {
                 ActionMode::Discrete(set) => set.pairs(),
                 ActionMode::Continuous => &[],
@@ -241,8 +234,6 @@ impl Batch {
             records,
             bodies,
             shared,
-            obs_mode: first.obs_mode,
-            action_mode: first.action_mode,
             config: *first,
             threads,
             workers,
@@ -347,7 +338,7 @@ impl Batch {
             ObsBuf::Int(o) => ("i64", o.len()),
             ObsBuf::Float(o) => ("f32", o.len()),
         };
-        let expected = if self.obs_mode.is_integer() {
+        let expected = if self.config.obs_mode.is_integer() {
             "i64"
         } else {
             "f32"
@@ -487,7 +478,7 @@ impl Batch {
                 per: "one action per sub-env, two torques each when continuous",
             },
         };
-        match (actions, self.action_mode) {
+        match (actions, self.config.action_mode) {
             (Actions::Discrete(a), ActionMode::Discrete(set)) => {
                 if a.len() != self.len() {
                     return Err(bad_len(a.len(), 1));

@@ -21,18 +21,16 @@ use crate::rng::SplitMix64;
 pub struct Env {
     arm: Arm,
     // The rest of the configuration; body, task and integrator live in `arm` only.
-    pub(crate) cfg: Modes,
+    cfg: Modes,
     rng: SplitMix64,
 }
 
 /// The parts of an [`EnvConfig`] that the [`Arm`] does not hold.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Modes {
+struct Modes {
     observed: Observed,
     obs_mode: ObsMode,
-    /// `obs_mode` and `observed` resolved into what an observation holds.
-    pub(crate) layout: ObsLayout,
-    pub(crate) action_mode: ActionMode,
+    action_mode: ActionMode,
     frame_skip: u32,
     start_noise: f64,
 }
@@ -60,7 +58,7 @@ pub(crate) enum ObsLayout {
 }
 
 impl ObsLayout {
-    const fn of(obs_mode: ObsMode, o: Observed) -> Self {
+    pub(crate) const fn of(obs_mode: ObsMode, o: Observed) -> Self {
         match (obs_mode, o.angles, o.rates) {
             (ObsMode::Index, _, _) => ObsLayout::Index,
             (_, false, false) => ObsLayout::Zero,
@@ -83,7 +81,6 @@ impl Env {
             cfg: Modes {
                 observed: cfg.observed,
                 obs_mode: cfg.obs_mode,
-                layout: ObsLayout::of(cfg.obs_mode, cfg.observed),
                 action_mode: cfg.action_mode,
                 frame_skip: cfg.frame_skip,
                 start_noise: cfg.start_noise,
@@ -231,21 +228,6 @@ impl Env {
     /// The arm (state, step count, time, body).
     pub const fn arm(&self) -> &Arm {
         &self.arm
-    }
-
-    /// The observed variables.
-    pub(crate) const fn observed(&self) -> Observed {
-        self.cfg.observed
-    }
-
-    /// Simulation steps per env step.
-    pub(crate) const fn frame_skip(&self) -> u32 {
-        self.cfg.frame_skip
-    }
-
-    /// Half-width of the start noise (rad, rad/s).
-    pub(crate) const fn start_noise(&self) -> f64 {
-        self.cfg.start_noise
     }
 
     /// The configuration (body, task and integrator as the arm holds them now).

@@ -5,6 +5,7 @@
 use super::*;
 use crate::Step;
 use crate::actions::ActionSet;
+use crate::modes::ObsMode;
 use crate::observation::Observed;
 use crate::task::Outcome;
 
