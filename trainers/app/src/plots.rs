@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+use plotters::chart::MeshStyle;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::output::OutputError;
@@ -81,6 +83,28 @@ fn tick(y: &f64) -> String {
     format!("{}", if r == 0.0 { 0.0 } else { r })
 }
 
+/// The axes of every figure's chart: their descriptions, y ticks by [`tick`], labels in
+/// `size`-point type and a light grid; the caller adds what is its own and draws them.
+fn axes<'a, 'b, DB: DrawingBackend>(
+    chart: &'b mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    x_desc: &str,
+    y_desc: impl Into<String>,
+    size: u32,
+) -> MeshStyle<'a, 'b, RangedCoordf64, RangedCoordf64, DB> {
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(x_desc)
+        .y_desc(y_desc)
+        .y_label_formatter(&tick)
+        .label_style((FONT, size))
+        .light_line_style(RGBColor(235, 235, 235));
+    mesh
+}
+
+/// An x-axis tick label of a count (generations, trials): the whole number.
+fn whole(x: &f64) -> String {
+    format!("{x:.0}")
+}
+
 /// Fig. 4: mean, best and worst fitness per generation.
 pub fn fitness_png(
     path: &Path,
@@ -119,15 +143,14 @@ fn draw_fitness(pixels: &mut [u8], history: &[GenerationRecord], trials: u32) ->
         .x_label_area_size(50)
         .y_label_area_size(80)
         .build_cartesian_2d(0.5..n + 0.5, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc("generation")
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_desc(format!("fitness, Σ rewards over {trials} trials{unit}"))
-        .y_label_formatter(&tick)
-        .label_style((FONT, 16))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()?;
+    axes(
+        &mut chart,
+        "generation",
+        format!("fitness, Σ rewards over {trials} trials{unit}"),
+        16,
+    )
+    .x_label_formatter(&whole)
+    .draw()?;
     let series = |f: &dyn Fn(&GenerationRecord) -> f64| -> Vec<(f64, f64)> {
         history
             .iter()
@@ -204,14 +227,7 @@ fn draw_response(
             .x_label_area_size(40)
             .y_label_area_size(70)
             .build_cartesian_2d(0.0..t_end, y0..y1)?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
-            .y_desc(ylabel)
-            .y_label_formatter(&tick)
-            .label_style((FONT, 15))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()?;
+        axes(&mut chart, "time (s)", ylabel, 15).draw()?;
         chart
             .draw_series(std::iter::once(Rectangle::new(
                 [(0.0, -0.1), (t_end, 0.1)],
@@ -238,14 +254,7 @@ fn draw_response(
             .x_label_area_size(40)
             .y_label_area_size(70)
             .build_cartesian_2d(0.0..t_end, -0.55..0.55)?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
-            .y_desc("torque (N·m)")
-            .y_label_formatter(&tick)
-            .label_style((FONT, 15))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()?;
+        axes(&mut chart, "time (s)", "torque (N·m)", 15).draw()?;
         for (j, color, name) in [(0, BLUE_, "τ1"), (1, RED_, "τ2")] {
             chart
                 .draw_series(LineSeries::new(
@@ -282,15 +291,14 @@ fn draw_success(pixels: &mut [u8], rates: &[(usize, f64)], window: usize) -> Dra
         .x_label_area_size(50)
         .y_label_area_size(70)
         .build_cartesian_2d(0.0..n, 0.0..1.02)?;
-    chart
-        .configure_mesh()
-        .x_desc("trials")
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_desc(format!("success rate per {window} trials"))
-        .y_label_formatter(&tick)
-        .label_style((FONT, 16))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()?;
+    axes(
+        &mut chart,
+        "trials",
+        format!("success rate per {window} trials"),
+        16,
+    )
+    .x_label_formatter(&whole)
+    .draw()?;
     let pts: Vec<(f64, f64)> = rates.iter().map(|&(t, r)| (t as f64, r)).collect();
     chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(3)))?;
     chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE_.filled())))?;

@@ -7,7 +7,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::{
-    BLUE_, Drawn, FONT, GREEN_, GREY_, ORANGE_, RED_, atomic_png, bounds, legend, line_key, tick,
+    BLUE_, Drawn, FONT, GREEN_, GREY_, ORANGE_, RED_, atomic_png, axes, bounds, legend, line_key,
+    whole,
 };
 use crate::output::OutputError;
 
@@ -62,14 +63,8 @@ fn draw(pixels: &mut [u8], title: &str, y_desc: &str, panels: &[Panel]) -> Drawn
             .x_label_area_size(44)
             .y_label_area_size(70)
             .build_cartesian_2d(0.5..n + 0.5, y0..y1)?;
-        chart
-            .configure_mesh()
-            .x_desc("generation")
-            .x_label_formatter(&|x| format!("{x:.0}"))
-            .y_desc(y_desc)
-            .y_label_formatter(&tick)
-            .label_style((FONT, 15))
-            .light_line_style(RGBColor(235, 235, 235))
+        axes(&mut chart, "generation", y_desc, 15)
+            .x_label_formatter(&whole)
             .draw()?;
         for (b, &colour) in bands.iter().zip(colours.iter().cycle()) {
             let outline: Vec<(f64, f64)> = b

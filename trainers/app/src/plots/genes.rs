@@ -7,7 +7,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{BLUE_, Drawn, FONT, GREEN_, ORANGE_, RED_, atomic_png, tick};
+use super::{BLUE_, Drawn, FONT, GREEN_, ORANGE_, RED_, atomic_png, axes, tick, whole};
 use crate::output::OutputError;
 use twolink_trainers::genes::{GAIN_NAMES, GeneRow};
 
@@ -51,14 +51,8 @@ fn draw(pixels: &mut [u8], rows: &[GeneRow], title: &str) -> Drawn {
         .x_label_area_size(40)
         .y_label_area_size(70)
         .build_cartesian_2d(xs.clone(), 0.0..1.02)?;
-    chart
-        .configure_mesh()
-        .x_desc("generation")
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_desc("share of the population")
-        .y_label_formatter(&tick)
-        .label_style((FONT, 15))
-        .light_line_style(RGBColor(235, 235, 235))
+    axes(&mut chart, "generation", "share of the population", 15)
+        .x_label_formatter(&whole)
         .draw()?;
     let lines: [Curve; 3] = [
         ("gene 1: observes q1, q2", BLUE_, |r| r.observes_angles),
@@ -125,15 +119,15 @@ fn draw(pixels: &mut [u8], rows: &[GeneRow], title: &str) -> Drawn {
             .x_label_area_size(36)
             .y_label_area_size(60)
             .build_cartesian_2d(xs.clone(), -0.05..0.95)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("generation")
-            .x_label_formatter(&|x| format!("{x:.0}"))
-            .y_desc(format!("{} ({})", GAIN_NAMES[k], units[k]))
-            .y_label_formatter(&tick)
-            .label_style((FONT, 14))
-            .draw()?;
+        axes(
+            &mut chart,
+            "generation",
+            format!("{} ({})", GAIN_NAMES[k], units[k]),
+            14,
+        )
+        .x_label_formatter(&whole)
+        .disable_mesh()
+        .draw()?;
         chart.draw_series(rows.iter().flat_map(|r| {
             let g = r.generation as f64;
             r.gain_shares[k].iter().enumerate().map(move |(v, &share)| {
