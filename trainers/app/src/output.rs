@@ -74,12 +74,25 @@ impl OutputError {
     }
 }
 
-fn io<'a>(action: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> OutputError + 'a {
+pub(crate) fn io<'a>(
+    action: &'static str,
+    path: &'a Path,
+) -> impl FnOnce(std::io::Error) -> OutputError + 'a {
     move |cause| OutputError::Io {
         action,
         path: path.to_owned(),
         cause,
     }
+}
+
+/// The refusal to `action` `path`, of the `kind` the system would give, in our words.
+pub(crate) fn refused(
+    action: &'static str,
+    path: &Path,
+    kind: std::io::ErrorKind,
+    message: impl Into<String>,
+) -> OutputError {
+    io(action, path)(std::io::Error::new(kind, message.into()))
 }
 
 /// Prefix of every temporary file of a run folder: `.tmp-PID-N-NAME`, named per process (and
@@ -141,11 +154,7 @@ pub fn write_atomic_with(
     kill_hook::point(Some(&tmp));
     if let Err(cause) = fs::rename(&tmp, path) {
         let _ = fs::remove_file(&tmp);
-        return Err(OutputError::Io {
-            action: "rename into place",
-            path: path.to_owned(),
-            cause,
-        });
+        return Err(io("rename into place", path)(cause));
     }
     kill_hook::point(None);
     Ok(())
@@ -196,42 +205,29 @@ pub mod kill_hook {
     }
 }
 
-/// Whether a folder holds nothing but what writers killed before their first rename leave
-/// (temporary files): such a folder may be used for a new run.
-fn holds_nothing(dir: &Path) -> Result<bool, OutputError> {
+/// The temporary files in `dir` (what writers killed before their rename leave), and
+/// whether it holds anything else.
+fn temporaries(dir: &Path) -> Result<(Vec<PathBuf>, bool), OutputError> {
+    let (mut found, mut other) = (Vec::new(), false);
     for entry in fs::read_dir(dir).map_err(io("read", dir))? {
         let entry = entry.map_err(io("read", dir))?;
         let file = entry.file_type().is_ok_and(|t| t.is_file());
-        if !file || !entry.file_name().to_str().is_some_and(is_temporary) {
-            return Ok(false);
+        if file && entry.file_name().to_str().is_some_and(is_temporary) {
+            found.push(entry.path());
+        } else {
+            other = true;
         }
     }
-    Ok(true)
+    Ok((found, other))
 }
 
 /// Removes the temporary files a killed writer left in `dir`. Only a writer that holds the
 /// folder's lock may call it (no other writer is then alive to own them).
 pub fn remove_temporaries(dir: &Path) -> Result<(), OutputError> {
-    for entry in fs::read_dir(dir).map_err(io("read", dir))? {
-        let entry = entry.map_err(io("read", dir))?;
-        let file = entry.file_type().is_ok_and(|t| t.is_file());
-        if file && entry.file_name().to_str().is_some_and(is_temporary) {
-            let path = entry.path();
-            fs::remove_file(&path).map_err(io("remove", &path))?;
-        }
+    for path in temporaries(dir)?.0 {
+        fs::remove_file(&path).map_err(io("remove", &path))?;
     }
     Ok(())
-}
-
-fn not_empty(dir: &Path) -> OutputError {
-    OutputError::Io {
-        action: "use",
-        path: dir.to_owned(),
-        cause: std::io::Error::new(
-            std::io::ErrorKind::AlreadyExists,
-            "the folder exists and is not empty; choose another",
-        ),
-    }
 }
 
 /// Refuses a folder to create that is, or lies below, a file: the file named, where the
@@ -243,14 +239,12 @@ fn refuse_a_file_on_the_way(dir: &Path) -> Result<(), OutputError> {
         .find(|a| a.exists() && !a.is_dir());
     match file {
         None => Ok(()),
-        Some(file) => Err(OutputError::Io {
-            action: "create",
-            path: dir.to_owned(),
-            cause: std::io::Error::new(
-                std::io::ErrorKind::NotADirectory,
-                format!("`{}` is a file, not a folder", file.display()),
-            ),
-        }),
+        Some(file) => Err(refused(
+            "create",
+            dir,
+            std::io::ErrorKind::NotADirectory,
+            format!("`{}` is a file, not a folder", file.display()),
+        )),
     }
 }
 
@@ -279,11 +273,7 @@ pub fn create_run_dir(dir: &Path) -> Result<(), OutputError> {
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && dir.is_dir() => {
             ensure_empty(dir)
         }
-        Err(cause) => Err(OutputError::Io {
-            action: "create",
-            path: dir.to_owned(),
-            cause,
-        }),
+        Err(cause) => Err(io("create", dir)(cause)),
     }
 }
 
@@ -310,13 +300,18 @@ pub fn lock_empty(dir: &Path) -> Result<DirLock, OutputError> {
     Ok(lock)
 }
 
-/// Refuses a folder that holds anything but temporary files.
+/// Refuses a folder that holds anything but temporary files (what writers killed before
+/// their first rename leave): such a folder may be used for a new run.
 pub fn ensure_empty(dir: &Path) -> Result<(), OutputError> {
-    if holds_nothing(dir)? {
-        Ok(())
-    } else {
-        Err(not_empty(dir))
+    if temporaries(dir)?.1 {
+        return Err(refused(
+            "use",
+            dir,
+            std::io::ErrorKind::AlreadyExists,
+            "the folder exists and is not empty; choose another",
+        ));
     }
+    Ok(())
 }
 
 /// Creates a folder of a name not taken yet: `base`, else `base-2`, `base-3`, … Each name is
@@ -339,13 +334,7 @@ pub fn create_unique_dir(base: &Path) -> Result<PathBuf, OutputError> {
         match fs::create_dir(&dir) {
             Ok(()) => return Ok(dir),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
-            Err(cause) => {
-                return Err(OutputError::Io {
-                    action: "create",
-                    path: dir,
-                    cause,
-                });
-            }
+            Err(cause) => return Err(io("create", &dir)(cause)),
         }
     }
     unreachable!("some name of the form base-N is free")
@@ -371,13 +360,7 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock, OutputError> {
                     path: dir.to_owned(),
                 });
             }
-            Err(e) => {
-                return Err(OutputError::Io {
-                    action: "lock",
-                    path: dir.to_owned(),
-                    cause: e.into(),
-                });
-            }
+            Err(e) => return Err(io("lock", dir)(e.into())),
         }
     }
     Ok(DirLock { _file: file })
@@ -531,11 +514,7 @@ pub const MAX_CHECKPOINT_BYTES: u64 = 1 << 30;
 /// grows past the limit while being read is refused too.
 pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>, OutputError> {
     use std::io::Read as _;
-    let refuse = |message: String| OutputError::Io {
-        action: "read",
-        path: path.to_owned(),
-        cause: std::io::Error::new(std::io::ErrorKind::InvalidInput, message),
-    };
+    let refuse = |message: String| refused("read", path, std::io::ErrorKind::InvalidInput, message);
     let meta = fs::metadata(path).map_err(io("read", path))?;
     if !meta.is_file() {
         return Err(refuse("not a regular file".into()));
@@ -600,6 +579,15 @@ fn optional(path: &str) -> bool {
         .any(|o| path == *o || path.strip_suffix(o).is_some_and(|p| p.ends_with('.')))
 }
 
+/// The path of `key` in the section at `at` (`section.key`; the key alone at the root).
+fn key_path(at: &str, key: &str) -> String {
+    if at.is_empty() {
+        key.to_owned()
+    } else {
+        format!("{at}.{key}")
+    }
+}
+
 /// Checks the nesting of `given` against `shape`: each section a table (not, e.g., an array
 /// read position by position), and no key that `shape` does not have; with `all`, no key of
 /// `shape` missing either. Values themselves are the parser's to check.
@@ -622,13 +610,7 @@ fn check_keys(
             }
         ));
     };
-    let path = |key: &str| {
-        if at.is_empty() {
-            key.to_owned()
-        } else {
-            format!("{at}.{key}")
-        }
-    };
+    let path = |key: &str| key_path(at, key);
     for (key, value) in map {
         let Some(inner) = fields.get(key) else {
             return Err(format!(
@@ -752,12 +734,8 @@ pub fn settings_difference(
         match (a, b) {
             (serde_json::Value::Object(x), serde_json::Value::Object(y)) => {
                 x.iter().find_map(|(k, v)| {
-                    let key = if at.is_empty() {
-                        k.clone()
-                    } else {
-                        format!("{at}.{k}")
-                    };
-                    walk(v, y.get(k).unwrap_or(&serde_json::Value::Null), key)
+                    let value = y.get(k).unwrap_or(&serde_json::Value::Null);
+                    walk(v, value, key_path(&at, k))
                 })
             }
             _ if a == b => None,

@@ -9,9 +9,10 @@ use std::sync::{Arc, Mutex};
 use serde::Serialize;
 use thiserror::Error;
 
-use crate::output::{self, DirLock, GenomeSummary, OutputError};
+use crate::output::{self, DirLock, GenomeSummary, OutputError, refused};
 use crate::plots;
 use crate::run_figures;
+use std::io::ErrorKind::NotFound;
 use twolink_trainers::Genome;
 use twolink_trainers::LearnReport;
 use twolink_trainers::TrainError;
@@ -144,13 +145,9 @@ impl RunDir {
     /// before its first checkpoint was written starts from its `config.toml`.
     pub fn open(dir: &Path) -> Result<(Self, Checkpoint), RunError> {
         let checkpoint = dir.join(output::CHECKPOINT_FILE);
+        let not_found = |message| refused("read", &checkpoint, NotFound, message);
         if !dir.is_dir() {
-            return Err(OutputError::Io {
-                action: "read",
-                path: checkpoint,
-                cause: std::io::Error::new(std::io::ErrorKind::NotFound, "no such run folder"),
-            }
-            .into());
+            return Err(not_found("no such run folder").into());
         }
         let lock = output::lock_dir(dir)?;
         output::remove_temporaries(dir)?;
@@ -158,15 +155,10 @@ impl RunDir {
         let has_config = config.exists();
         let cp = if checkpoint.exists() || !has_config {
             if !checkpoint.exists() && output::ensure_empty(dir).is_ok() {
-                return Err(OutputError::Io {
-                    action: "read",
-                    path: checkpoint,
-                    cause: std::io::Error::new(
-                        std::io::ErrorKind::NotFound,
-                        "the run was stopped before it wrote any file; start it again in the same folder \
-                         (`evolve --out DIR`, or `RunDir.create` from Python)",
-                    ),
-                }
+                return Err(not_found(
+                    "the run was stopped before it wrote any file; start it again in the same folder \
+                     (`evolve --out DIR`, or `RunDir.create` from Python)",
+                )
                 .into());
             }
             output::read_checkpoint(dir)?
@@ -364,11 +356,7 @@ pub fn write_response(
 /// The genome of a run folder's `best.json`, for tools that start from an evolve run.
 pub fn best_genome(dir: &Path) -> Result<Genome, OutputError> {
     let path = dir.join("best.json");
-    let text = std::fs::read_to_string(&path).map_err(|cause| OutputError::Io {
-        action: "read",
-        path: path.clone(),
-        cause,
-    })?;
+    let text = std::fs::read_to_string(&path).map_err(output::io("read", &path))?;
     #[derive(serde::Deserialize)]
     struct Partial {
         genome: Genome,
