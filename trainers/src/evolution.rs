@@ -186,6 +186,19 @@ fn inconsistent(field: impl Into<String>, problem: impl Into<String>) -> TrainEr
     }
 }
 
+/// `Ok` when `ok`; else the checkpoint's `field` is inconsistent, as `problem` says.
+fn ensure(
+    ok: bool,
+    field: impl Into<String>,
+    problem: impl FnOnce() -> String,
+) -> Result<(), TrainError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(inconsistent(field, problem()))
+    }
+}
+
 /// Checks that an evaluation's figures fit a learning run of `cfg`: the outcomes add up to
 /// the trials, the fitness is 100·(successes − failures), equation (4), and the steps are
 /// no more than the trials can take.
@@ -234,44 +247,30 @@ impl Checkpoint {
         self.settings.validate()?;
         let ga = &self.settings.ga;
         let trials = self.settings.learning.trials;
-        if self.generation != self.history.len() + 1 {
-            return Err(inconsistent(
-                "generation",
-                format!(
-                    "is {} after {} generations in the history: expected one more than those",
-                    self.generation,
-                    self.history.len()
-                ),
-            ));
-        }
-        if self.history.len() > ga.generations {
-            return Err(inconsistent(
-                "history",
-                format!(
-                    "holds {} generations of a run of {}",
-                    self.history.len(),
-                    ga.generations
-                ),
-            ));
-        }
-        if self.population.len() != ga.population {
-            return Err(inconsistent(
-                "population",
-                format!(
-                    "holds {} genomes: expected the {} of settings.ga.population",
-                    self.population.len(),
-                    ga.population
-                ),
-            ));
-        }
+        let done = self.history.len();
+        ensure(self.generation == done + 1, "generation", || {
+            format!(
+                "is {} after {done} generations in the history: expected one more than those",
+                self.generation
+            )
+        })?;
+        ensure(done <= ga.generations, "history", || {
+            format!("holds {done} generations of a run of {}", ga.generations)
+        })?;
+        ensure(self.population.len() == ga.population, "population", || {
+            format!(
+                "holds {} genomes: expected the {} of settings.ga.population",
+                self.population.len(),
+                ga.population
+            )
+        })?;
         let mut known = std::collections::HashMap::with_capacity(self.known.len());
         for (i, (g, e)) in self.known.iter().enumerate() {
-            if known.insert(*g, *e).is_some() {
-                return Err(inconsistent(
-                    format!("known[{i}]"),
-                    format!("repeats genome {g}: expected each genome once"),
-                ));
-            }
+            ensure(
+                known.insert(*g, *e).is_none(),
+                format!("known[{i}]"),
+                || format!("repeats genome {g}: expected each genome once"),
+            )?;
             check_counts(e, &self.settings.learning).map_err(|expected| {
                 inconsistent(
                     format!("known[{i}]"),
@@ -286,83 +285,63 @@ impl Checkpoint {
         for (i, r) in self.history.iter().enumerate() {
             let s = &r.stats;
             let row = |field: &str| format!("history[{i}].{field}");
-            if s.generation != i + 1 {
-                return Err(inconsistent(
-                    row("generation"),
-                    format!("is {}: expected {} (rows in order)", s.generation, i + 1),
-                ));
-            }
+            ensure(s.generation == i + 1, row("generation"), || {
+                format!("is {}: expected {} (rows in order)", s.generation, i + 1)
+            })?;
             let best = known.get(&s.best_genome).ok_or_else(|| {
                 inconsistent(
                     row("best_genome"),
                     format!("{} is not among the known evaluations", s.best_genome),
                 )
             })?;
-            if best.fitness != s.best_fitness {
-                return Err(inconsistent(
-                    row("best_fitness"),
-                    format!(
-                        "is {}: its genome {} has fitness {}",
-                        s.best_fitness, s.best_genome, best.fitness
-                    ),
-                ));
-            }
+            ensure(best.fitness == s.best_fitness, row("best_fitness"), || {
+                format!(
+                    "is {}: its genome {} has fitness {}",
+                    s.best_fitness, s.best_genome, best.fitness
+                )
+            })?;
             let ordered =
                 (s.min_fitness as f64) <= s.mean_fitness && s.mean_fitness <= s.best_fitness as f64;
-            if !ordered {
-                return Err(inconsistent(
-                    row("mean_fitness"),
-                    format!(
-                        "is {}: expected a value from min_fitness {} to best_fitness {}",
-                        s.mean_fitness, s.min_fitness, s.best_fitness
-                    ),
-                ));
-            }
+            ensure(ordered, row("mean_fitness"), || {
+                format!(
+                    "is {}: expected a value from min_fitness {} to best_fitness {}",
+                    s.mean_fitness, s.min_fitness, s.best_fitness
+                )
+            })?;
             for (field, n) in [
                 ("learners", s.learners),
                 ("unique_genomes", s.unique_genomes),
                 ("evaluations", r.evaluations),
             ] {
-                if n > ga.population {
-                    return Err(inconsistent(
-                        row(field),
-                        format!("is {n}: expected at most the population, {}", ga.population),
-                    ));
-                }
+                ensure(n <= ga.population, row(field), || {
+                    format!("is {n}: expected at most the population, {}", ga.population)
+                })?;
             }
-            if r.learning_runs > r.evaluations {
-                return Err(inconsistent(
-                    row("learning_runs"),
-                    format!("is {}: expected at most its evaluations", r.learning_runs),
-                ));
-            }
-            if !(r.seconds.is_finite() && r.seconds >= 0.0) {
-                return Err(inconsistent(
-                    row("seconds"),
-                    format!("is {}: expected a wall time of 0 s or more", r.seconds),
-                ));
-            }
+            ensure(
+                r.learning_runs <= r.evaluations,
+                row("learning_runs"),
+                || format!("is {}: expected at most its evaluations", r.learning_runs),
+            )?;
+            ensure(
+                r.seconds.is_finite() && r.seconds >= 0.0,
+                row("seconds"),
+                || format!("is {}: expected a wall time of 0 s or more", r.seconds),
+            )?;
             evaluations += r.evaluations;
             learning_runs += r.learning_runs;
         }
-        if evaluations != self.known.len() {
-            return Err(inconsistent(
-                "known",
-                format!(
-                    "holds {} evaluations where the history counts {evaluations}",
-                    self.known.len()
-                ),
-            ));
-        }
+        ensure(evaluations == self.known.len(), "known", || {
+            format!(
+                "holds {} evaluations where the history counts {evaluations}",
+                self.known.len()
+            )
+        })?;
         let learners = self.known.iter().filter(|(g, _)| g.learns()).count();
-        if learning_runs != learners {
-            return Err(inconsistent(
-                "known",
-                format!(
-                    "holds {learners} learners where the history counts {learning_runs} learning runs"
-                ),
-            ));
-        }
+        ensure(learning_runs == learners, "known", || {
+            format!(
+                "holds {learners} learners where the history counts {learning_runs} learning runs"
+            )
+        })?;
         // The populations must be those the run's seed breeds from the known fitness: an
         // edited genome, figure or seed replays to other ones.
         crate::genes::replay_populations(
