@@ -103,28 +103,24 @@ impl GeneRow {
     pub fn of(generation: usize, population: &[Genome]) -> Self {
         let n = population.len().max(1) as f64;
         let share = |i: usize| population.iter().filter(|g| g.genes()[i] == 1).count() as f64 / n;
-        let mut gains = [Spread {
-            mean: 0.0,
-            sd: 0.0,
-            min: 0.0,
-            max: 0.0,
-        }; 4];
-        let mut gain_shares = [[0.0; 10]; 4];
-        for (k, (spread, shares)) in gains.iter_mut().zip(&mut gain_shares).enumerate() {
+        let gains = std::array::from_fn(|k| {
             let values: Vec<f64> = population
                 .iter()
                 .map(|g| f64::from(g.genes()[3 + k]) / 10.0)
                 .collect();
             let mean = values.iter().sum::<f64>() / n;
             let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
-            *spread = Spread {
+            Spread {
                 mean,
                 sd: var.sqrt(),
                 min: values.iter().copied().fold(f64::INFINITY, f64::min),
                 max: values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            };
-            for g in population {
-                shares[usize::from(g.genes()[3 + k])] += 1.0 / n;
+            }
+        });
+        let mut gain_shares = [[0.0; 10]; 4];
+        for g in population {
+            for (shares, &v) in gain_shares.iter_mut().zip(&g.genes()[3..]) {
+                shares[usize::from(v)] += 1.0 / n;
             }
         }
         debug_assert!(ALLELES[3..].iter().all(|&a| a == 10));

@@ -106,11 +106,7 @@ fn body(genome: Genome, cfg: &LearnConfig) -> Result<Body, TrainError> {
 pub fn shares(bodies: &[Body]) -> [f64; 3] {
     let n = bodies.len().max(1) as f64;
     let count = |e: Ending| bodies.iter().filter(|b| b.ending == e).count() as f64 / n;
-    [
-        count(Ending::Success),
-        count(Ending::Failure),
-        count(Ending::Timeout),
-    ]
+    [Ending::Success, Ending::Failure, Ending::Timeout].map(count)
 }
 
 /// `landscape.csv`: c1, c2 (N·m·s/rad), k1, k2 (N·m/rad), outcome, and the trial's length
