@@ -114,16 +114,14 @@ impl FromStr for ActionSet {
     type Err = EnvError;
 
     fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "table5" => Ok(ActionSet::Table5),
-            "table8" => Ok(ActionSet::Table8),
-            "none" => Ok(ActionSet::None),
-            _ => Err(EnvError::UnknownName {
+        [ActionSet::Table5, ActionSet::Table8, ActionSet::None]
+            .into_iter()
+            .find(|a| a.name() == s)
+            .ok_or_else(|| EnvError::UnknownName {
                 what: "action set",
                 given: s.to_owned(),
                 expected: Self::NAMES,
-            }),
-        }
+            })
     }
 }
 

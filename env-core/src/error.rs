@@ -186,26 +186,22 @@ pub type Result<T, E = EnvError> = std::result::Result<T, E>;
 
 /// Checks that `value` is finite and at least zero.
 pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<f64> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(EnvError::InvalidParameter {
-            name,
-            value,
-            expected: "a finite number >= 0",
-        })
-    }
+    finite_and(value >= 0.0, name, value, "a finite number >= 0")
 }
 
 /// Checks that `value` is finite and strictly positive.
 pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
-    if value.is_finite() && value > 0.0 {
+    finite_and(value > 0.0, name, value, "a finite number > 0")
+}
+
+fn finite_and(ok: bool, name: &'static str, value: f64, expected: &'static str) -> Result<f64> {
+    if value.is_finite() && ok {
         Ok(value)
     } else {
         Err(EnvError::InvalidParameter {
             name,
             value,
-            expected: "a finite number > 0",
+            expected,
         })
     }
 }

@@ -66,16 +66,14 @@ impl FromStr for ObsMode {
     type Err = EnvError;
 
     fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "discrete" => Ok(ObsMode::Discrete),
-            "index" => Ok(ObsMode::Index),
-            "continuous" => Ok(ObsMode::Continuous),
-            _ => Err(EnvError::UnknownName {
+        [ObsMode::Discrete, ObsMode::Index, ObsMode::Continuous]
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| EnvError::UnknownName {
                 what: "observation mode",
                 given: s.to_owned(),
                 expected: Self::NAMES,
-            }),
-        }
+            })
     }
 }
 

@@ -30,10 +30,7 @@ const BASE: Rgb = [120, 120, 120];
 
 impl Frame {
     fn new(width: usize, height: usize) -> Self {
-        let mut rgb = vec![0; width * height * 3];
-        for px in rgb.chunks_exact_mut(3) {
-            px.copy_from_slice(&BACKGROUND);
-        }
+        let rgb = BACKGROUND.repeat(width * height);
         Self { width, height, rgb }
     }
 
