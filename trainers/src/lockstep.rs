@@ -228,8 +228,9 @@ impl<'q, 'a, const B: usize, S: Isa> Lanes<'q, 'a, B, S> {
             if runs.is_empty() {
                 return lanes.done;
             }
+            // Runs handed over by another thread continue here.
             for (lane, handed) in runs.into_iter().enumerate() {
-                lanes.resume(lane, handed);
+                lanes.place(lane, handed.run, handed.state, handed.steps);
             }
         }
     }
@@ -284,11 +285,6 @@ impl<'q, 'a, const B: usize, S: Isa> Lanes<'q, 'a, B, S> {
         self.tau[lane] = slot.run.torques(slot.a);
         self.slots[lane] = Some(slot);
         self.busy += 1;
-    }
-
-    /// Continues a run handed over by another thread in `lane`.
-    fn resume(&mut self, lane: usize, handed: HandedRun<B>) {
-        self.place(lane, handed.run, handed.state, handed.steps);
     }
 
     /// Hands half of this thread's runs to the queue for a waiting thread.

@@ -156,11 +156,9 @@ fn survey(params: &ArmParams, shots: &[Shot]) -> Drawn<Survey> {
 /// The ink of the text at coverage `a` (0…1) over the background, on the ramp of greys.
 fn ink(bg: [u8; 3], a: f64) -> [u8; 3] {
     let a = (a.clamp(0.0, 1.0) * f64::from(GREYS - 1)).round() / f64::from(GREYS - 1);
-    let mut c = [0; 3];
-    for (k, x) in c.iter_mut().enumerate() {
-        *x = (f64::from(bg[k]) + (f64::from(TEXT[k]) - f64::from(bg[k])) * a).round() as u8;
-    }
-    c
+    std::array::from_fn(|k| {
+        (f64::from(bg[k]) + (f64::from(TEXT[k]) - f64::from(bg[k])) * a).round() as u8
+    })
 }
 
 /// The RGB pixels of one frame: the cropped arm above, the text strip below.

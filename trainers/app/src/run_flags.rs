@@ -61,15 +61,9 @@ pub struct LearnFlags {
 impl LearnFlags {
     /// Sets the learning settings and the seed that the flags give.
     pub fn apply(&self, cfg: &mut LearnConfig, seed: &mut u64) {
-        if let Some(n) = self.trials {
-            cfg.trials = n;
-        }
-        if let Some(s) = self.seed {
-            *seed = s;
-        }
-        if let Some(i) = self.integrator {
-            cfg.integrator = i;
-        }
+        cfg.trials = self.trials.unwrap_or(cfg.trials);
+        *seed = self.seed.unwrap_or(*seed);
+        cfg.integrator = self.integrator.unwrap_or(cfg.integrator);
     }
 }
 

@@ -32,10 +32,10 @@ pub struct LandscapeArgs {
 }
 
 pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
-    let mut cfg = LearnConfig::default();
-    if let Some(i) = args.integrator {
-        cfg.integrator = i;
-    }
+    let cfg = LearnConfig {
+        integrator: args.integrator.unwrap_or_default(),
+        ..LearnConfig::default()
+    };
     let (dir, _lock) = claim(args.out.as_ref(), || {
         PathBuf::from(format!("runs/landscape__{}", unix_time()))
     })?;
