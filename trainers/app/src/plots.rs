@@ -20,7 +20,7 @@ mod png_file;
 pub use bands::{Band, Panel, bands_png};
 pub use genes::genes_png;
 pub use landscape::landscape_png;
-use png_file::atomic_png;
+use png_file::{Canvas, atomic_png};
 
 const SIZE: (u32, u32) = (1100, 650);
 const FONT: &str = "sans-serif";
@@ -111,12 +111,10 @@ pub fn fitness_png(
     history: &[GenerationRecord],
     trials: u32,
 ) -> Result<(), OutputError> {
-    atomic_png(path, SIZE, |pixels| draw_fitness(pixels, history, trials))
+    atomic_png(path, SIZE, |root| draw_fitness(root, history, trials))
 }
 
-fn draw_fitness(pixels: &mut [u8], history: &[GenerationRecord], trials: u32) -> Drawn {
-    let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
+fn draw_fitness(root: &Canvas, history: &[GenerationRecord], trials: u32) -> Drawn {
     let biggest = history
         .iter()
         .map(|r| r.stats.best_fitness.abs().max(r.stats.min_fitness.abs()))
@@ -134,7 +132,7 @@ fn draw_fitness(pixels: &mut [u8], history: &[GenerationRecord], trials: u32) ->
             r.stats.min_fitness as f64 / scale,
         ]
     }));
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(root)
         .caption(
             "Fitness per generation (cf. the paper's Fig. 4)",
             (FONT, 26),
@@ -180,7 +178,7 @@ fn draw_fitness(pixels: &mut [u8], history: &[GenerationRecord], trials: u32) ->
         .label("mean")
         .legend(line_key(BLUE_, 3));
     legend(&mut chart, SeriesLabelPosition::LowerRight, 18)?;
-    Ok(root.present()?)
+    Ok(())
 }
 
 /// Fig. 6 / Fig. 8: angles, rates and (if any) torques of one trial against time, with the
@@ -193,21 +191,18 @@ pub fn response_png(
 ) -> Result<(), OutputError> {
     let acts = samples.iter().any(|s| s.tau != [0.0, 0.0]);
     let size = (SIZE.0, if acts { 900 } else { 700 });
-    atomic_png(path, size, |pixels| {
-        draw_response(pixels, size, acts, title, start, samples)
+    atomic_png(path, size, |root| {
+        draw_response(root, acts, title, start, samples)
     })
 }
 
 fn draw_response(
-    pixels: &mut [u8],
-    size: (u32, u32),
+    root: &Canvas,
     acts: bool,
     title: &str,
     start: [f64; 4],
     samples: &[Sample],
 ) -> Drawn {
-    let root = BitMapBackend::with_buffer(pixels, size).into_drawing_area();
-    root.fill(&WHITE)?;
     let root = root.titled(title, (FONT, 26))?;
     let panels = root.split_evenly((if acts { 3 } else { 2 }, 1));
     let mut rows: Vec<(f64, [f64; 4], [f64; 2])> = vec![(0.0, start, [0.0, 0.0])];
@@ -266,7 +261,7 @@ fn draw_response(
         }
         legend(&mut chart, SeriesLabelPosition::MiddleRight, 16)?;
     }
-    Ok(root.present()?)
+    Ok(())
 }
 
 /// Fig. 7: success rate per window of trials.
@@ -275,14 +270,12 @@ pub fn success_rate_png(
     rates: &[(usize, f64)],
     window: usize,
 ) -> Result<(), OutputError> {
-    atomic_png(path, SIZE, |pixels| draw_success(pixels, rates, window))
+    atomic_png(path, SIZE, |root| draw_success(root, rates, window))
 }
 
-fn draw_success(pixels: &mut [u8], rates: &[(usize, f64)], window: usize) -> Drawn {
-    let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
+fn draw_success(root: &Canvas, rates: &[(usize, f64)], window: usize) -> Drawn {
     let n = rates.last().map_or(1, |r| r.0) as f64;
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(root)
         .caption(
             "Success rate of Q-learning on the bare arm (cf. the paper's Fig. 7)",
             (FONT, 26),
@@ -302,7 +295,7 @@ fn draw_success(pixels: &mut [u8], rates: &[(usize, f64)], window: usize) -> Dra
     let pts: Vec<(f64, f64)> = rates.iter().map(|&(t, r)| (t as f64, r)).collect();
     chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(3)))?;
     chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE_.filled())))?;
-    Ok(root.present()?)
+    Ok(())
 }
 
 #[cfg(test)]

@@ -7,8 +7,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::{
-    BLUE_, Drawn, FONT, GREEN_, GREY_, ORANGE_, RED_, atomic_png, axes, bounds, legend, line_key,
-    whole,
+    BLUE_, Canvas, Drawn, FONT, GREEN_, GREY_, ORANGE_, RED_, atomic_png, axes, bounds, legend,
+    line_key, whole,
 };
 use crate::output::OutputError;
 
@@ -32,15 +32,13 @@ pub fn bands_png(
     y_desc: &str,
     panels: &[Panel],
 ) -> Result<(), OutputError> {
-    atomic_png(path, SIZE, |pixels| draw(pixels, title, y_desc, panels))
+    atomic_png(path, SIZE, |root| draw(root, title, y_desc, panels))
 }
 
 /// The image's size in pixels.
 const SIZE: (u32, u32) = (1300, 620);
 
-fn draw(pixels: &mut [u8], title: &str, y_desc: &str, panels: &[Panel]) -> Drawn {
-    let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
+fn draw(root: &Canvas, title: &str, y_desc: &str, panels: &[Panel]) -> Drawn {
     let root = root.titled(title, (FONT, 24))?;
     let areas = root.split_evenly((1, panels.len().max(1)));
     let colours = [BLUE_, GREEN_, RED_, ORANGE_, GREY_];
@@ -84,5 +82,5 @@ fn draw(pixels: &mut [u8], title: &str, y_desc: &str, panels: &[Panel]) -> Drawn
         }
         legend(&mut chart, SeriesLabelPosition::LowerRight, 16)?;
     }
-    Ok(root.present()?)
+    Ok(())
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{BLUE_, Drawn, FONT, GREEN_, ORANGE_, RED_, atomic_png, axes, tick, whole};
+use super::{BLUE_, Canvas, Drawn, FONT, GREEN_, ORANGE_, RED_, atomic_png, axes, tick, whole};
 use crate::output::OutputError;
 use twolink_trainers::genes::{GAIN_NAMES, GeneRow};
 
@@ -19,7 +19,7 @@ const DEEP: RGBColor = RGBColor(8, 48, 107);
 
 /// Draws `genes.png` of `rows` (one per generation).
 pub fn genes_png(path: &Path, rows: &[GeneRow], title: &str) -> Result<(), OutputError> {
-    atomic_png(path, SIZE, |pixels| draw(pixels, rows, title))
+    atomic_png(path, SIZE, |root| draw(root, rows, title))
 }
 
 /// The share at which a cell is darkest: a gain converges when half the population holds
@@ -33,9 +33,7 @@ fn shade(share: f64) -> RGBColor {
     RGBColor(mix(DEEP.0), mix(DEEP.1), mix(DEEP.2))
 }
 
-fn draw(pixels: &mut [u8], rows: &[GeneRow], title: &str) -> Drawn {
-    let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
+fn draw(root: &Canvas, rows: &[GeneRow], title: &str) -> Drawn {
     let root = root.titled(title, (FONT, 24))?;
     let (top, bottom) = root.split_vertically(400);
     let (top, key) = top.split_horizontally(800);
@@ -143,5 +141,5 @@ fn draw(pixels: &mut [u8], rows: &[GeneRow], title: &str) -> Drawn {
             ORANGE_.stroke_width(3),
         ))?;
     }
-    Ok(root.present()?)
+    Ok(())
 }

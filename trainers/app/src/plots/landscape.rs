@@ -8,7 +8,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{Drawn, FONT, atomic_png};
+use super::{Canvas, Drawn, FONT, atomic_png};
 use crate::output::OutputError;
 use twolink_trainers::Genome;
 use twolink_trainers::landscape::{Body, Ending, GAIN_STEPS, shares};
@@ -54,8 +54,8 @@ pub fn landscape_png(
     dt: f64,
     subtitle: &str,
 ) -> Result<(), OutputError> {
-    atomic_png(path, SIZE, |pixels| {
-        draw(pixels, bodies, max_steps, dt, subtitle)
+    atomic_png(path, SIZE, |root| {
+        draw(root, bodies, max_steps, dt, subtitle)
     })
 }
 
@@ -63,9 +63,7 @@ fn text(size: u32, h: HPos, v: VPos) -> TextStyle<'static> {
     TextStyle::from((FONT, size).into_font()).pos(Pos::new(h, v))
 }
 
-fn draw(pixels: &mut [u8], bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str) -> Drawn {
-    let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
+fn draw(root: &Canvas, bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str) -> Drawn {
     let [s, f, t] = shares(bodies).map(|x| 100.0 * x);
     let seconds = f64::from(max_steps) * dt;
     let title = format!(
@@ -220,5 +218,5 @@ fn draw(pixels: &mut [u8], bodies: &[Body], max_steps: u32, dt: f64, subtitle: &
             (LEGEND_X + 32, y + 20 * k as i32),
         )?;
     }
-    Ok(root.present()?)
+    Ok(())
 }
