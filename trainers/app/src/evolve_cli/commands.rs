@@ -10,7 +10,7 @@ use crate::{plots, run_figures};
 use anyhow::Context;
 use serde::Serialize;
 use twolink_trainers::{
-    Evolution, Genome, LearnConfig, Learner, TrainError, evaluate_genome, learn, mix,
+    Evaluation, Evolution, Genome, LearnConfig, Learner, TrainError, evaluate_genome, learn, mix,
 };
 
 use super::cli::{Cli, Command, CompareArgs, EvalArgs, LearnFlags, RunArgs};
@@ -262,11 +262,8 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
     struct CompareSummary {
         genome: Option<Genome>,
         learner: &'static str,
-        fitness: i64,
-        successes: u32,
-        failures: u32,
-        timeouts: u32,
-        steps: u64,
+        #[serde(flatten)]
+        figures: Evaluation,
         seed: u64,
         trials: u32,
         window: usize,
@@ -276,11 +273,7 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
     let summary = CompareSummary {
         genome: None,
         learner: "bare arm, all four variables observed, Table 8 actions",
-        fitness: report.fitness,
-        successes: report.successes,
-        failures: report.failures,
-        timeouts: report.timeouts,
-        steps: report.steps,
+        figures: Evaluation::from(&report),
         seed,
         trials: cfg.trials,
         window: args.window,
