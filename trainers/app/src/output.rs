@@ -127,29 +127,14 @@ pub fn is_temporary(name: &str) -> bool {
     ours || before
 }
 
-/// Writes `contents` to `path` through a temporary file in the same folder and a rename.
+/// Writes `contents` to `path` through a temporary file of the same folder (with the same
+/// extension), flushed to disk and renamed into place: a reader (or a run resumed after a
+/// kill) sees the old file or the new one, never a part.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), OutputError> {
-    write_atomic_with(path, |tmp| {
-        fs::write(tmp, contents).map_err(io("write", tmp))
-    })
-}
-
-/// Has `write` write the file `path` would hold into a temporary path of the same folder
-/// (with the same extension), flushes it to disk and renames it into place: a reader (or a
-/// run resumed after a kill) sees the old file or the new one, never a part.
-pub fn write_atomic_with(
-    path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), OutputError>,
-) -> Result<(), OutputError> {
     let tmp = tmp_path(path);
-    let written = write(&tmp).and_then(|()| {
-        fs::File::open(&tmp)
-            .and_then(|f| f.sync_all())
-            .map_err(io("write", &tmp))
-    });
-    if let Err(e) = written {
+    if let Err(cause) = fs::write(&tmp, contents).and_then(|()| fs::File::open(&tmp)?.sync_all()) {
         let _ = fs::remove_file(&tmp);
-        return Err(e);
+        return Err(io("write", &tmp)(cause));
     }
     kill_hook::point(Some(&tmp));
     if let Err(cause) = fs::rename(&tmp, path) {
@@ -353,15 +338,12 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock, OutputError> {
     #[cfg(unix)]
     {
         use rustix::fs::{FlockOperation, flock};
-        match flock(&file, FlockOperation::NonBlockingLockExclusive) {
-            Ok(()) => {}
-            Err(rustix::io::Errno::WOULDBLOCK) => {
-                return Err(OutputError::Busy {
-                    path: dir.to_owned(),
-                });
-            }
-            Err(e) => return Err(io("lock", dir)(e.into())),
-        }
+        flock(&file, FlockOperation::NonBlockingLockExclusive).map_err(|e| match e {
+            rustix::io::Errno::WOULDBLOCK => OutputError::Busy {
+                path: dir.to_owned(),
+            },
+            e => io("lock", dir)(e.into()),
+        })?;
     }
     Ok(DirLock { _file: file })
 }
