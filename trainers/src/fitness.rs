@@ -216,19 +216,15 @@ impl Evaluator {
             .collect();
         todo.sort_unstable();
         todo.dedup();
-        let mut keyed: Vec<(bool, std::cmp::Reverse<u64>, Genome)> = todo
-            .into_iter()
-            .map(|g| {
-                let steps = if g.learns() {
-                    self.expected_steps(&g)
-                } else {
-                    0
-                };
-                (!g.learns(), std::cmp::Reverse(steps), g)
-            })
-            .collect();
-        keyed.sort_unstable();
-        keyed.into_iter().map(|(_, _, g)| g).collect()
+        todo.sort_by_cached_key(|g| {
+            let steps = if g.learns() {
+                self.expected_steps(g)
+            } else {
+                0
+            };
+            (!g.learns(), std::cmp::Reverse(steps), *g)
+        });
+        todo
     }
 
     /// The steps a learning run of `genome` is expected to take, for ordering the runs:
