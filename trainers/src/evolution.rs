@@ -438,10 +438,7 @@ impl Evolution {
 
     /// Evaluates the current generation and breeds the next; returns the generation's row.
     pub fn step(&mut self) -> Result<&GenerationRecord, TrainError> {
-        self.check_not_finished()?;
-        let start = Instant::now();
-        let (fitness, cost) = self.evaluator.evaluate(self.ga.population())?;
-        self.record(&fitness, cost, start)
+        self.step_with([], BatchCost::default())
     }
 
     /// Like [`Evolution::step`] with fitness computed elsewhere (e.g. on a cluster): `known`
@@ -455,12 +452,15 @@ impl Evolution {
         let start = Instant::now();
         self.evaluator.preload(known);
         let (fitness, extra) = self.evaluator.evaluate(self.ga.population())?;
-        let cost = BatchCost {
+        let stats = self.ga.tell(&fitness)?;
+        self.history.push(GenerationRecord {
+            stats,
             evaluations: cost.evaluations + extra.evaluations,
             learning_runs: cost.learning_runs + extra.learning_runs,
             steps: cost.steps + extra.steps,
-        };
-        self.record(&fitness, cost, start)
+            seconds: start.elapsed().as_secs_f64(),
+        });
+        Ok(self.history.last().expect("just pushed"))
     }
 
     /// The genomes of the current generation whose fitness is not known yet, each once,
@@ -494,10 +494,8 @@ impl Evolution {
         asked.sort_unstable();
         let mut given: Vec<Genome> = evaluations.iter().map(|(g, _)| *g).collect();
         given.sort_unstable();
-        for pair in given.windows(2) {
-            if pair[0] == pair[1] {
-                return Err(bad_evaluation(pair[0], "each asked genome once"));
-            }
+        if let Some(pair) = given.windows(2).find(|p| p[0] == p[1]) {
+            return Err(bad_evaluation(pair[0], "each asked genome once"));
         }
         if let Some(g) = given.iter().find(|g| asked.binary_search(g).is_err()) {
             return Err(bad_evaluation(*g, "only genomes that ask() returned"));
@@ -563,23 +561,6 @@ impl Evolution {
             });
         }
         Ok(())
-    }
-
-    fn record(
-        &mut self,
-        fitness: &[i64],
-        cost: BatchCost,
-        start: Instant,
-    ) -> Result<&GenerationRecord, TrainError> {
-        let stats = self.ga.tell(fitness)?;
-        self.history.push(GenerationRecord {
-            stats,
-            evaluations: cost.evaluations,
-            learning_runs: cost.learning_runs,
-            steps: cost.steps,
-            seconds: start.elapsed().as_secs_f64(),
-        });
-        Ok(self.history.last().expect("just pushed"))
     }
 
     /// The best individual of the last evaluated generation and its figures.
