@@ -302,19 +302,18 @@ impl Batch {
         Some(e)
     }
 
-    fn index_err(index: usize, len: usize) -> BatchError {
-        BatchError {
+    /// The record of sub-env `index`, or the error of an index past the end.
+    fn record_mut(&mut self, index: usize) -> Result<&mut SubEnvRecord, BatchError> {
+        let len = self.len();
+        (self.records.get_mut(index)).ok_or(BatchError {
             index,
             source: EnvError::IndexOutOfRange { index, len },
-        }
+        })
     }
 
     /// Replaces the body of sub-env `index`, keeping its state.
     pub fn set_params(&mut self, index: usize, params: ArmParams) -> Result<(), BatchError> {
-        let len = self.len();
-        let Some(h) = self.records.get_mut(index) else {
-            return Err(Self::index_err(index, len));
-        };
+        let old = self.record_mut(index)?.body;
         // The checks of Arm::set_params, in its order.
         let (dt, integrator) = (self.config.task.dt, self.config.integrator);
         let dynamics = one_step_reach(&params, dt, integrator)
@@ -327,8 +326,8 @@ impl Batch {
                 source: too_many_bodies(&self.bodies),
             });
         };
-        self.bodies.release(h.body);
-        h.body = body;
+        self.bodies.release(old);
+        self.records[index].body = body;
         Ok(())
     }
 
@@ -407,10 +406,7 @@ impl Batch {
     /// Starts sub-env `index` from `state` (see [`Env::reset_to`]); its pending autoreset,
     /// if any, is cancelled. The caller reads the new observation from the next step.
     pub fn reset_to(&mut self, index: usize, state: ArmState) -> Result<(), BatchError> {
-        let len = self.len();
-        let Some(h) = self.records.get_mut(index) else {
-            return Err(Self::index_err(index, len));
-        };
+        let h = self.record_mut(index)?;
         Env::check_start(&state).map_err(|source| BatchError { index, source })?;
         h.state = state;
         h.steps = 0;
@@ -433,10 +429,9 @@ impl Batch {
         index: usize,
         (state, steps, rng, pending): (ArmState, u32, u64, bool),
     ) -> Result<(), BatchError> {
-        let Some(h) = self.records.get(index) else {
-            return Err(Self::index_err(index, self.len()));
-        };
-        let mut env = Env::new(self.config_of(h)).map_err(|source| BatchError { index, source })?;
+        let h = *self.record_mut(index)?;
+        let mut env =
+            Env::new(self.config_of(&h)).map_err(|source| BatchError { index, source })?;
         // A sub-env waiting for its autoreset holds the state its trial ended in; any other
         // is inside a trial. Either is checked as the single env checks an unpickled one.
         let outcome = if pending {
@@ -461,9 +456,8 @@ impl Batch {
     /// Starts a new trial of sub-env `index` now, drawing its start from its own noise
     /// generator as [`Env::reset`] does; its pending autoreset, if any, is dropped.
     pub fn reset_one(&mut self, index: usize) -> Result<(), BatchError> {
-        let len = self.len();
-        let h = (self.records.get_mut(index)).ok_or_else(|| Self::index_err(index, len))?;
-        h.reset(&self.shared);
+        let shared = self.shared;
+        self.record_mut(index)?.reset(&shared);
         Ok(())
     }
 
