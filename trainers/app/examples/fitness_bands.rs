@@ -45,13 +45,10 @@ fn run() -> Result<(), String> {
         if f.len() != 5 {
             return Err(bad());
         }
-        let mode = match order.iter().position(|m| m == f[0]) {
-            Some(k) => k,
-            None => {
-                order.push(f[0].to_owned());
-                order.len() - 1
-            }
-        };
+        let mode = order.iter().position(|m| m == f[0]).unwrap_or_else(|| {
+            order.push(f[0].to_owned());
+            order.len() - 1
+        });
         let g: u64 = f[2].parse().map_err(|_| bad())?;
         let mean: f64 = f[3].parse().map_err(|_| bad())?;
         let best: f64 = f[4].parse().map_err(|_| bad())?;
