@@ -209,10 +209,7 @@ impl Ga {
         let mut rng = generation_rng(seed, 1);
         let population = (0..config.population)
             .map(|_| {
-                let mut g = [0u8; GENOME_LEN];
-                for (x, n) in g.iter_mut().zip(ALLELES) {
-                    *x = rng.random_range(0..n);
-                }
+                let mut g = ALLELES.map(|n| rng.random_range(0..n));
                 if let Some(a) = config.learning.fixed_allele() {
                     g[ACT_GENE] = a;
                 }
@@ -381,9 +378,7 @@ fn breed(
         if rng.random_bool(config.crossover) {
             // The cut falls uniformly between two genes.
             let cut = rng.random_range(1..GENOME_LEN);
-            for i in cut..GENOME_LEN {
-                std::mem::swap(&mut a[i], &mut b[i]);
-            }
+            a[cut..].swap_with_slice(&mut b[cut..]);
         }
         // Crossover cannot change a held gene 3 (both parents carry the same allele).
         let hold = config.learning.fixed_allele().is_some();
