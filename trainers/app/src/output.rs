@@ -74,6 +74,7 @@ impl OutputError {
     }
 }
 
+/// The error of `action` on `path` that the file system refused with the cause given.
 pub(crate) fn io<'a>(
     action: &'static str,
     path: &'a Path,

@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use plotters::prelude::*;
-use twolink_env_core::{ArmParams, ArmState, Outcome, render};
+use twolink_env_core::{ArmParams, ArmState, Outcome, TaskParams, render};
 
 use crate::output::{self, OutputError};
 use crate::plots::{Drawn, plot_err};
@@ -26,17 +26,17 @@ const HOLD_START: u16 = 60;
 const HOLD_END: u16 = 200;
 
 /// Writes `response.gif`-style animation of a trial to `path` (atomically): the arm of
-/// `params` from `start` through `samples` (one per step of `dt` seconds), with `caption`
+/// `params` from `task.start` through `samples` (one per step of `task.dt`), with `caption`
 /// under it.
 pub fn response_gif(
     path: &Path,
     params: &ArmParams,
-    start: [f64; 4],
+    task: &TaskParams,
     samples: &[Sample],
-    dt: f64,
     caption: &str,
 ) -> Result<(), OutputError> {
-    let bytes = encode(params, start, samples, dt, caption).map_err(plot_err(path))?;
+    let shots = shots(task.start.to_array(), samples, task.dt);
+    let bytes = encode(params, &shots, caption).map_err(plot_err(path))?;
     output::write_atomic(path, &bytes)
 }
 
@@ -214,15 +214,8 @@ fn frame_rgb(
     Ok(rgb)
 }
 
-fn encode(
-    params: &ArmParams,
-    start: [f64; 4],
-    samples: &[Sample],
-    dt: f64,
-    caption: &str,
-) -> Drawn<Vec<u8>> {
-    let shots = shots(start, samples, dt);
-    let (crop, mut colours, bg) = survey(params, &shots)?;
+fn encode(params: &ArmParams, shots: &[Shot], caption: &str) -> Drawn<Vec<u8>> {
+    let (crop, mut colours, bg) = survey(params, shots)?;
     for g in 0..GREYS {
         let c = ink(bg, f64::from(g) / f64::from(GREYS - 1));
         if !colours.contains(&c) {

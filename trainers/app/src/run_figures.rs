@@ -45,14 +45,7 @@ pub fn write_response_gif(
     let Some(samples) = report.last_trial.as_deref() else {
         return Ok(());
     };
-    response_gif(
-        &dir.join("response.gif"),
-        body,
-        task.start.to_array(),
-        samples,
-        task.dt,
-        caption,
-    )
+    response_gif(&dir.join("response.gif"), body, task, samples, caption)
 }
 
 /// The caption of a genome's animation: its genes and what they build.
