@@ -63,6 +63,12 @@ fn text(size: u32, h: HPos, v: VPos) -> TextStyle<'static> {
     TextStyle::from((FONT, size).into_font()).pos(Pos::new(h, v))
 }
 
+/// Text read from below, centred on its point: the labels of the vertical axes.
+fn upright(size: u32) -> TextStyle<'static> {
+    TextStyle::from((FONT, size).into_font().transform(FontTransform::Rotate270))
+        .pos(Pos::new(HPos::Center, VPos::Center))
+}
+
 fn draw(root: &Canvas, bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str) -> Drawn {
     let [s, f, t] = shares(bodies).map(|x| 100.0 * x);
     let seconds = f64::from(max_steps) * dt;
@@ -72,6 +78,7 @@ fn draw(root: &Canvas, bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str)
         bodies.len()
     );
     let centre = |size| text(size, HPos::Center, VPos::Center);
+    let left = |size| text(size, HPos::Left, VPos::Center);
     root.draw_text(&title, &centre(24), (SIZE.0 as i32 / 2, 28))?;
     root.draw_text(subtitle, &centre(17), (SIZE.0 as i32 / 2, 60))?;
 
@@ -95,11 +102,9 @@ fn draw(root: &Canvas, bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str)
             (LEFT - 10, TOP + i * PITCH + PANEL / 2),
         )?;
     }
-    let rows = TextStyle::from((FONT, 18).into_font().transform(FontTransform::Rotate270))
-        .pos(Pos::new(HPos::Center, VPos::Center));
     root.draw_text(
         "c1, damper of joint 1 (N·m·s/rad)",
-        &rows,
+        &upright(18),
         (LEFT - 75, TOP + GRID / 2),
     )?;
 
@@ -129,11 +134,7 @@ fn draw(root: &Canvas, bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str)
     let kx = LEGEND_X + 70;
     let ky = TOP + 10;
     let key = 2 * PANEL;
-    root.draw_text(
-        "in each panel:",
-        &text(17, HPos::Left, VPos::Center),
-        (LEGEND_X, ky - 2),
-    )?;
+    root.draw_text("in each panel:", &left(17), (LEGEND_X, ky - 2))?;
     let ky = ky + 20;
     for i in 0..n {
         for j in 0..n {
@@ -164,16 +165,14 @@ fn draw(root: &Canvas, bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str)
         &text(14, HPos::Center, VPos::Top),
         (kx + key / 2 - 20, ky + key + 22),
     )?;
-    let up = TextStyle::from((FONT, 14).into_font().transform(FontTransform::Rotate270))
-        .pos(Pos::new(HPos::Center, VPos::Center));
-    root.draw_text("k2 (N·m/rad) →", &up, (kx - 45, ky + key / 2))?;
+    root.draw_text("k2 (N·m/rad) →", &upright(14), (kx - 45, ky + key / 2))?;
 
     let mut y = ky + key + 75;
     for (name, r) in [
         ("reaches the target after (s)", SUCCESS_RAMP),
         ("fails after (s)", FAILURE_RAMP),
     ] {
-        root.draw_text(name, &text(17, HPos::Left, VPos::Center), (LEGEND_X, y))?;
+        root.draw_text(name, &left(17), (LEGEND_X, y))?;
         y += 16;
         let width = 240;
         for px in 0..width {
@@ -197,7 +196,7 @@ fn draw(root: &Canvas, bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str)
     ))?;
     root.draw_text(
         &format!("times out ({seconds} s)"),
-        &text(17, HPos::Left, VPos::Center),
+        &left(17),
         (LEGEND_X + 32, y),
     )?;
     y += 40;
@@ -212,11 +211,7 @@ fn draw(root: &Canvas, bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str)
     .iter()
     .enumerate()
     {
-        root.draw_text(
-            line,
-            &text(15, HPos::Left, VPos::Center),
-            (LEGEND_X + 32, y + 20 * k as i32),
-        )?;
+        root.draw_text(line, &left(15), (LEGEND_X + 32, y + 20 * k as i32))?;
     }
     Ok(())
 }
