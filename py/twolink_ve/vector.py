@@ -319,11 +319,14 @@ class TwoLinkVEVectorEnv(VectorEnv):
                     "reset(options={'reset_mask': mask}) before the next step"
                 )
             self._core.step(a, obs, rew, term, trunc)
-            if self.autoreset_mode is AutoresetMode.SAME_STEP:
-                return obs, rew, term, trunc, self._same_step(obs, term, trunc)
+            # The default mode is tested first: one more test costs a few per cent of a
+            # small batch's step.
+            if self.autoreset_mode is AutoresetMode.NEXT_STEP:
+                return obs, rew, term, trunc, self._infos(term, fresh=self.copy)
             if self.autoreset_mode is AutoresetMode.DISABLED:
                 np.logical_or(term, trunc, out=self._ended)
-            return obs, rew, term, trunc, self._infos(term, fresh=self.copy)
+                return obs, rew, term, trunc, self._infos(term, fresh=self.copy)
+            return obs, rew, term, trunc, self._same_step(obs, term, trunc)
         finally:
             token.append(True)
 
