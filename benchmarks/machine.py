@@ -79,6 +79,20 @@ def output(*cmd: str, **kw) -> str:
     ).stdout
 
 
+def version(*cmd: str, **kw) -> str:
+    """What `cmd` prints (run as `output` runs it), stripped; "unknown" when it cannot run:
+    a tool's version line, for a results file."""
+    try:
+        return output(*cmd, **kw).strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def commit() -> str:
+    """The tree's commit, short, for a results file ("unknown" outside a git checkout)."""
+    return version("git", "rev-parse", "--short", "HEAD")
+
+
 def cargo(*args: str, **kw) -> subprocess.CompletedProcess:
     """Runs `cargo ARGS` in the repository; raises when it fails."""
     return subprocess.run(["cargo", *args], cwd=ROOT, check=True, **kw)

@@ -36,16 +36,9 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from machine import EVOLVE, RESULTS, ROOT, cargo, cpu_model, in_turns, stopwatch, utc_now
+import machine
 
-CONFIG = ROOT / "benchmarks" / "configs" / "paper.toml"
-
-
-def version(*cmd: str) -> str:
-    try:
-        return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+CONFIG = machine.ROOT / "benchmarks" / "configs" / "paper.toml"
 
 
 @dataclass
@@ -65,7 +58,9 @@ def timed(name: str, cmd: list[str], out: Path) -> Run:
     average before and after, and generations.csv without the seconds column."""
     before = os.getloadavg()[0]
     run = [*cmd, "--out", str(out)]
-    wall, p = stopwatch(subprocess.run, run, cwd=ROOT, capture_output=True, text=True)
+    wall, p = machine.stopwatch(
+        subprocess.run, run, cwd=machine.ROOT, capture_output=True, text=True
+    )
     after = os.getloadavg()[0]
     if p.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed ({p.returncode}):\n{p.stderr}")
@@ -79,7 +74,7 @@ def pairs_of(commands: dict[str, list[str]], repeat: int, tmp: Path) -> list[tup
     """``repeat`` runs of the native and the Ray command, the order swapped each time."""
     pairs = []
     for i in range(repeat):
-        order = in_turns(list(commands), i)
+        order = machine.in_turns(list(commands), i)
         done = {
             name: timed(name, commands[name], tmp / f"{i}-{j}") for j, name in enumerate(order)
         }
@@ -112,11 +107,11 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=20_000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeat", type=int, default=2, help="pairs of runs [default: 2]")
-    ap.add_argument("--binary", type=Path, default=EVOLVE)
-    ap.add_argument("--out", type=Path, default=RESULTS / "ray_overhead.md")
+    ap.add_argument("--binary", type=Path, default=machine.EVOLVE)
+    ap.add_argument("--out", type=Path, default=machine.RESULTS / "ray_overhead.md")
     a = ap.parse_args()
     if not a.binary.exists():
-        cargo("build", "--release", "--bin", "evolve")
+        machine.cargo("build", "--release", "--bin", "evolve")
     import ray  # here, before minutes of work: fails at once when the extra is missing
 
     def commands(population: int, trials: int) -> dict[str, list[str]]:
@@ -131,8 +126,7 @@ def main() -> None:
             ],
         }  # fmt: skip
 
-    started = utc_now()
-    commit = version("git", "-C", str(ROOT), "rev-parse", "--short", "HEAD")
+    started = machine.utc_now()
     with tempfile.TemporaryDirectory() as tmp:
         tiny = pairs_of(commands(20, 200), 2, Path(tmp) / "tiny")
         paper = pairs_of(commands(a.population, a.trials), a.repeat, Path(tmp) / "paper")
@@ -162,12 +156,12 @@ def main() -> None:
     text = f"""# Overhead of the Ray driver
 
 Made by `.venv/bin/python benchmarks/ray_overhead.py` on {started}, commit
-{commit}.
-Machine: {cpu_model()}, {os.cpu_count()} cores, shared with other work: the 1-minute load
+{machine.commit()}.
+Machine: {machine.cpu_model()}, {os.cpu_count()} cores, shared with other work: the 1-minute load
 average is given before and after each command (about 2 while one of these runs alone on 2
 cores; more means other work shared the machine and the wall times measure that too).
 Versions: Python {platform.python_version()}, Ray {ray.__version__},
-{version("rustc", "--version")}; release build (fat LTO).
+{machine.version("rustc", "--version")}; release build (fat LTO).
 
 Settings: `benchmarks/configs/paper.toml` (Tables 2 and 6) with {a.generations} generation(s)
 of {a.population} individuals, {a.trials} trials per learning run, seed {a.seed}

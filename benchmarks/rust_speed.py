@@ -47,22 +47,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from machine import (
-    EVOLVE,
-    RESULTS,
-    ROOT,
-    cpu_model,
-    example,
-    generations,
-    in_turns,
-    load_span,
-    stopwatch,
-    table_head,
-    utc_now,
-    without_seconds,
-    write_whole,
-)
-from machine import output as sh
+import machine
 
 LOCK_FLOOR = "lockstep_8_arms_classify_index/semi-implicit-euler"
 N8 = "8_runs_1117845_table5"
@@ -83,23 +68,23 @@ def criterion_means(home: Path, keep) -> dict[str, float]:
 
 def criterion(package: str, bench: str, seconds: float) -> dict[str, float]:
     """Runs one criterion bench; returns ns per element (per step) for each benchmark."""
-    sh(
+    machine.output(
         "cargo", "bench", "-q", "-p", package, "--bench", bench, "--",
         "--warm-up-time", "1", "--measurement-time", str(seconds),
     )  # fmt: skip
-    home = ROOT / "target" / "criterion"
+    home = machine.ROOT / "target" / "criterion"
     return criterion_means(home, lambda meta: meta.get("group_id") == GROUPS[bench])
 
 
 def timed_json(exe: Path, args: list[str], env: dict | None = None) -> tuple[float, dict]:
     """Wall time of one run of `exe ARGS` and its JSON output."""
-    wall, out = stopwatch(sh, str(exe), *args, env=env)
+    wall, out = machine.stopwatch(machine.output, str(exe), *args, env=env)
     return wall, json.loads(out)
 
 
 def median_run(args: list[str], repeat: int) -> tuple[float, dict]:
     """Wall time (median of `repeat`) of an evolve command, and its JSON output."""
-    runs = [timed_json(EVOLVE, args) for _ in range(repeat)]
+    runs = [timed_json(machine.EVOLVE, args) for _ in range(repeat)]
     return statistics.median(t for t, _ in runs), runs[-1][1]
 
 
@@ -108,9 +93,11 @@ def evolve_wall(extra: list[str]) -> tuple[float, int, str]:
     `generations.csv` without the `seconds` column, then `best.json`."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
-        wall, _ = stopwatch(sh, str(EVOLVE), "-q", "--out", str(out), *extra)
-        runs = sum(int(r["learning_runs"]) for r in generations(out))
-        results = "\n".join([*without_seconds(out), (out / "best.json").read_text()])
+        wall, _ = machine.stopwatch(
+            machine.output, str(machine.EVOLVE), "-q", "--out", str(out), *extra
+        )
+        runs = sum(int(r["learning_runs"]) for r in machine.generations(out))
+        results = "\n".join([*machine.without_seconds(out), (out / "best.json").read_text()])
     return wall, runs, results
 
 
@@ -136,7 +123,7 @@ def sampled_step_cost(run: Path, n: int, seed: int) -> list[tuple[str, int, floa
 
 def schedule_bound(run: Path) -> str:
     """The replay of the run's schedule (trainers/app/examples/schedule.rs), its summary line."""
-    res = example("schedule", str(run), "2", capture_output=True, text=True)
+    res = machine.example("schedule", str(run), "2", capture_output=True, text=True)
     return res.stderr.strip().splitlines()[-1]
 
 
@@ -148,7 +135,7 @@ def paper_run_summary(
     learn four at a time in lockstep (criterion), for the projected whole-run time; `floors`
     the costs of what every learner's step does before any learning (criterion), for what a
     10-minute run would need."""
-    rows = generations(run)
+    rows = machine.generations(run)
     best = (run / "best.json").exists()
     last = rows[-1]
     total_s = sum(float(r["seconds"]) for r in rows)
@@ -158,7 +145,7 @@ def paper_run_summary(
     lines = [
         f"Run folder `{run}`: {len(rows)} generations done.",
         "",
-        *table_head("figure", "value"),
+        *machine.table_head("figure", "value"),
         f"| wall time (sum of generations) | {total_s:.0f} s ({total_s / 60:.1f} min) |",
         f"| genomes evaluated (cache misses) | {evals} |",
         f"| of which learning runs (gene 3 = 1) | {runs} |",
@@ -184,7 +171,7 @@ def paper_run_summary(
             "genomes drawn in proportion to their steps, each learned in full on one thread "
             "(`evolve eval --genome G --seed 0`):",
             "",
-            *table_head("genome", "steps", "ns per step"),
+            *machine.table_head("genome", "steps", "ns per step"),
             *[f"| `{g}` | {st / 1e6:.0f} × 10⁶ | {ns:.1f} |" for g, st, ns in sample],
             "",
             f"Mean: {mean_ns:.1f} ns per step, so the run's steps on two threads project to "
@@ -222,22 +209,14 @@ SAME_TITLE = "## This tree against an earlier commit, the same build"
 V3_FLAGS = "-C target-cpu=x86-64-v3"
 LOCKSTEP_ID = "learning_step/lockstep/" + N8
 BATCH_IDS = ["batch_step/threads_1/4096", "batch_step/threads_2/4096"]
-#: The rows of the build comparison: what each measures (`{}`: its steps), its name in the
-#: list of every round's values, and its decimals.
+#: The rows of the build comparison by their name in the list of every round's values: what
+#: each measures (`{}`: its steps). Wall times are given to 2 decimals, the rest to 1.
 AB_ROWS = {
-    "eval": (
-        "`evolve eval --genome 1,1,1,7,8,4,5` (20 000 trials, {:,} steps), wall s",
-        "eval",
-        2,
-    ),
-    "compare": ("`evolve compare` (20 000 trials, {:,} steps), wall s", "compare", 2),
-    "lockstep": (
-        "GA's lockstep learning step, eight runs of 1117845 (600 trials), ns per step",
-        "lockstep",
-        1,
-    ),
-    BATCH_IDS[0]: ("batch step, 4 096 envs, 1 thread, ns per env", "batch, 1 thread", 1),
-    BATCH_IDS[1]: ("batch step, 4 096 envs, 2 threads, ns per env", "batch, 2 threads", 1),
+    "eval": "`evolve eval --genome 1,1,1,7,8,4,5` (20 000 trials, {:,} steps), wall s",
+    "compare": "`evolve compare` (20 000 trials, {:,} steps), wall s",
+    "lockstep": "GA's lockstep learning step, eight runs of 1117845 (600 trials), ns per step",
+    "batch, 1 thread": "batch step, 4 096 envs, 1 thread, ns per env",
+    "batch, 2 threads": "batch step, 4 096 envs, 2 threads, ns per env",
 }
 
 
@@ -248,9 +227,9 @@ def ab_build(src: Path, target: Path, rustflags: str) -> dict[str, Path]:
     exes = {"evolve": target / "release" / "evolve"}
     # The binary by its name, wherever in the workspace it lives; then the benches, with the
     # release profile (the bench profile is the same).
-    sh("cargo", "build", "-q", "--release", "--bin", "evolve", cwd=src, env=env)
+    machine.output("cargo", "build", "-q", "--release", "--bin", "evolve", cwd=src, env=env)
     for package, bench in [("twolink-trainers", "learning"), ("twolink-env-core", "batch")]:
-        out = sh("cargo", "build", "-q", "--release", "-p", package, "--bench", bench,
+        out = machine.output("cargo", "build", "-q", "--release", "-p", package, "--bench", bench,
                  "--message-format=json", cwd=src, env=env)  # fmt: skip
         for line in out.splitlines():
             msg = json.loads(line)
@@ -283,14 +262,14 @@ def ab_results(evolve: Path, env: dict, tmp: Path) -> str:
                     "--seed", "2", "-q"]),
     ]:  # fmt: skip
         out = tmp / name
-        stdout = sh(str(evolve), *args, "--out", str(out), env=env)
+        stdout = machine.output(str(evolve), *args, "--out", str(out), env=env)
         if stdout.strip():
             j = json.loads(stdout)
             j.pop("seconds", None)
             parts.append(json.dumps(j, sort_keys=True))
         for f in sorted(out.glob("*.csv")):
             gens = f.name == "generations.csv"
-            rows = without_seconds(out) if gens else f.read_text().splitlines()
+            rows = machine.without_seconds(out) if gens else f.read_text().splitlines()
             parts.append(f.name + "\n" + "\n".join(rows))
         if (out / "best.json").exists():
             parts.append((out / "best.json").read_text())
@@ -302,17 +281,18 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
     `same_build`, commit `rev` is built for the baseline target too: the A/B of a change of
     the code, not of the build."""
     load_start = os.getloadavg()
-    short = sh("git", "rev-parse", "--short", rev).strip()
-    src = ROOT / "target" / "ab" / f"src-{short}"
+    short = machine.output("git", "rev-parse", "--short", rev).strip()
+    src = machine.ROOT / "target" / "ab" / f"src-{short}"
     if not src.is_dir():
         src.parent.mkdir(parents=True, exist_ok=True)
-        archive = subprocess.run(["git", "archive", "--prefix", f"src-{short}/", rev],
-                                 cwd=ROOT, check=True, capture_output=True).stdout  # fmt: skip
+        archive = machine.output("git", "archive", "--prefix", f"src-{short}/", rev, text=False)
         subprocess.run(["tar", "-x", "-C", str(src.parent)], input=archive, check=True)
     print("building both variants (fat LTO; slow)", file=sys.stderr)
     flags = "" if same_build else V3_FLAGS
-    v3 = ab_build(src, ROOT / "target" / "ab" / ("rev-baseline" if same_build else "v3"), flags)
-    base = ab_build(ROOT, ROOT / "target" / "ab" / "baseline", "")
+    v3 = ab_build(
+        src, machine.ROOT / "target" / "ab" / ("rev-baseline" if same_build else "v3"), flags
+    )
+    base = ab_build(machine.ROOT, machine.ROOT / "target" / "ab" / "baseline", "")
     plain = {k: v for k, v in os.environ.items() if k != "TWOLINK_SIMD"}
     # A: commit REV; B: this tree, dispatched; C: this tree, the portable path forced.
     variants = [(v3, plain), (base, plain), (base, {**plain, "TWOLINK_SIMD": "portable"})]
@@ -321,7 +301,7 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
     }
     steps = {}
     for k in range(rounds):
-        for i in in_turns(range(len(variants)), k):
+        for i in machine.in_turns(range(len(variants)), k):
             exes, env = variants[i]
             for name, args in [("eval", ["eval", "--genome", "1,1,1,7,8,4,5", "--json"]),
                                ("compare", ["compare", "--json"])]:  # fmt: skip
@@ -331,9 +311,8 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
                 times[(i, name)].append(wall)
             crit = ab_criterion(exes["learning"], [LOCKSTEP_ID], seconds, env)
             crit |= ab_criterion(exes["batch"], BATCH_IDS, seconds, env)
-            times[(i, "lockstep")].append(crit[LOCKSTEP_ID])
-            for b in BATCH_IDS:
-                times[(i, b)].append(crit[b])
+            for r, bid in zip(list(AB_ROWS)[2:], [LOCKSTEP_ID, *BATCH_IDS], strict=True):
+                times[(i, r)].append(crit[bid])
     with tempfile.TemporaryDirectory() as tmp:
         results = {
             ab_results(ex["evolve"], env, Path(tmp, str(i)))
@@ -355,9 +334,10 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         title,
         "",
         f"Made by `python3 benchmarks/rust_speed.py --ab {rev} --rounds {rounds}"
-        f"{' --same-build' if same_build else ''}` on {utc_now()}. Machine: {cpu_model()}, "
-        f"{os.cpu_count()} cores shared with other work, {load_span(load_start, load_end)}. "
-        f"Toolchain: {sh('rustc', '--version').strip()}; release profile (fat LTO).",
+        f"{' --same-build' if same_build else ''}` on {machine.utc_now()}. Machine: "
+        f"{machine.cpu_model()}, {os.cpu_count()} cores shared with other work, "
+        f"{machine.load_span(load_start, load_end)}. "
+        f"Toolchain: {machine.version('rustc', '--version')}; release profile (fat LTO).",
         "",
         a_is + "B is this tree built for the baseline x86-64 "
         "target (no target-cpu flag: the wheel's build); its learner, lockstep GA and batch "
@@ -371,7 +351,8 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         f"| what | {a_col} | B: baseline | B ÷ A | B ÷ A, fastest rounds | C: portable | C ÷ A |",
         "|---|---|---|---|---|---|---|",
     ]
-    for r, (what, _, d) in AB_ROWS.items():
+    for r, what in AB_ROWS.items():
+        d = 2 if what.endswith("wall s") else 1
         a, b, c = (med[(i, r)] for i in range(3))
         fa, fb = (min(times[(i, r)]) for i in range(2))
         lines.append(f"| {what.format(steps.get(r))} | {a:.{d}f} | {b:.{d}f} | {b / a:.3f} | "
@@ -390,9 +371,10 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         "Every round's values (A, B, C):",
         "",
     ]
-    for r, (_, short_name, d) in AB_ROWS.items():
+    for r, what in AB_ROWS.items():
+        d = 2 if what.endswith("wall s") else 1
         vals = "; ".join(", ".join(f"{v:.{d}f}" for v in times[(i, r)]) for i in range(3))
-        lines.append(f"- {short_name}: {vals}")
+        lines.append(f"- {r}: {vals}")
     text = out_file.read_text() if out_file.exists() else "# Native speed\n"
     section = "\n".join(lines) + "\n"
     if title in text:
@@ -404,7 +386,7 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         text = text[:i] + section + "\n" + text[i:]
     else:
         text = text.rstrip("\n") + "\n\n" + section
-    write_whole(out_file, text)
+    machine.write_whole(out_file, text)
     print(f"wrote {out_file}")
     if not same:
         print("error: the variants gave different results", file=sys.stderr)
@@ -416,7 +398,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="shorter measurements (noisier)")
     ap.add_argument("--paper-run", type=Path, help="a paper-scale evolve run folder to report")
-    ap.add_argument("--out", type=Path, default=RESULTS / "rust_speed.md")
+    ap.add_argument("--out", type=Path, default=machine.RESULTS / "rust_speed.md")
     ap.add_argument("--ab", metavar="REV", help="only the build comparison against REV")
     ap.add_argument("--rounds", type=int, default=3, help="rounds of the build comparison")
     ap.add_argument(
@@ -435,7 +417,7 @@ def main() -> int:
         ap.error(f"--paper-run {a.paper_run}: no generations.csv there")
 
     load_start = os.getloadavg()
-    sh("cargo", "build", "-q", "--release", "--bin", "evolve")
+    machine.output("cargo", "build", "-q", "--release", "--bin", "evolve")
     secs = 2 if a.quick else 5
     rep = 1 if a.quick else 3
     phys = criterion("twolink-env-core", "physics", secs)
@@ -443,7 +425,8 @@ def main() -> int:
     eval_s, eval_j = median_run(["eval", "--genome", "1,1,1,7,8,4,5", "--json"], rep)
     with tempfile.TemporaryDirectory() as tmp:
         cmp = [
-            timed_json(EVOLVE, ["compare", "--json", "--out", f"{tmp}/c{i}"]) for i in range(rep)
+            timed_json(machine.EVOLVE, ["compare", "--json", "--out", f"{tmp}/c{i}"])
+            for i in range(rep)
         ]
     cmp_s, cmp_j = statistics.median(t for t, _ in cmp), cmp[-1][1]
     # The speed-up on a generation of the paper's shape, its learners as many as in the
@@ -469,8 +452,6 @@ def main() -> int:
     def lstep(kind: str, name: str) -> float:
         return learn.get(f"learning_step/{kind}/{name}", float("nan"))
 
-    rustc = sh("rustc", "--version").strip()
-    rev = sh("git", "rev-parse", "--short", "HEAD").strip()
     load_end = os.getloadavg()
     eval_ns = eval_s / eval_j["steps"] * 1e9
     cmp_ns = cmp_s / cmp_j["steps"] * 1e9
@@ -480,14 +461,17 @@ def main() -> int:
         "# Native speed",
         "",
         f"Made by `python3 benchmarks/rust_speed.py{' --quick' if a.quick else ''}"
-        f"{f' --paper-run {a.paper_run}' if a.paper_run else ''}` on {utc_now()}, commit {rev}.",
-        f"Machine: {cpu_model()}, {os.cpu_count()} cores, {load_span(load_start, load_end)}; "
+        f"{f' --paper-run {a.paper_run}' if a.paper_run else ''}` on {machine.utc_now()}, "
+        f"commit {machine.commit()}.",
+        f"Machine: {machine.cpu_model()}, {os.cpu_count()} cores, "
+        f"{machine.load_span(load_start, load_end)}; "
         "ratios to the anchor come from the same run.",
-        f"Toolchain: {rustc}; release profile (fat LTO, baseline target, run-time dispatch).",
+        f"Toolchain: {machine.version('rustc', '--version')}; release profile (fat LTO, "
+        "baseline target, run-time dispatch).",
         "",
         "## One step",
         "",
-        *table_head("what", "ns per step", "anchor ns", "anchor ÷ ours", "target"),
+        *machine.table_head("what", "ns per step", "anchor ns", "anchor ÷ ours", "target"),
         f"| physics, one arm serially (latency) | {p('latency/semi-implicit-euler'):.1f} | "
         f"{p('latency/anchor_textbook_euler'):.1f} | "
         f"{p('latency/anchor_textbook_euler') / p('latency/semi-implicit-euler'):.2f} | ≤ 15 |",
@@ -510,7 +494,7 @@ def main() -> int:
         "Learning runs side by side, as the GA runs them (the anchor here is the same eight "
         "runs learned one after another by the native learner):",
         "",
-        *table_head("what", "ns per step", "anchor ns", "anchor ÷ ours"),
+        *machine.table_head("what", "ns per step", "anchor ns", "anchor ÷ ours"),
         f"| arms in lockstep: step + classification + state index, eight arms as two `Arms4` "
         f"(throughput) | {p(LOCK_FLOOR):.1f} | "
         f"{p('throughput_8_arms_classify/semi-implicit-euler'):.1f} (one by one, no index) | "
@@ -527,7 +511,7 @@ def main() -> int:
         "",
         "## Whole learning runs (20 000 trials)",
         "",
-        *table_head("command", "steps", "wall s", "ns per step", "target"),
+        *machine.table_head("command", "steps", "wall s", "ns per step", "target"),
         f"| `evolve eval --genome 1,1,1,7,8,4,5` | {eval_j['steps']:,} | {eval_s:.2f} | "
         f"{eval_ns:.1f} | ≤ 1 s |",
         f"| `evolve compare` | {cmp_j['steps']:,} | {cmp_s:.2f} | {cmp_ns:.1f} | ≤ 1 s |",
@@ -538,7 +522,7 @@ def main() -> int:
         f"--seed 0`) at 2 000 trials: {gen1_runs} learning runs. Timed on 1 and on 2 threads, "
         f"{len(pairs)} pair(s) back to back:",
         "",
-        *table_head("pair", "1 thread, wall s", "2 threads, wall s", "speed-up"),
+        *machine.table_head("pair", "1 thread, wall s", "2 threads, wall s", "speed-up"),
         *(
             f"| {i + 1} | {w1:.1f} | {w2:.1f} | {w1 / w2:.2f}× |"
             for i, (w1, w2) in enumerate(pairs)
@@ -552,7 +536,7 @@ def main() -> int:
         "**Trials and population.** `evolve --generations 3 --population 30 --seed 1` on 2 "
         "threads (and variations):",
         "",
-        *table_head("run", "learning runs", "wall s"),
+        *machine.table_head("run", "learning runs", "wall s"),
         f"| 2 000 trials | {runs2} | {t2:.1f} |",
         f"| 4 000 trials | {runs2} | {t4k:.1f} |",
         f"| 2 000 trials, population 60 | {runs60} | {p60:.1f} |",
@@ -571,7 +555,7 @@ def main() -> int:
         lines += ["## The paper-scale run", "",
                   *paper_run_summary(a.paper_run, eval_ns, lock_gain, floors), ""]  # fmt: skip
     a.out.parent.mkdir(parents=True, exist_ok=True)
-    write_whole(a.out, "\n".join(lines))
+    machine.write_whole(a.out, "\n".join(lines))
     print(f"wrote {a.out}")
     if not same:
         print("error: 1 and 2 threads gave different results", file=sys.stderr)
