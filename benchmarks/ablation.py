@@ -18,13 +18,11 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
-import subprocess
 import sys
 import time
 from pathlib import Path
 
-from machine import EVOLVE, RESULTS, ROOT, cargo, cpu_model, evolve_into, example, generations
+import machine
 
 MODES = ("free", "off", "on")
 SIZES = ("generations", "population", "trials")
@@ -48,7 +46,8 @@ def run_folder(evolve: Path, d: Path, mode: str, seed: int, a: argparse.Namespac
             sys.exit(f"{d} holds a run of other settings ({have}, wanted {want}): move it away")
 
     sizes = [f for k in SIZES for f in (f"--{k}", str(getattr(a, k)))]
-    evolve_into(evolve, d, ["--learning", mode, "--seed", str(seed), *sizes], a.threads, check)
+    start = ["--learning", mode, "--seed", str(seed), *sizes]
+    machine.evolve_into(evolve, d, start, a.threads, check)
 
 
 def learning_free_from(history: list[dict]) -> int | None:
@@ -85,7 +84,7 @@ def main() -> int:
     ap.add_argument("--population", type=int, default=20)
     ap.add_argument("--trials", type=int, default=2000)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--out", type=Path, default=RESULTS / "ablation")
+    ap.add_argument("--out", type=Path, default=machine.RESULTS / "ablation")
     ap.add_argument(
         "--evolve",
         type=Path,
@@ -99,8 +98,8 @@ def main() -> int:
     if min(a.seeds) < 0:
         ap.error(f"--seeds must be whole numbers (0, 1, 2, ...), got {a.seeds}")
     if a.evolve is None:
-        cargo("build", "-q", "--release", "--bin", "evolve")
-        a.evolve = EVOLVE
+        machine.cargo("build", "-q", "--release", "--bin", "evolve")
+        a.evolve = machine.EVOLVE
     runs = a.out / "runs"
     runs.mkdir(parents=True, exist_ok=True)
     for mode in MODES:
@@ -108,7 +107,7 @@ def main() -> int:
             run_folder(a.evolve, runs / f"{mode}__seed{seed}", mode, seed, a)
 
     max_f = 100 * a.trials
-    hist = {m: {s: generations(runs / f"{m}__seed{s}") for s in a.seeds} for m in MODES}
+    hist = {m: {s: machine.generations(runs / f"{m}__seed{s}") for s in a.seeds} for m in MODES}
     curves = [
         {"mode": m, "seed": s, **{k: r[k] for k in ("generation", "mean_fitness", "best_fitness")}}
         for m in MODES
@@ -120,13 +119,13 @@ def main() -> int:
         for m in MODES
     }
     table = [table_row(m, list(hist[m].values()), best[m], max_f) for m in MODES]
-    paper = RESULTS / "evolve_paper_seed0"
+    paper = machine.RESULTS / "evolve_paper_seed0"
     if (paper / "best.json").exists():
         cfg = json.loads((paper / "checkpoint.json").read_text())["settings"]
         table.append(
             table_row(
                 "free, the paper's scale (seed 0, `../evolve_paper_seed0`)",
-                [generations(paper)],
+                [machine.generations(paper)],
                 [json.loads((paper / "best.json").read_text())],
                 100 * cfg["learning"]["trials"],
             )
@@ -150,13 +149,9 @@ def main() -> int:
         w = csv.DictWriter(f, fieldnames=list(curves[0]))
         w.writeheader()
         w.writerows(curves)
-    example("fitness_bands", str(csv_path), str(a.out / "fitness.png"), str(a.trials))
-    version = subprocess.run(
-        [str(a.evolve), "--version"], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
-    ).stdout.strip()
+    machine.example("fitness_bands", str(csv_path), str(a.out / "fitness.png"), str(a.trials))
+    commit, cpu = machine.commit(), machine.cpu_model()
+    version = machine.output(str(a.evolve), "--version", cwd=None).strip()
     seeds = " ".join(map(str, a.seeds))
     command = (
         f"python3 benchmarks/ablation.py --seeds {seeds} --generations {a.generations}"
@@ -172,7 +167,7 @@ Made by
 {command}
 ```
 
-with {version} at commit {commit} on {day}, on {cpu_model()} ({os.cpu_count()} cores,
+with {version} at commit {commit} on {day}, on {cpu} ({machine.cores()} cores,
 shared with other jobs: the wall times below are no benchmark). Every mode runs the paper's
 GA and learner on a reduced scale: {a.generations} generations × {a.population} individuals
 × {a.trials} trials per learning run (the paper: 100 × 100 × 20 000), seeds {seeds}. The

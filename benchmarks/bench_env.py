@@ -36,7 +36,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from machine import cpu_model, table_head, utc_now
+from machine import RESULTS, cores, cpu_model, table_head, utc_now
 
 import twolink_ve
 
@@ -48,7 +48,6 @@ SIZES = [1, 4, 16, 64, 256, 1024, 4096, 16384, 65536]
 CONTINUOUS = {"actions": "continuous", "obs_mode": "continuous"}
 """Torques and state as SAC or TD3 use them; Pendulum-v1 is their classic anchor."""
 CONT = "TwoLinkVE-v0 (continuous torques and state)"
-RESULTS = pathlib.Path(__file__).parent / "results"
 
 
 class NoOpEnv(gym.Env):
@@ -175,33 +174,6 @@ def load() -> str:
     return " / ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
 
 
-def machine(load_at_start: str) -> dict[str, str]:
-    return {
-        "cpu": cpu_model(),
-        "cores": str(cores()),
-        "os": platform.platform(),
-        "load average at the start (1, 5, 15 min)": load_at_start,
-        "load average at the end (1, 5, 15 min)": load(),
-    }
-
-
-def cores() -> int:
-    if hasattr(os, "sched_getaffinity"):
-        return len(os.sched_getaffinity(0))
-    return os.cpu_count() or 1
-
-
-def versions() -> dict[str, str]:
-    v = {
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "gymnasium": gym.__version__,
-        "twolink_ve": twolink_ve.__version__,
-    }
-    v["envpool"] = envpool.__version__ if envpool is not None else "not installed"
-    return v
-
-
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     # Many short windows rather than a few long ones: on a shared machine the best of them
@@ -283,6 +255,18 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
         return next((r.steps_per_s for r in rows if r.env == env and r.num_envs == n), None)
 
     fast = "TwoLinkVE-v0 native (copy=False)"
+    about = {
+        "cpu": cpu_model(),
+        "cores": cores(),
+        "os": platform.platform(),
+        "load average at the start (1, 5, 15 min)": a.load_at_start,
+        "load average at the end (1, 5, 15 min)": load(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "gymnasium": gym.__version__,
+        "twolink_ve": twolink_ve.__version__,
+        "envpool": envpool.__version__ if envpool is not None else "not installed",
+    }
     lines = [
         "# Environment speed",
         "",
@@ -292,8 +276,7 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
         "",
         *([a.note, ""] if a.note else []),
         *table_head("machine", ""),
-        *[f"| {k} | {v} |" for k, v in machine(a.load_at_start).items()],
-        *[f"| {k} | {v} |" for k, v in versions().items()],
+        *[f"| {k} | {v} |" for k, v in about.items()],
         "",
         "## Targets",
         "",

@@ -38,9 +38,8 @@ import textwrap
 import time
 from pathlib import Path
 
-from machine import cpu_model, table_head, utc_now
+from machine import RESULTS, ROOT, commit, cores, cpu_model, table_head, utc_now
 
-REPO = Path(__file__).resolve().parents[1]
 ENV_ID = "TwoLinkVE-v0"
 EXTRA = ("rl_zoo3", "torchrl", "moviepy")
 VERSIONS = (
@@ -142,7 +141,7 @@ def prepare_venv(root: Path, wheel: Path | None) -> Path:
     venv = root / "venv"
     must([sys.executable, "-m", "venv", venv])
     if wheel is None:
-        must([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", root / "dist", REPO])
+        must([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", root / "dist", ROOT])
         (wheel,) = (root / "dist").glob("twolink_ve-*.whl")
     if sys.prefix != sys.base_prefix:
         here = sysconfig.get_paths()["purelib"]
@@ -291,11 +290,6 @@ def clients(python: Path, work: Path, env: dict[str, str]) -> list[dict]:
     return results
 
 
-def tree_commit() -> str:
-    p = sh(["git", "-C", REPO, "describe", "--always", "--dirty", "--abbrev=12"])
-    return p.stdout.strip() if p.returncode == 0 else "unknown"
-
-
 def write_report(out: Path, results: list[dict], vers: dict, argv: list[str], load: str) -> None:
     def cell(text: str) -> str:
         return text.replace("|", "\\|").replace("\n", " ")
@@ -304,9 +298,9 @@ def write_report(out: Path, results: list[dict], vers: dict, argv: list[str], lo
         "# Outside clients against the installed wheel",
         "",
         f"Made by `{' '.join(argv)}` on {utc_now()}: "
-        f"{cpu_model()}, {os.cpu_count()} cores, load average {load} at the start (other jobs "
+        f"{cpu_model()}, {cores()} cores, load average {load} at the start (other jobs "
         "share the machine; the seconds are wall time of each client's process, imports "
-        f"included). The script ran from the tree at commit {tree_commit()}; twolink_ve was "
+        f"included). The script ran from the tree at commit {commit()}; twolink_ve was "
         f"imported from `{vers.pop('twolink_ve.__file__')}`.",
         "",
         "Versions: " + ", ".join(f"{k} {v}" for k, v in vers.items()) + ".",
@@ -337,7 +331,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--wheel", type=Path, help="install this wheel instead of building one")
     ap.add_argument("--venv", type=Path, help="use this venv (with the wheel in it)")
-    ap.add_argument("--out", type=Path, default=REPO / "benchmarks/results/clients.md")
+    ap.add_argument("--out", type=Path, default=RESULTS / "clients.md")
     ap.add_argument("--keep", action="store_true", help="keep the temporary folder")
     args = ap.parse_args()
     load = " ".join(Path("/proc/loadavg").read_text().split()[:3])
@@ -352,7 +346,7 @@ def main() -> int:
         python = venv / "bin" / "python"
         vers = versions(python, env)
         where = Path(vers["twolink_ve.__file__"]).resolve()
-        if REPO in where.parents:
+        if ROOT in where.parents:
             raise SystemExit(f"clients: twolink_ve is imported from the tree ({where})")
         work = root / "work"
         work.mkdir()

@@ -24,7 +24,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from machine import RESULTS, ROOT, cpu_model, in_turns, load_span, utc_now, write_whole
+from machine import RESULTS, ROOT, cores, cpu_model, in_turns, load_span, utc_now, write_whole
 
 BENCH = ROOT / "benchmarks" / "bench_env.py"
 ACROBOT = ("single", "Acrobot-v1", 1)
@@ -84,7 +84,7 @@ def main() -> int:
         f"Made by `python3 benchmarks/env_ab.py --label-a '{a.label_a}' --label-b "
         f"'{a.label_b}' --rounds {a.rounds} --repeats {a.repeats} --sizes "
         f"{' '.join(map(str, a.sizes))}` on {utc_now()}. Machine: {cpu_model()}, "
-        f"{os.cpu_count()} cores shared with other work, {load_span(load_start, load_end)}.",
+        f"{cores()} cores shared with other work, {load_span(load_start, load_end)}.",
         "",
         f"A: {a.label_a}. B: {a.label_b}. Each round runs `benchmarks/bench_env.py` under A "
         f"and under B, in alternating order; every figure is the best of {a.repeats} windows "

@@ -17,13 +17,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
 
 from ablation import learning_free_from
-from machine import EVOLVE, RESULTS, cargo, cpu_model, evolve_into, generations
+from machine import EVOLVE, RESULTS, cargo, cores, cpu_model, evolve_into, generations
 
 GENERATIONS = 100
 TRIALS = 20_000
@@ -71,7 +70,7 @@ def table(seeds: list[int]) -> str:
         + "`: the paper's GA and learner at the paper's scale (100 generations × 100 "
         "individuals × 20 000 trials per learning run, `evolve`'s defaults) with each seed; "
         f"table written on {time.strftime('%Y-%m-%d', time.gmtime())} on {cpu_model()}, "
-        f"{os.cpu_count()} cores. Every run folder holds its figures (`fitness.png`, "
+        f"{cores()} cores. Every run folder holds its figures (`fitness.png`, "
         "`genes.png`, `response.png`, `response.gif`) and resumes with `evolve --resume`.",
         "",
         "Fitness is a share of the maximum, 100 × 20 000 (every trial a success). "

@@ -157,7 +157,7 @@ def main() -> None:
 
 Made by `.venv/bin/python benchmarks/ray_overhead.py` on {started}, commit
 {machine.commit()}.
-Machine: {machine.cpu_model()}, {os.cpu_count()} cores, shared with other work: the 1-minute load
+Machine: {machine.cpu_model()}, {machine.cores()} cores, shared with other work: the 1-minute load
 average is given before and after each command (about 2 while one of these runs alone on 2
 cores; more means other work shared the machine and the wall times measure that too).
 Versions: Python {platform.python_version()}, Ray {ray.__version__},

@@ -335,7 +335,7 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         "",
         f"Made by `python3 benchmarks/rust_speed.py --ab {rev} --rounds {rounds}"
         f"{' --same-build' if same_build else ''}` on {machine.utc_now()}. Machine: "
-        f"{machine.cpu_model()}, {os.cpu_count()} cores shared with other work, "
+        f"{machine.cpu_model()}, {machine.cores()} cores shared with other work, "
         f"{machine.load_span(load_start, load_end)}. "
         f"Toolchain: {machine.version('rustc', '--version')}; release profile (fat LTO).",
         "",
@@ -463,7 +463,7 @@ def main() -> int:
         f"Made by `python3 benchmarks/rust_speed.py{' --quick' if a.quick else ''}"
         f"{f' --paper-run {a.paper_run}' if a.paper_run else ''}` on {machine.utc_now()}, "
         f"commit {machine.commit()}.",
-        f"Machine: {machine.cpu_model()}, {os.cpu_count()} cores, "
+        f"Machine: {machine.cpu_model()}, {machine.cores()} cores, "
         f"{machine.load_span(load_start, load_end)}; "
         "ratios to the anchor come from the same run.",
         f"Toolchain: {machine.version('rustc', '--version')}; release profile (fat LTO, "

@@ -25,11 +25,9 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from machine import cpu_model, stopwatch, utc_now
+from machine import RESULTS, cpu_model, stopwatch, utc_now
 
 import twolink_ve
-
-RESULTS = pathlib.Path(__file__).parent / "results"
 
 
 def held(frames: list[np.ndarray]) -> tuple[int, int, int]:
