@@ -46,12 +46,6 @@ def one_round(python: str, sizes: list[int], repeats: int) -> dict[tuple, float]
             }
 
 
-def check_install(python: str) -> None:
-    """Raises unless ``python`` can import the package and the benchmark's dependencies."""
-    code = "import twolink_ve, numpy, gymnasium"
-    subprocess.run([python, "-c", code], check=True, capture_output=True, text=True)
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--a", required=True, help="the interpreter of install A (the anchor)")
@@ -66,8 +60,9 @@ def main() -> int:
     if a.rounds < 1:
         ap.error(f"invalid --rounds {a.rounds}: expected at least 1")
     for name in ("a", "b"):
-        try:
-            check_install(getattr(a, name))
+        try:  # the package and the benchmark's dependencies
+            cmd = [getattr(a, name), "-c", "import twolink_ve, numpy, gymnasium"]
+            subprocess.run(cmd, check=True, capture_output=True, text=True)
         except (OSError, subprocess.CalledProcessError) as e:
             ap.error(f"invalid --{name} {getattr(a, name)}: cannot import twolink_ve there ({e})")
     load_start = os.getloadavg()
@@ -95,8 +90,7 @@ def main() -> int:
         "|---|---|---|---|---|---|",
     ]
     for key in keys:
-        va = [r[key] for r in runs["a"]]
-        vb = [r[key] for r in runs["b"]]
+        va, vb = ([r[key] for r in runs[side]] for side in "ab")
         ma, mb = statistics.median(va), statistics.median(vb)
         lines.append(
             f"| {key[1]} | {key[2]:,} | {ma:,.0f} | {mb:,.0f} | {mb / ma:.3f} | "

@@ -51,7 +51,6 @@ import machine
 
 LOCK_FLOOR = "lockstep_8_arms_classify_index/semi-implicit-euler"
 N8 = "8_runs_1117845_table5"
-GROUPS = {"physics": "physics_step", "learning": "learning_step"}
 
 
 def criterion_means(home: Path, keep) -> dict[str, float]:
@@ -73,7 +72,7 @@ def criterion(package: str, bench: str, seconds: float) -> dict[str, float]:
         "--warm-up-time", "1", "--measurement-time", str(seconds),
     )  # fmt: skip
     home = machine.ROOT / "target" / "criterion"
-    return criterion_means(home, lambda meta: meta.get("group_id") == GROUPS[bench])
+    return criterion_means(home, lambda meta: meta.get("group_id") == f"{bench}_step")
 
 
 def timed_json(exe: Path, args: list[str], env: dict | None = None) -> tuple[float, dict]:
@@ -137,7 +136,6 @@ def paper_run_summary(
     10-minute run would need."""
     rows = machine.generations(run)
     best = (run / "best.json").exists()
-    last = rows[-1]
     total_s = sum(float(r["seconds"]) for r in rows)
     runs = sum(int(r["learning_runs"]) for r in rows)
     evals = sum(int(r["evaluations"]) for r in rows)
@@ -156,8 +154,8 @@ def paper_run_summary(
         f"(steps × {step_ns:.1f} ns ÷ 2) | {steps * step_ns * 1e-9 / 2 / 60:.1f} min |",
         f"| … four runs at a time in lockstep, as the GA learns them (÷ {lock_gain:.2f}) | "
         f"{steps * step_ns * 1e-9 / 2 / 60 / lock_gain:.1f} min |",
-        f"| best individual of the last generation done | `{last['best_genome']}`, "
-        f"F = {last['best_fitness']} |",
+        f"| best individual of the last generation done | `{rows[-1]['best_genome']}`, "
+        f"F = {rows[-1]['best_fitness']} |",
         f"| run finished (best.json written) | {'yes' if best else 'no'} |",
         "",
         "Learning runs per generation: " + ", ".join(r["learning_runs"] for r in rows) + ".",
@@ -418,8 +416,7 @@ def main() -> int:
 
     load_start = os.getloadavg()
     machine.output("cargo", "build", "-q", "--release", "--bin", "evolve")
-    secs = 2 if a.quick else 5
-    rep = 1 if a.quick else 3
+    secs, rep = (2, 1) if a.quick else (5, 3)
     phys = criterion("twolink-env-core", "physics", secs)
     learn = criterion("twolink-trainers", "learning", secs)
     eval_s, eval_j = median_run(["eval", "--genome", "1,1,1,7,8,4,5", "--json"], rep)
