@@ -88,7 +88,6 @@ def main() -> int:
     ap.add_argument(
         "--evolve",
         type=Path,
-        default=None,
         help="the evolve binary (default: build and use target/release/evolve)",
     )
     a = ap.parse_args()
@@ -122,14 +121,10 @@ def main() -> int:
     paper = machine.RESULTS / "evolve_paper_seed0"
     if (paper / "best.json").exists():
         cfg = json.loads((paper / "checkpoint.json").read_text())["settings"]
-        table.append(
-            table_row(
-                "free, the paper's scale (seed 0, `../evolve_paper_seed0`)",
-                [machine.generations(paper)],
-                [json.loads((paper / "best.json").read_text())],
-                100 * cfg["learning"]["trials"],
-            )
-        )
+        name = "free, the paper's scale (seed 0, `../evolve_paper_seed0`)"
+        best_json = json.loads((paper / "best.json").read_text())
+        max_paper = 100 * cfg["learning"]["trials"]
+        table.append(table_row(name, [machine.generations(paper)], [best_json], max_paper))
     every = [hist[m][s] for m in MODES for s in a.seeds]
     steps = sum(float(r["steps"]) for h in every for r in h)
     runs_total = sum(int(r["learning_runs"]) for h in every for r in h)

@@ -206,19 +206,16 @@ def main() -> None:
     ]:
         add("single", name, 1, single(env_id, a.seconds, a.repeats, **kw))
 
+    def vec(env_id: str, mode: str = "vector_entry_point", **kw: Any) -> Callable[[int], Any]:
+        return lambda n: gym.make_vec(env_id, num_envs=n, vectorization_mode=mode, **kw)
+
     def native(copy: bool, infos: bool = True, **kw: Any) -> Callable[[int], Any]:
-        kw |= {"vectorization_mode": "vector_entry_point", "copy": copy, "infos": infos}
-        return lambda n: gym.make_vec("TwoLinkVE-v0", num_envs=n, **kw)
-
-    def sync(n: int) -> Any:
-        return gym.make_vec("Acrobot-v1", num_envs=n, vectorization_mode="sync")
-
-    def cart(n: int) -> Any:
-        return gym.make_vec("CartPole-v1", num_envs=n, vectorization_mode="vector_entry_point")
+        return vec("TwoLinkVE-v0", copy=copy, infos=infos, **kw)
 
     def pool(n: int) -> Any:
         return envpool.make("Acrobot-v1", env_type="gymnasium", num_envs=n)
 
+    sync = vec("Acrobot-v1", "sync")
     # Each vector env: its row, how to make it and its actions (0: torques, a Box).
     vectors = [
         ("TwoLinkVE-v0 native (copy=False)", native(False), 9),
@@ -226,7 +223,7 @@ def main() -> None:
         ("TwoLinkVE-v0 native (copy=True)", native(True), 9),
         ("TwoLinkVE-v0 native (copy=False, continuous)", native(False, **CONTINUOUS), 0),
         ("Acrobot-v1 SyncVectorEnv", sync, 3),
-        ("CartPole-v1 NumPy vector env", cart, 2),
+        ("CartPole-v1 NumPy vector env", vec("CartPole-v1"), 2),
         *([("Acrobot-v1 EnvPool", pool, 3)] if envpool is not None else []),
     ]
     for n in a.sizes:
