@@ -211,15 +211,9 @@ def clients(python: Path, work: Path, env: dict[str, str]) -> list[dict]:
 
     zoo = ["--algo", "ppo", "--env", ENV_ID, "--gym-packages", "twolink_ve", "-f", "zoo_logs"]
     env_kwargs = ["--env-kwargs", *(f"{k}:{v}" for k, v in ENV_KWARGS.items())]
-    train = run(
-        "rl-zoo3 train",
-        [
-            *(python, "-m", "rl_zoo3.train", *zoo, "-n", "1024", "--seed", "0"),
-            *("--hyperparams", *ZOO_TINY, *env_kwargs),
-            *("--eval-freq", "-1", "--log-interval", "-1"),
-        ],
-        600,
-    )
+    learn = [python, "-m", "rl_zoo3.train", *zoo, "-n", "1024", "--seed", "0", "--hyperparams"]
+    learn += [*ZOO_TINY, *env_kwargs, "--eval-freq", "-1", "--log-interval", "-1"]
+    train = run("rl-zoo3 train", learn, 600)
     play = [python, "-m", "rl_zoo3.enjoy", *zoo, "--exp-id", "1", "-n", "600", "--no-render"]
     enjoy = run("rl-zoo3 enjoy", [*play, *env_kwargs], 600)
     if train["ok"]:
@@ -246,17 +240,13 @@ def clients(python: Path, work: Path, env: dict[str, str]) -> list[dict]:
         "import runpy, sys, twolink_ve; sys.argv = ['record_video', *sys.argv[1:]]; "
         "runpy.run_module('rl_zoo3.record_video', run_name='__main__')"
     )
+    direct = [python, "-m", "rl_zoo3.record_video", *zoo, *record[6:], *env_kwargs]
+    after_import = [python, "-I", "-c", runpy, *record, *env_kwargs]
     results = [
         train,
         enjoy,
-        run(
-            "rl-zoo3 record_video (with --gym-packages)",
-            [python, "-m", "rl_zoo3.record_video", *zoo, *record[6:], *env_kwargs],
-        ),
-        run(
-            "rl-zoo3 record_video (run after `import twolink_ve`)",
-            [python, "-I", "-c", runpy, *record, *env_kwargs],
-        ),
+        run("rl-zoo3 record_video (with --gym-packages)", direct),
+        run("rl-zoo3 record_video (run after `import twolink_ve`)", after_import),
     ]
     # That first form fails in rl-zoo3's own argument parser, before our code runs: the row
     # is shown as rl-zoo3's limitation, not as a failure of the env, and only for that error.
