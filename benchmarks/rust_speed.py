@@ -45,6 +45,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+from collections import defaultdict
 from pathlib import Path
 
 import machine
@@ -240,10 +241,10 @@ def ab_build(src: Path, target: Path, rustflags: str) -> dict[str, Path]:
 def ab_criterion(exe: Path, ids: list[str], seconds: float, env: dict) -> dict[str, float]:
     """ns per element of the criterion benchmarks `ids` of the bench binary `exe`."""
     with tempfile.TemporaryDirectory() as home:
+        env = {**env, "CRITERION_HOME": home}
         for bid in ids:
-            subprocess.run([str(exe), "--bench", "--warm-up-time", "1", "--measurement-time",
-                            str(seconds), f"^{bid}$"], check=True, capture_output=True,
-                           env={**env, "CRITERION_HOME": home})  # fmt: skip
+            machine.output(str(exe), "--bench", "--warm-up-time", "1", "--measurement-time",
+                           str(seconds), f"^{bid}$", env=env)  # fmt: skip
         return criterion_means(Path(home), lambda meta: meta["full_id"] in ids)
 
 
@@ -280,23 +281,20 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
     the code, not of the build."""
     load_start = os.getloadavg()
     short = machine.output("git", "rev-parse", "--short", rev).strip()
-    src = machine.ROOT / "target" / "ab" / f"src-{short}"
+    ab_dir = machine.ROOT / "target" / "ab"
+    src = ab_dir / f"src-{short}"
     if not src.is_dir():
         src.parent.mkdir(parents=True, exist_ok=True)
         archive = machine.output("git", "archive", "--prefix", f"src-{short}/", rev, text=False)
         subprocess.run(["tar", "-x", "-C", str(src.parent)], input=archive, check=True)
     print("building both variants (fat LTO; slow)", file=sys.stderr)
     flags = "" if same_build else V3_FLAGS
-    v3 = ab_build(
-        src, machine.ROOT / "target" / "ab" / ("rev-baseline" if same_build else "v3"), flags
-    )
-    base = ab_build(machine.ROOT, machine.ROOT / "target" / "ab" / "baseline", "")
+    v3 = ab_build(src, ab_dir / ("rev-baseline" if same_build else "v3"), flags)
+    base = ab_build(machine.ROOT, ab_dir / "baseline", "")
     plain = {k: v for k, v in os.environ.items() if k != "TWOLINK_SIMD"}
     # A: commit REV; B: this tree, dispatched; C: this tree, the portable path forced.
     variants = [(v3, plain), (base, plain), (base, {**plain, "TWOLINK_SIMD": "portable"})]
-    times: dict[tuple[int, str], list[float]] = {
-        (i, r): [] for i in range(len(variants)) for r in AB_ROWS
-    }
+    times: defaultdict[tuple[int, str], list[float]] = defaultdict(list)
     steps = {}
     for k in range(rounds):
         for i in machine.in_turns(range(len(variants)), k):
