@@ -139,6 +139,7 @@ def clean_env(venv: Path) -> dict[str, str]:
 
 def prepare_venv(root: Path, wheel: Path | None) -> Path:
     venv = root / "venv"
+    python = venv / "bin" / "python"
     must([sys.executable, "-m", "venv", venv])
     if wheel is None:
         must([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", root / "dist", ROOT])
@@ -146,14 +147,12 @@ def prepare_venv(root: Path, wheel: Path | None) -> Path:
     if sys.prefix != sys.base_prefix:
         here = sysconfig.get_paths()["purelib"]
         code = "import sysconfig; print(sysconfig.get_paths()['purelib'])"
-        there = must([venv / "bin" / "python", "-c", code]).strip()
+        there = must([python, "-c", code]).strip()
         Path(there, "_clients_reuse.pth").write_text(here + "\n")
         log(f"third-party packages also from {here}")
     log(f"installing {wheel.name}[baselines] and {', '.join(EXTRA)}")
-    must(
-        [venv / "bin" / "python", "-m", "pip", "install", "-q", f"{wheel}[baselines]", *EXTRA],
-        env=clean_env(venv),
-    )
+    env = clean_env(venv)
+    must([python, "-m", "pip", "install", "-q", f"{wheel}[baselines]", *EXTRA], env=env)
     return venv
 
 

@@ -84,8 +84,7 @@ def main() -> None:
         before = rss()
         with tempfile.TemporaryDirectory() as d:
             seconds, (n, distinct, size) = stopwatch(run, d)
-            files = list(pathlib.Path(d).glob("*.mp4"))
-            mb = sum(f.stat().st_size for f in files) / 1e6
+            mb = sum(f.stat().st_size for f in pathlib.Path(d).glob("*.mp4")) / 1e6
         row = (recorder, setting, n, distinct, size / 1e6, before / 1e6, peak_rss() / 1e6)
         rows.append((*row, mb, seconds))
         print(rows[-1], flush=True)
