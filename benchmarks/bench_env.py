@@ -280,11 +280,17 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
         *table_head("target", "measured", "met"),
     ]
 
+    def row(name: str, value: float | None, fmt: str, met: str = "–") -> None:
+        """A measured figure's row; one not measured is left out."""
+        if value is not None:
+            lines.append(f"| {name} | {value:{fmt}} | {met} |")
+
     def target(name: str, value: float | None, goal: float, fmt: str) -> None:
+        """A target's row: met at `goal` or more; one not measured says so."""
         if value is None:
             lines.append(f"| {name} | not measured | – |")
         else:
-            lines.append(f"| {name} | {value:{fmt}} | {'yes' if value >= goal else 'no'} |")
+            row(name, value, fmt, "yes" if value >= goal else "no")
 
     def ratio(x: float | None, y: float | None) -> float | None:
         return x / y if x and y else None
@@ -293,37 +299,25 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
     target("single env ≥ 25× Acrobot-v1", ratio(one, acro), 25, ".1f")
     target("single env ≥ 0.5× the no-op floor", ratio(one, noop), 0.5, ".2f")
     cont, pend = get(CONT), get("Pendulum-v1")
-    if cont and pend:
-        lines.append(
-            f"| continuous torques and state: single env ÷ Pendulum-v1 | {cont / pend:.1f} | – |"
-        )
+    row("continuous torques and state: single env ÷ Pendulum-v1", ratio(cont, pend), ".1f")
     v4096 = get(fast, 4096)
     target("vector env ≥ 50 M steps/s at 4 096 sub-envs", ratio(v4096, 1e6), 50, ".1f")
     pool = max((r.steps_per_s for r in rows if r.env == "Acrobot-v1 EnvPool"), default=None)
-    target(
-        "vector env at 4 096 ≥ 100× EnvPool Acrobot-v1 (its best size)",
-        ratio(v4096, pool),
-        100,
-        ".0f",
-    )
-    bare4096 = get("TwoLinkVE-v0 native (copy=False, infos=False)", 4096)
-    if v4096 and bare4096:
-        lines.append(
-            f"| infos cost at 4 096 sub-envs (steps/s with ÷ without, same run; 1 = free) |"
-            f" {v4096 / bare4096:.3f} | – |"
-        )
+    vs_pool = ratio(v4096, pool)
+    target("vector env at 4 096 ≥ 100× EnvPool Acrobot-v1 (its best size)", vs_pool, 100, ".0f")
+    infos = ratio(v4096, get("TwoLinkVE-v0 native (copy=False, infos=False)", 4096))
+    row("infos cost at 4 096 sub-envs (steps/s with ÷ without, same run; 1 = free)", infos, ".3f")
     with_infos, without = a.info_cost
-    lines.append(
-        "| infos cost at 4 096 sub-envs, one thread (CPU time per step with ÷ without:"
-        f" {with_infos * 1e6:.1f} ÷ {without * 1e6:.1f} µs) | {with_infos / without:.3f} |"
-        " – (opt-out: `infos=False`) |"
+    cpu = f"CPU time per step with ÷ without: {with_infos * 1e6:.1f} ÷ {without * 1e6:.1f} µs"
+    row(
+        f"infos cost at 4 096 sub-envs, one thread ({cpu})",
+        with_infos / without,
+        ".3f",
+        "– (opt-out: `infos=False`)",
     )
-    v64k = get(fast, 65536)
-    if v4096 and v64k:
-        lines.append(
-            f"| cost per step flat from 4 096 to 65 536 (ratio of ns/step, ≤ 1.25) |"
-            f" {v4096 / v64k:.2f} | {'yes' if v4096 / v64k <= 1.25 else 'no'} |"
-        )
+    flat = ratio(v4096, get(fast, 65536))
+    met = "yes" if flat and flat <= 1.25 else "no"
+    row("cost per step flat from 4 096 to 65 536 (ratio of ns/step, ≤ 1.25)", flat, ".2f", met)
     lines += [
         "",
         "## Single env (through `gym.make`'s wrappers)",
