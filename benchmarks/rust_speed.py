@@ -452,6 +452,12 @@ def main() -> int:
     cmp_ns = cmp_s / cmp_j["steps"] * 1e9
     n9, n100 = "9_actions_bare_arm_table8", "100_actions_1117845_table5"
     lock_gain = lstep("one_at_a_time", N8) / lstep("lockstep", N8)
+    classify8 = p("throughput_8_arms_classify/semi-implicit-euler")
+
+    def vs(ours: float, anchor: float) -> str:
+        """Three cells: our ns per step, the anchor's and how many times faster ours is."""
+        return f"{ours:.1f} | {anchor:.1f} | {anchor / ours:.2f}"
+
     lines = [
         "# Native speed",
         "",
@@ -467,9 +473,8 @@ def main() -> int:
         "## One step",
         "",
         *machine.table_head("what", "ns per step", "anchor ns", "anchor ÷ ours", "target"),
-        f"| physics, one arm serially (latency) | {p('latency/semi-implicit-euler'):.1f} | "
-        f"{p('latency/anchor_textbook_euler'):.1f} | "
-        f"{p('latency/anchor_textbook_euler') / p('latency/semi-implicit-euler'):.2f} | ≤ 15 |",
+        f"| physics, one arm serially (latency) | "
+        f"{vs(p('latency/semi-implicit-euler'), p('latency/anchor_textbook_euler'))} | ≤ 15 |",
         f"| physics, one arm serially, state kept in registers (1 000 steps per iteration) | "
         f"{p('latency_in_registers/semi-implicit-euler'):.1f} | | | ≤ 15 |",
         f"| physics, eight independent arms (throughput) | "
@@ -477,26 +482,22 @@ def main() -> int:
         f"| physics RK4, one arm | {p('latency/rk4'):.1f} | | | |",
         f"| arm step + classification + state index | "
         f"{p('arm_step_classify_index/semi-implicit-euler'):.1f} | | | |",
-        f"| arm step + classification, eight independent arms (throughput) | "
-        f"{p('throughput_8_arms_classify/semi-implicit-euler'):.1f} | | | |",
-        f"| learning step, 9 actions (Table 8) | {lstep('native', n9):.1f} | "
-        f"{lstep('anchor_plain', n9):.1f} | "
-        f"{lstep('anchor_plain', n9) / lstep('native', n9):.2f} | |",
-        f"| learning step, 100 actions (Table 5, 1117845) | {lstep('native', n100):.1f} | "
-        f"{lstep('anchor_plain', n100):.1f} | "
-        f"{lstep('anchor_plain', n100) / lstep('native', n100):.2f} | ≤ 25 |",
+        "| arm step + classification, eight independent arms (throughput) | "
+        f"{classify8:.1f} | | | |",
+        f"| learning step, 9 actions (Table 8) | "
+        f"{vs(lstep('native', n9), lstep('anchor_plain', n9))} | |",
+        f"| learning step, 100 actions (Table 5, 1117845) | "
+        f"{vs(lstep('native', n100), lstep('anchor_plain', n100))} | ≤ 25 |",
         "",
         "Learning runs side by side, as the GA runs them (the anchor here is the same eight "
         "runs learned one after another by the native learner):",
         "",
         *machine.table_head("what", "ns per step", "anchor ns", "anchor ÷ ours"),
         f"| arms in lockstep: step + classification + state index, eight arms as two `Arms4` "
-        f"(throughput) | {p(LOCK_FLOOR):.1f} | "
-        f"{p('throughput_8_arms_classify/semi-implicit-euler'):.1f} (one by one, no index) | "
-        f"{p('throughput_8_arms_classify/semi-implicit-euler') / p(LOCK_FLOOR):.2f} |",
+        f"(throughput) | {p(LOCK_FLOOR):.1f} | {classify8:.1f} (one by one, no index) | "
+        f"{classify8 / p(LOCK_FLOOR):.2f} |",
         f"| learning step, eight runs of 1117845 (600 trials), four at a time in lockstep | "
-        f"{lstep('lockstep', N8):.1f} | {lstep('one_at_a_time', N8):.1f} | "
-        f"{lock_gain:.2f} |",
+        f"{vs(lstep('lockstep', N8), lstep('one_at_a_time', N8))} |",
         "",
         "The anchor is `plain_learn` (trainers/tests/support/plain.rs) with textbook physics: the "
         "Q-row scanned at every step, M(q) and h as matrices with an LU solve and libm trig. "
@@ -543,10 +544,9 @@ def main() -> int:
     ]
     if a.paper_run:
         floors = {
-            "stepping the arm and classifying the state, eight arms one by one": p(
-                "throughput_8_arms_classify/semi-implicit-euler"),
+            "stepping the arm and classifying the state, eight arms one by one": classify8,
             "the same and the state index, eight arms in lockstep": p(LOCK_FLOOR),
-        }  # fmt: skip
+        }
         lines += ["## The paper-scale run", "",
                   *paper_run_summary(a.paper_run, eval_ns, lock_gain, floors), ""]  # fmt: skip
     a.out.parent.mkdir(parents=True, exist_ok=True)
