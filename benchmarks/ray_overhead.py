@@ -64,10 +64,8 @@ def timed(name: str, cmd: list[str], out: Path) -> Run:
     after = os.getloadavg()[0]
     if p.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed ({p.returncode}):\n{p.stderr}")
-    lines = (out / "generations.csv").read_text().splitlines()[1:]
-    seconds = sum(float(ln.rsplit(",", 1)[1]) for ln in lines)
-    rows = [ln.rsplit(",", 1)[0] for ln in lines]
-    return Run(name, seconds, wall, (before, after), rows, p.stderr)
+    seconds = sum(float(r["seconds"]) for r in machine.generations(out))
+    return Run(name, seconds, wall, (before, after), machine.without_seconds(out)[1:], p.stderr)
 
 
 def pairs_of(commands: dict[str, list[str]], repeat: int, tmp: Path) -> list[tuple[Run, Run]]:
