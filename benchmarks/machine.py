@@ -97,8 +97,9 @@ def version(*cmd: str, **kw) -> str:
 
 
 def commit() -> str:
-    """The tree's commit, short, for a results file ("unknown" outside a git checkout)."""
-    return version("git", "rev-parse", "--short", "HEAD")
+    """The tree's commit, short, with "-dirty" when the tree has changes, for a results file
+    ("unknown" outside a git checkout)."""
+    return version("git", "describe", "--always", "--dirty")
 
 
 def cargo(*args: str, **kw) -> subprocess.CompletedProcess:
