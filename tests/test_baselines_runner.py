@@ -285,7 +285,7 @@ def test_a_failure_to_write_during_the_run_is_an_error_line_and_exit_1(
 
 
 def test_python_api_errors_are_value_errors(hyperparams: str, tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="unknown algo"):
+    with pytest.raises(ValueError, match="algo 'trpo'"):
         train.prepare(train.TrainConfig(algo="trpo", out=str(tmp_path)))
     with pytest.raises(ValueError, match="timesteps"):
         train.prepare(train.TrainConfig(algo="ppo", timesteps=-3, hyperparams=hyperparams))

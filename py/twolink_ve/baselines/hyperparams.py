@@ -21,8 +21,9 @@ from __future__ import annotations
 import inspect
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from twolink_ve._args import choice
 from twolink_ve._core import InvalidParameterError
 
 if TYPE_CHECKING:
@@ -65,14 +66,6 @@ def algo_class(algo: str) -> type:
     return {a: getattr(sb3, a.upper()) for a in ALGOS}[algo]
 
 
-def check_algo(algo: Any) -> str:
-    if algo not in ALGOS:
-        raise InvalidParameterError(
-            f"unknown algo {algo!r}: expected one of {', '.join(repr(a) for a in ALGOS)}"
-        )
-    return algo
-
-
 def file_of(algo: str, directory: Path | None = None) -> Path | Traversable:
     """The hyperparameter file of ``algo``: ``<directory>/<algo>.yml``, or the packaged one."""
     if directory is not None:
@@ -86,7 +79,7 @@ def load(algo: str, env_id: str, body: str | None = None, directory: Path | None
     ``InvalidParameterError``."""
     import yaml
 
-    check_algo(algo)
+    choice("algo", algo, ALGOS)
     path = file_of(algo, directory)
     if not path.is_file():
         raise InvalidParameterError(

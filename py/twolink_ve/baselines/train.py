@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from twolink_ve import ENV_ID
+from twolink_ve._args import choice
 from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import hyperparams as hp
 from twolink_ve.baselines import metrics
@@ -101,14 +102,6 @@ def check_int(name: str, value: Any, lo: int, hi: int | None = None) -> int:
     return int(value)
 
 
-def merge_env_kwargs(file_kwargs: dict[str, Any], cli_kwargs: dict[str, Any]) -> dict[str, Any]:
-    base = dict(file_kwargs)
-    if cli_kwargs.get("genome") is not None:
-        for k in GENOME_SETS:
-            base.pop(k, None)
-    return {**base, **cli_kwargs}
-
-
 def check_actions(algo: str, action_space: Any, env_kwargs: dict[str, Any]) -> None:
     from gymnasium import spaces
 
@@ -132,17 +125,12 @@ def check_actions(algo: str, action_space: Any, env_kwargs: dict[str, Any]) -> N
 def prepare(cfg: TrainConfig) -> Prepared:
     """Checks every argument and builds nothing that lasts; raises ``InvalidParameterError``
     (a ``ValueError``) on the first bad one."""
-    import gymnasium as gym
-
-    hp.check_algo(cfg.algo)
+    choice("algo", cfg.algo, hp.ALGOS)
     # SB3 seeds NumPy's global generator, which takes 32 bits.
     seed = check_int("seed", cfg.seed, 0, 2**32 - 1)
     if not isinstance(cfg.env_kwargs, dict):
         raise InvalidParameterError(f"invalid env kwargs {cfg.env_kwargs!r}: expected a mapping")
-    if cfg.vec_env not in ("native", "dummy"):
-        raise InvalidParameterError(
-            f"invalid vec_env {cfg.vec_env!r}: expected 'native' or 'dummy'"
-        )
+    choice("vec_env", cfg.vec_env, ("native", "dummy"))
     if "render_mode" in cfg.env_kwargs:
         raise InvalidParameterError("render_mode is not a training argument")
     check_int("eval_freq", cfg.eval_freq, 0)
@@ -158,7 +146,11 @@ def prepare(cfg: TrainConfig) -> Prepared:
     n_envs = check_int(
         "n_envs", cfg.n_envs if cfg.n_envs is not None else params.get("n_envs", 1), 1
     )
-    env_kwargs = merge_env_kwargs(params.get("env_kwargs", {}), cfg.env_kwargs)
+    env_kwargs = dict(params.get("env_kwargs", {}))
+    if cfg.env_kwargs.get("genome") is not None:
+        for k in GENOME_SETS:
+            env_kwargs.pop(k, None)
+    env_kwargs.update(cfg.env_kwargs)
     from twolink_ve.baselines.vec_env import check_env_kwargs
 
     # A key TwoLinkVE-v0 does not take would end the run with a TypeError from Gymnasium;
@@ -166,9 +158,6 @@ def prepare(cfg: TrainConfig) -> Prepared:
     check_env_kwargs(env_kwargs, exclude=("render_mode",))
     if cfg.algo in hp.CONTINUOUS_ONLY and env_kwargs.get("genome") is None:
         env_kwargs.setdefault("actions", "continuous")
-    probe = gym.make(ENV_ID, **env_kwargs)  # validates every env argument natively
-    check_actions(cfg.algo, probe.action_space, env_kwargs)
-    probe.close()
     _check_model(cfg, params, n_envs, env_kwargs, directory)
     if cfg.tensorboard:
         try:
@@ -241,14 +230,18 @@ def _check_model(
     directory: Path | None,
 ) -> None:
     """Builds the vector env and the agent once and drops them: SB3 checks the values of its
-    hyperparameters (with asserts) only when an agent is built, and the vector env its
-    number of sub-envs, both of which would otherwise fail after the run folder exists."""
+    hyperparameters (with asserts) only when an agent is built, and the vector env every env
+    argument and its number of sub-envs, all of which would otherwise fail after the run
+    folder exists."""
     import torch
 
     venv = make_vec(cfg.vec_env, n_envs, env_kwargs)  # a TwoLinkError names the bad value
     try:
+        check_actions(cfg.algo, venv.action_space, env_kwargs)
         with torch.random.fork_rng(devices=[]):  # the caller's torch RNG is left as it was
             make_agent(cfg.algo, params, venv)
+    except InvalidParameterError:
+        raise
     except (AssertionError, ValueError, TypeError) as e:
         path = hp.file_of(cfg.algo, directory)
         raise InvalidParameterError(
