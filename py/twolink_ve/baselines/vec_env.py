@@ -97,11 +97,7 @@ class NativeVecEnv(VecEnv):
         max_episode_steps: int | None = None,
     ) -> None:
         kwargs = check_env_kwargs(env_kwargs)
-        if "render_mode" in kwargs and kwargs["render_mode"] not in (None, "rgb_array"):
-            raise InvalidParameterError(
-                f"invalid render_mode {kwargs['render_mode']!r} for NativeVecEnv: "
-                "expected None or 'rgb_array'"
-            )
+        # The vector env refuses a render mode other than None and "rgb_array".
         self._vec = TwoLinkVEVectorEnv(
             num_envs=n_envs,
             copy=False,
@@ -134,13 +130,10 @@ class NativeVecEnv(VecEnv):
     # -- SB3 VecEnv API -------------------------------------------------------------------
 
     def reset(self) -> VecEnvObs:
-        n = self.num_envs
-        states = np.empty((n, 4), dtype=np.float64)
         for i, env in enumerate(self._starters):
             options = self._options[i] or None
-            _, info = env.reset(seed=self._seeds[i], options=options)
-            states[i] = info["state"]
-            self.reset_infos[i] = info
+            _, self.reset_infos[i] = env.reset(seed=self._seeds[i], options=options)
+        states = np.array([info["state"] for info in self.reset_infos], dtype=np.float64)
         obs, _ = self._vec.reset(options={"init_state": states})
         self._reset_seeds()
         self._reset_options()
@@ -196,15 +189,13 @@ class NativeVecEnv(VecEnv):
         if images is None:
             return None
         key = tuple(id(f) for f in images)
-        if self._render_fps_set() and self._tiled is not None and self._tiled[0] == key:
+        fps_set = self.env_kwargs.get("render_fps") is not None
+        if fps_set and self._tiled is not None and self._tiled[0] == key:
             return self._tiled[1]
         tiled = tile_images(list(images))
-        tiled.flags.writeable = not self._render_fps_set()
+        tiled.flags.writeable = not fps_set
         self._tiled = (key, tiled)
         return tiled
-
-    def _render_fps_set(self) -> bool:
-        return self.env_kwargs.get("render_fps") is not None
 
     def close(self) -> None:
         self._vec.close()
@@ -224,15 +215,12 @@ class NativeVecEnv(VecEnv):
         if attr_name == "state":
             states = self._vec.states()
             return [states[i] for i in idx]
+        own = {"render_mode": self._vec.render_mode, "spec": self._spec}
         # `_max_episode_steps` is a TimeLimit's: only with a limit, as gym.make adds one.
-        limited = attr_name == "_max_episode_steps" and self._spec.max_episode_steps is not None
-        if attr_name in ("render_mode", "spec") or limited:
-            value = {
-                "render_mode": self._vec.render_mode,
-                "spec": self._spec,
-                "_max_episode_steps": self._spec.max_episode_steps,
-            }[attr_name]
-            return [value for _ in idx]
+        if self._spec.max_episode_steps is not None:
+            own["_max_episode_steps"] = self._spec.max_episode_steps
+        if attr_name in own:
+            return [own[attr_name] for _ in idx]
         return [getattr(self._starters[i], attr_name) for i in idx]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
