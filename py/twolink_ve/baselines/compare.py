@@ -56,12 +56,7 @@ from twolink_ve._args import DEFAULTS
 from twolink_ve._core import InvalidParameterError
 from twolink_ve.baselines import hyperparams as hp
 from twolink_ve.baselines import metrics, native, train
-from twolink_ve.baselines.files import (
-    check_folder,
-    holds_nothing,
-    remove_temporaries,
-    write_json,
-)
+from twolink_ve.baselines.files import check_folder, holds_nothing, remove_temporaries, write_json
 from twolink_ve.baselines.provenance import command, provenance
 from twolink_ve.trainers import Genome
 
@@ -213,18 +208,15 @@ def _seconds(name: str, value: Any) -> float:
     return float(value)
 
 
-def _budgets(cfg: CompareConfig, plan: Plan, rows: list[str]) -> None:
-    """Env steps per run of every (body, row), from the env-step or the arm-time budget."""
-    for b in plan.bodies:
-        for row in rows:
-            learner, fs = split_variant(row)
-            if cfg.arm_time is None:
-                plan.budgets[b.name, row] = cfg.budget
-                continue
-            seconds = cfg.arm_time_for.get(learner, cfg.arm_time)
-            if b.name != "bare" and cfg.evolved_arm_time is not None:
-                seconds = cfg.evolved_arm_time
-            plan.budgets[b.name, row] = max(1, round(seconds / (DT * fs)))
+def _budget(cfg: CompareConfig, body: str, row: str) -> int:
+    """Env steps per run of (body, row), from the env-step or the arm-time budget."""
+    if cfg.arm_time is None:
+        return cfg.budget
+    learner, fs = split_variant(row)
+    seconds = cfg.arm_time_for.get(learner, cfg.arm_time)
+    if body != "bare" and cfg.evolved_arm_time is not None:
+        seconds = cfg.evolved_arm_time
+    return max(1, round(seconds / (DT * fs)))
 
 
 def seeds_of(settings: dict[str, Any], body: str, row: str) -> int:
@@ -301,9 +293,7 @@ def prepare(cfg: CompareConfig) -> Plan:
     frame_skips = tuple(cfg.frame_skips)
     if not frame_skips:
         raise InvalidParameterError("frame_skips is empty: expected control steps such as 1 10")
-    for fs in frame_skips:
-        train.check_int("frame skip", fs, 1)
-    cfg.frame_skips = tuple(sorted(set(int(fs) for fs in frame_skips)))
+    cfg.frame_skips = tuple(sorted({train.check_int("frame skip", k, 1) for k in frame_skips}))
     learners = tuple(cfg.learners)
     bad = [x for x in learners if x not in LEARNERS]
     if bad or not learners:
@@ -313,7 +303,7 @@ def prepare(cfg: CompareConfig) -> Plan:
     cfg.learners = learners
     plan = Plan(cfg, bodies(cfg.evolve_run))
     rows = _rows(cfg)
-    _budgets(cfg, plan, rows)
+    plan.budgets = {(b.name, r): _budget(cfg, b.name, r) for b in plan.bodies for r in rows}
     for b in plan.bodies:
         for row in rows:
             algo, fs = split_variant(row)
