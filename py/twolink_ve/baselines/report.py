@@ -104,9 +104,7 @@ def aggregate(cells: list[dict[str, Any]]) -> dict[tuple[str, str], dict[str, An
     out = {}
     for (body, learner), cs in sorted(groups.items()):
         cs = sorted(cs, key=lambda c: c["seed"])
-        curves = np.array(
-            [[math.nan if v is None else v for v in c["curve"]] for c in cs], dtype=np.float64
-        )
+        curves = np.array([c["curve"] for c in cs], dtype=np.float64)  # None: NaN
         final = [c["success_rate"] for c in cs]
         greedy = [c["eval_success_rate"] for c in cs]
         out[body, learner] = {
@@ -410,22 +408,70 @@ def _style(row: str) -> dict[str, Any]:
     return {"color": color, "linestyle": "--" if fs else "-", "linewidth": 1.4}
 
 
-def _panels(settings: dict[str, Any], height: float):
+def plot(agg: dict, settings: dict[str, Any], path: Path, *, profiles: bool = False) -> None:
+    """One panel per body and one legend under them, the file written without a timestamp:
+    IQM learning curves against arm time with bootstrap bands (on the bare arm, the arm time
+    the evolved bodies were given is marked), or with ``profiles`` the performance profiles,
+    the fraction of runs whose final success rate is above each level, with bootstrap bands."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     names = [b["name"] for b in settings["bodies"]]
-    fig, axes = plt.subplots(1, len(names), figsize=(5.2 * len(names), height), squeeze=False)
-    return plt, fig, list(zip(axes[0], names, strict=True))
-
-
-def _finish(plt, fig, handles: dict[str, Any], order: list[str], title: str, path: Path) -> None:
-    """One legend for every panel, under them with its rows in ``order``, and the file
-    written without a timestamp."""
-    present = [x for x in order if x in handles]
-    fig.suptitle(title, fontsize=10)
+    size = (5.2 * len(names), 4.4 if profiles else 4.6)
+    fig, axes = plt.subplots(1, len(names), figsize=size, squeeze=False)
+    handles: dict[str, Any] = {}
+    horizon = settings.get("evolved_arm_time")
+    for ax, body in zip(axes[0], names, strict=True):
+        for learner in rows(settings):
+            a = agg.get((body, learner))
+            if a is None or (profiles and not a["scores"]):
+                continue
+            x = TAUS if profiles else arm_time_curve(a)[0]
+            mid, lo, hi = a["profile" if profiles else "curve"]
+            steps = "steps-post" if profiles else "default"
+            (line,) = ax.plot(x, mid, drawstyle=steps, **_style(learner))
+            handles.setdefault(learner, line)
+            if a["n"] > 1:
+                ax.fill_between(
+                    x,
+                    lo,
+                    hi,
+                    step="post" if profiles else None,
+                    color=line.get_color(),
+                    alpha=0.12,
+                    linewidth=0,
+                )
+        if not profiles:
+            ax.axhline(MATCH, color="0.6", linewidth=0.8, zorder=0)
+        if not profiles and body == "bare" and horizon is not None:
+            ax.axvline(horizon, color="0.4", linewidth=0.8, linestyle="-.", zorder=0)
+            ax.annotate(
+                "evolved bodies' budget",
+                (horizon, 0.5),
+                xytext=(4, 0),
+                textcoords="offset points",
+                fontsize=7,
+                color="0.3",
+                rotation=90,
+                va="center",
+            )
+        ax.set_title(f"body: {body}")
+        ax.set_xlabel("success rate at the end, τ" if profiles else "arm time (s)")
+        ax.set_ylim(-0.03, 1.03)
+        ax.grid(alpha=0.3)
+    if profiles:
+        axes[0][0].set_ylabel("fraction of runs with success rate > τ")
+        fig.suptitle("Performance profiles over seeds, with 95 % bootstrap bands", fontsize=10)
+    else:
+        axes[0][0].set_ylabel(f"success rate (last {settings['success_window']} episodes)")
+        fig.suptitle(
+            f"TwoLinkVE-v0: training success, IQM over {_seed_counts(settings)} seeds"
+            " with 95 % bootstrap band (grey line: 90 %); " + _budget(settings),
+            fontsize=10,
+        )
+    present = [x for x in rows(settings) if x in handles]
     if present:  # none when no trial ended within the budget: nothing was drawn
         fig.legend(
             [handles[x] for x in present],
@@ -441,74 +487,6 @@ def _finish(plt, fig, handles: dict[str, Any], order: list[str], title: str, pat
     fig.savefig(png, format="png", dpi=110, metadata={"Software": None})
     plt.close(fig)
     write_file(path, png.getvalue())
-
-
-def plot(agg: dict, settings: dict[str, Any], path: Path) -> None:
-    """IQM learning curves against arm time per body, with bootstrap bands; on the bare arm,
-    the arm time the evolved bodies were given is marked."""
-    plt, fig, panels = _panels(settings, 4.6)
-    handles: dict[str, Any] = {}
-    horizon = settings.get("evolved_arm_time")
-    for ax, body in panels:
-        for learner in rows(settings):
-            a = agg.get((body, learner))
-            if a is None:
-                continue
-            x, _ = arm_time_curve(a)
-            mid, lo, hi = a["curve"]
-            (line,) = ax.plot(x, mid, **_style(learner))
-            handles.setdefault(learner, line)
-            if a["n"] > 1:
-                ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.12, linewidth=0)
-        ax.axhline(MATCH, color="0.6", linewidth=0.8, zorder=0)
-        if body == "bare" and horizon is not None:
-            ax.axvline(horizon, color="0.4", linewidth=0.8, linestyle="-.", zorder=0)
-            ax.annotate(
-                "evolved bodies' budget",
-                (horizon, 0.5),
-                xytext=(4, 0),
-                textcoords="offset points",
-                fontsize=7,
-                color="0.3",
-                rotation=90,
-                va="center",
-            )
-        ax.set_title(f"body: {body}")
-        ax.set_xlabel("arm time (s)")
-        ax.set_ylim(-0.03, 1.03)
-        ax.grid(alpha=0.3)
-    panels[0][0].set_ylabel(f"success rate (last {settings['success_window']} episodes)")
-    title = (
-        f"TwoLinkVE-v0: training success, IQM over {_seed_counts(settings)} seeds"
-        " with 95 % bootstrap band (grey line: 90 %); " + _budget(settings)
-    )
-    _finish(plt, fig, handles, rows(settings), title, path)
-
-
-def plot_profiles(agg: dict, settings: dict[str, Any], path: Path) -> None:
-    """Performance profiles per body: the fraction of runs whose final success rate is
-    above each level, with bootstrap bands."""
-    plt, fig, panels = _panels(settings, 4.4)
-    handles: dict[str, Any] = {}
-    for ax, body in panels:
-        for learner in rows(settings):
-            a = agg.get((body, learner))
-            if a is None or not a["scores"]:
-                continue
-            frac, lo, hi = a["profile"]
-            (line,) = ax.step(TAUS, frac, where="post", **_style(learner))
-            handles.setdefault(learner, line)
-            if a["n"] > 1:
-                ax.fill_between(
-                    TAUS, lo, hi, step="post", color=line.get_color(), alpha=0.12, linewidth=0
-                )
-        ax.set_title(f"body: {body}")
-        ax.set_xlabel("success rate at the end, τ")
-        ax.set_ylim(-0.03, 1.03)
-        ax.grid(alpha=0.3)
-    panels[0][0].set_ylabel("fraction of runs with success rate > τ")
-    title = "Performance profiles over seeds, with 95 % bootstrap bands"
-    _finish(plt, fig, handles, rows(settings), title, path)
 
 
 def _seed_counts(settings: dict[str, Any]) -> str:
@@ -563,7 +541,7 @@ def write(out: Path) -> Path:
     write_csv(out / "cells.csv", keys, cells)
     try:
         plot(agg, settings, out / "learning_curves.png")
-        plot_profiles(agg, settings, out / "profiles.png")
+        plot(agg, settings, out / "profiles.png", profiles=True)
         figure = [
             "![learning curves](learning_curves.png)",
             "",
