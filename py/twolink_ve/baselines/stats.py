@@ -79,12 +79,18 @@ def bootstrap(
     strata = _strata(scores)
     if not strata:
         return _NAN
-    pooled = np.concatenate(strata)
-    point = float(statistic(pooled))
+    point, lo, hi = _resampled(strata, statistic, rng, reps)
+    return float(point), float(lo), float(hi)
+
+
+def _resampled(
+    strata: list[np.ndarray], statistic: Callable, rng: np.random.Generator, reps: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``statistic`` of the pooled runs and the 2.5th and 97.5th percentiles of its
+    replicates, each replicate resampling every stratum apart, in order."""
     draws = [s[rng.integers(0, len(s), size=(reps, len(s)))] for s in strata]
-    reps_stat = statistic(np.concatenate(draws, axis=1))
-    lo, hi = np.percentile(reps_stat, [2.5, 97.5])
-    return point, float(lo), float(hi)
+    lo, hi = np.percentile(statistic(np.concatenate(draws, axis=1)), [2.5, 97.5], axis=0)
+    return statistic(np.concatenate(strata)), lo, hi
 
 
 def _poi(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -134,14 +140,7 @@ def profile(
     if not strata:
         nan = np.full(len(taus), math.nan)
         return nan, nan, nan
-    pooled = np.concatenate(strata)
-    frac = (pooled[:, None] > taus[None, :]).mean(axis=0)
-    draws = np.concatenate(
-        [s[rng.integers(0, len(s), size=(reps, len(s)))] for s in strata], axis=1
-    )
-    reps_frac = (draws[:, :, None] > taus[None, None, :]).mean(axis=1)
-    lo, hi = np.percentile(reps_frac, [2.5, 97.5], axis=0)
-    return frac, lo, hi
+    return _resampled(strata, lambda a: (a[..., :, None] > taus).mean(axis=-2), rng, reps)
 
 
 def nan_iqm(scores: np.ndarray) -> np.ndarray:
