@@ -191,14 +191,11 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"error: {hint}", file=sys.stderr)
         return 2
-    except (TwoLinkError, ValueError) as e:
+    except (TwoLinkError, ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
-        return 2
-    except OSError as e:
-        # A failure of the run, not of its arguments (those are checked before any work):
-        # a full disk, a folder removed meanwhile.
-        print(f"error: {e}", file=sys.stderr)
-        return 1
+        # An OSError is a failure of the run, not of its arguments (those are checked before
+        # any work): a full disk, a folder removed meanwhile.
+        return 1 if isinstance(e, OSError) else 2
     return 0
 
 
