@@ -159,7 +159,7 @@ def test_bad_arguments_are_argparse_errors(
         ("ppo", ["obs_mode:pixels"], "obs_mode"),
         ("ppo", ["stiffness:(-1,0)"], "k1"),
         ("ppo", ["stifness:(1,1)"], "unknown env kwargs ['stifness']"),
-        ("ppo", ["render_mode:rgb_array"], "render_mode is not a training argument"),
+        ("ppo", ["render_mode:rgb_array"], "unknown env kwargs ['render_mode']"),
     ],
 )
 def test_unusable_action_sets_and_bad_env_kwargs_fail_before_work(

@@ -131,8 +131,6 @@ def prepare(cfg: TrainConfig) -> Prepared:
     if not isinstance(cfg.env_kwargs, dict):
         raise InvalidParameterError(f"invalid env kwargs {cfg.env_kwargs!r}: expected a mapping")
     choice("vec_env", cfg.vec_env, ("native", "dummy"))
-    if "render_mode" in cfg.env_kwargs:
-        raise InvalidParameterError("render_mode is not a training argument")
     check_int("eval_freq", cfg.eval_freq, 0)
     check_int("eval_episodes", cfg.eval_episodes, 1)
     check_int("torch_threads", cfg.torch_threads, 1)
@@ -154,7 +152,7 @@ def prepare(cfg: TrainConfig) -> Prepared:
     from twolink_ve.baselines.vec_env import check_env_kwargs
 
     # A key TwoLinkVE-v0 does not take would end the run with a TypeError from Gymnasium;
-    # the render mode is not the run's.
+    # the render mode is not a training argument.
     check_env_kwargs(env_kwargs, exclude=("render_mode",))
     if cfg.algo in hp.CONTINUOUS_ONLY and env_kwargs.get("genome") is None:
         env_kwargs.setdefault("actions", "continuous")
