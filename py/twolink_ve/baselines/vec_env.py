@@ -66,14 +66,12 @@ def check_env_kwargs(env_kwargs: Any, exclude: tuple[str, ...] = ()) -> dict[str
     taken = set(inspect.signature(TwoLinkVEEnv.__init__).parameters) - {"self", *exclude}
     unknown = sorted(set(env_kwargs) - taken)
     if unknown:
+        hint = (
+            " (the episode's length is max_time, in s)" if "max_episode_steps" in unknown else ""
+        )
         raise InvalidParameterError(
             f"unknown env kwargs {unknown} for {ENV_ID}: expected some of "
-            + ", ".join(sorted(taken))
-            + (
-                " (the episode's length is max_time, in s)"
-                if "max_episode_steps" in unknown
-                else ""
-            )
+            f"{', '.join(sorted(taken))}{hint}"
         )
     return dict(env_kwargs)
 
