@@ -104,9 +104,7 @@ class NativeVecEnv(VecEnv):
             **kwargs,
         )
         # The start-state envs never render: no per-frame option reaches them.
-        single = {
-            k: v for k, v in kwargs.items() if k not in ("render_mode", "render_fps", "infos")
-        }
+        single = {k: v for k, v in kwargs.items() if k not in ("render_mode", "render_fps")}
         # One single env per sub-env, only to draw start states (and their observations)
         # with the same seeds and the same native noise generator as DummyVecEnv would.
         self._starters = [TwoLinkVEEnv(**single) for _ in range(n_envs)]
