@@ -106,10 +106,11 @@ def aggregate(cells: list[dict[str, Any]]) -> dict[tuple[str, str], dict[str, An
         cs = sorted(cs, key=lambda c: c["seed"])
         curves = np.array([c["curve"] for c in cs], dtype=np.float64)  # None: NaN
         final = [c["success_rate"] for c in cs]
+        scores = _finite(final)
         greedy = [c["eval_success_rate"] for c in cs]
         out[body, learner] = {
             "n": len(cs),
-            "scores": _finite(final),
+            "scores": scores,
             "success_rate": _iqm_mean(body, learner, "final", final),
             "no_episode": sum(c["success_rate"] is None for c in cs),
             "eval_success_rate": _iqm_mean(body, learner, "greedy", greedy),
@@ -122,9 +123,7 @@ def aggregate(cells: list[dict[str, Any]]) -> dict[tuple[str, str], dict[str, An
             "curve_steps": cs[0]["curve_steps"],
             "control_dt": float(cs[0].get("control_dt", 0.001)),
             "curve": stats.curve_iqm(curves, rng=rng_for(body, learner, "curve")),
-            "profile": stats.profile(
-                {body: _finite(final)}, TAUS, rng=rng_for(body, learner, "profile")
-            ),
+            "profile": stats.profile({body: scores}, TAUS, rng=rng_for(body, learner, "profile")),
         }
     return out
 
