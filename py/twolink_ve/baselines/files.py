@@ -83,13 +83,11 @@ def remove_temporaries(folder: Path) -> None:
 def holds_nothing(folder: Path, own: tuple[str, ...] = ()) -> bool:
     """Whether ``folder`` holds nothing but the names in ``own`` (files, or folders that hold
     nothing) and temporary files a killed writer left."""
-    for p in folder.iterdir():
-        if p.name.endswith(TEMPORARY) and p.name.startswith("."):
-            continue
-        if p.name in own and (p.is_file() or (p.is_dir() and holds_nothing(p))):
-            continue
-        return False
-    return True
+    return all(
+        (p.name.startswith(".") and p.name.endswith(TEMPORARY))
+        or (p.name in own and (p.is_file() or (p.is_dir() and holds_nothing(p))))
+        for p in folder.iterdir()
+    )
 
 
 def check_folder(path: Path | str, name: str) -> None:
