@@ -183,6 +183,10 @@ def test_unusable_action_sets_and_bad_env_kwargs_fail_before_work(
         ("TwoLinkVE-v0: [\n", "cannot read the hyperparameter file"),
         ("TwoLinkVE-v0: 3\n", "expected a mapping of hyperparameters, not 3"),
         ("TwoLinkVE-v0:\n  n_envs: 1\nTwoLinkVE-v0:bare: [1]\n", "[TwoLinkVE-v0:bare]"),
+        (
+            "TwoLinkVE-v0:\n  policy_kwargs: {}\nTwoLinkVE-v0:bare:\n  policy_kwargs: 3\n",
+            "`policy_kwargs` must be a mapping",
+        ),
         ("\udcff", "cannot read the hyperparameter file"),
         (
             "TwoLinkVE-v0:\n  policy_kwargs: {activation_fn: [tanh]}\n",

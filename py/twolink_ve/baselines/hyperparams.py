@@ -103,6 +103,9 @@ def load(algo: str, env_id: str, body: str | None = None, directory: Path | None
             raise InvalidParameterError(
                 f"{path} [{name}]: expected a mapping of hyperparameters, not {s!r}"
             )
+        for k in ("policy_kwargs", "env_kwargs"):  # before a body's section is merged in
+            if not isinstance(s.get(k, {}), dict):
+                raise InvalidParameterError(f"{path}: `{k}` must be a mapping")
         return dict(s)
 
     params = section(env_id)
@@ -119,9 +122,6 @@ def load(algo: str, env_id: str, body: str | None = None, directory: Path | None
         raise InvalidParameterError(
             f"{path} [{key if key in data else env_id}]: unknown keys {unknown} for {algo}"
         )
-    for k in ("policy_kwargs", "env_kwargs"):
-        if not isinstance(params.get(k, {}), dict):
-            raise InvalidParameterError(f"{path}: `{k}` must be a mapping")
     act = params.get("policy_kwargs", {}).get("activation_fn")
     if act is not None and not (isinstance(act, str) and act in _ACTIVATIONS):
         raise InvalidParameterError(
