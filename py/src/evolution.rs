@@ -7,16 +7,15 @@
 use std::ops::ControlFlow;
 use std::sync::{Mutex, MutexGuard, TryLockError};
 
-use numpy::{
-    PyArray1, PyArray2, PyArrayDescrMethods, PyReadonlyArray2, PyUntypedArray,
-    PyUntypedArrayMethods,
-};
+use numpy::{PyArray1, PyArray2, PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::type_object::PyTypeCheck;
 use pyo3::types::{PyByteArray, PyBytes, PyDict, PyFrozenSet, PyMapping, PySet, PyString};
+use pythonize::pythonize;
+use serde::Serialize;
 use twolink_trainers::{
-    Column, Evaluate, Evaluation, Evaluator, Evolution, EvolveSettings, GENOME_LEN,
-    GenerationRecord, Genome, Learning, MAX_POPULATION, MAX_THREADS, MAX_TRIALS,
+    Evaluate, Evaluation, Evaluator, Evolution, EvolveSettings, GENOME_LEN, GenerationRecord,
+    Genome, Learning, MAX_POPULATION, MAX_THREADS, MAX_TRIALS,
 };
 use twolink_ve_app::output::{self, GenomeSummary, OutputError};
 use twolink_ve_app::run_dir::{RunDir, RunError};
@@ -64,6 +63,38 @@ const EVALUATION_KEYS: [&str; 6] = [
     "steps",
 ];
 
+/// The items of `v`, a sequence or an array that `fits` (read through `tolist`), or bad
+/// input of `kind`, "invalid WHAT …: expected EXPECTED". Text (which Python iterates letter
+/// by letter), a set or a mapping (in no order; a mapping's keys, not its values) is none.
+fn items<'py>(
+    v: &Bound<'py, PyAny>,
+    fits: impl Fn(&Bound<'py, PyUntypedArray>) -> bool,
+    (kind, what, expected): (Kind, &str, &str),
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let bad = || invalid(kind, what, v, expected);
+    let unordered = v.is_instance_of::<PySet>()
+        || v.is_instance_of::<PyFrozenSet>()
+        || v.cast::<PyMapping>().is_ok();
+    let list = match v.cast::<PyUntypedArray>() {
+        Ok(a) if fits(a) => a.call_method0("tolist")?,
+        Ok(a) => {
+            let (shape, dtype) = (shape(a), a.dtype());
+            return Err(error!(
+                kind,
+                "invalid {what} of shape {shape} and dtype {dtype}: expected {expected}"
+            ));
+        }
+        Err(_) if unordered || v.is_instance_of::<PyString>() => return Err(bad()),
+        Err(_) => v.clone(),
+    };
+    list.try_iter().map_err(|_| bad())?.collect()
+}
+
+/// Whether an array holds integers (or nothing, of any dtype).
+fn integers(a: &Bound<'_, PyUntypedArray>) -> bool {
+    a.is_empty() || b"iu".contains(&a.dtype().kind())
+}
+
 /// Genomes as Python gives them: an `(n, 7)` integer array, or a sequence of genomes
 /// (strings such as "0007845", rows of seven ints, `Genome`s), or one genome string; every
 /// gene checked by the genome's parser.
@@ -75,77 +106,23 @@ fn genomes_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<Genome>> {
     {
         return Ok(vec![parse_genome(v)?]);
     }
-    if let Ok(a) = v.cast::<PyUntypedArray>() {
-        let kind = a.dtype().kind();
-        if a.ndim() != 2 || a.shape()[1] != GENOME_LEN || !(a.is_empty() || b"iu".contains(&kind)) {
-            return Err(error!(
-                Kind::Genome,
-                "invalid genomes of shape {} and dtype {}: expected an (n, 7) array of \
-                 integer genes, one genome per row",
-                shape(a),
-                a.dtype()
-            ));
-        }
-        let a = a.call_method1("astype", ("int64",))?;
-        let a = a.extract::<PyReadonlyArray2<'_, i64>>()?;
-        return a
-            .as_array()
-            .rows()
-            .into_iter()
-            .map(|r| Genome::from_ints(&r.to_vec()).py_err())
-            .collect();
-    }
-    let expected = "an (n, 7) array of genes or a sequence of genomes";
-    if unordered(v) {
-        return Err(invalid(Kind::Genome, "genomes", v, expected));
-    }
-    let items = v
-        .try_iter()
-        .map_err(|_| invalid(Kind::Genome, "genomes", v, expected))?;
-    items.map(|g| parse_genome(&g?)).collect()
+    let fits = |a: &Bound<'_, PyUntypedArray>| matches!(a.shape(), [_, GENOME_LEN]) && integers(a);
+    let expected = "an (n, 7) array of integer genes or a sequence of genomes";
+    let genomes = items(v, fits, (Kind::Genome, "genomes", expected))?;
+    genomes.iter().map(parse_genome).collect()
 }
 
-/// A set or a mapping: iterable, but in no order of the genomes (a mapping's keys, not its
-/// values), so no sequence of genomes or figures.
-fn unordered(v: &Bound<'_, PyAny>) -> bool {
-    v.is_instance_of::<PySet>()
-        || v.is_instance_of::<PyFrozenSet>()
-        || v.cast::<PyMapping>().is_ok()
-}
-
-/// One integer per genome, `n` of them, each converted to `T` (`expected` in words).
-fn column<T: TryFrom<i128>>(
+/// One integer per genome, `n` of them, each as `read` converts it (`expected` in words).
+fn column<T>(
     name: &str,
     v: &Bound<'_, PyAny>,
     n: usize,
     expected: &str,
+    read: impl Fn(i128) -> Option<T>,
 ) -> PyResult<Vec<T>> {
-    let no_column = || {
-        param(format!(
-            "invalid `{name}` {}: expected {n} integers, one per genome",
-            repr(v)
-        ))
-    };
-    let list = match v.cast::<PyUntypedArray>() {
-        Ok(a) if a.shape() == [n] && (n == 0 || b"iu".contains(&a.dtype().kind())) => {
-            a.call_method0("tolist")?
-        }
-        Ok(a) => {
-            return Err(param(format!(
-                "invalid `{name}` of shape {} and dtype {}: expected {n} integers, one per \
-                 genome",
-                shape(a),
-                a.dtype()
-            )));
-        }
-        // Text is no column of figures, though Python iterates it letter by letter.
-        Err(_) if v.is_instance_of::<PyString>() || unordered(v) => return Err(no_column()),
-        Err(_) => v.clone(),
-    };
-    let values: Vec<Bound<'_, PyAny>> = list
-        .try_iter()
-        .and_then(|it| it.collect())
-        .map_err(|_| no_column())?;
+    let (what, expected_n) = (format!("`{name}`"), format!("{n} integers, one per genome"));
+    let fits = |a: &Bound<'_, PyUntypedArray>| a.shape() == [n] && integers(a);
+    let values = items(v, fits, (Kind::Parameter, &what, &expected_n))?;
     if values.len() != n {
         return Err(param(format!(
             "invalid `{name}` of length {}: expected {n}, one value per genome",
@@ -156,8 +133,7 @@ fn column<T: TryFrom<i128>>(
         .iter()
         .enumerate()
         .map(|(i, x)| {
-            let as_int = int::<i128>(x).and_then(|k| T::try_from(k).ok());
-            as_int.ok_or_else(|| {
+            int::<i128>(x).and_then(&read).ok_or_else(|| {
                 param(format!(
                     "invalid `{name}[{i}]` = {}: expected {expected}",
                     repr(x)
@@ -188,21 +164,21 @@ fn evaluations_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<(Genome, Evaluation)>>
     }
     let g = genomes_from(&m.get_item("genomes")?)?;
     let n = g.len();
-    let count = "a whole number from 0 to 4294967295";
-    let col = |key: &str| m.get_item(key);
-    let f = column::<i64>("fitness", &col("fitness")?, n, "an integer")?;
-    let s = column::<u32>("successes", &col("successes")?, n, count)?;
-    let fl = column::<u32>("failures", &col("failures")?, n, count)?;
-    let t = column::<u32>("timeouts", &col("timeouts")?, n, count)?;
+    let f = column("fitness", &m.get_item("fitness")?, n, "an integer", |k| {
+        i64::try_from(k).ok()
+    })?;
+    let count = |key: &str| {
+        let expected = "a whole number from 0 to 4294967295";
+        column(key, &m.get_item(key)?, n, expected, |k| {
+            u32::try_from(k).ok()
+        })
+    };
+    let (s, fl, t) = (count("successes")?, count("failures")?, count("timeouts")?);
     // At most i64::MAX: the dicts hold int64 figures.
     let steps = "a whole number from 0 to 9223372036854775807";
-    let st = column::<i64>("steps", &col("steps")?, n, steps)?;
-    if let Some(i) = st.iter().position(|&x| x < 0) {
-        return Err(param(format!(
-            "invalid `steps[{i}]` = {}: expected {steps}",
-            st[i]
-        )));
-    }
+    let st = column("steps", &m.get_item("steps")?, n, steps, |k| {
+        u64::try_from(i64::try_from(k).ok()?).ok()
+    })?;
     Ok((0..n)
         .map(|i| {
             let e = Evaluation {
@@ -210,7 +186,7 @@ fn evaluations_from(v: &Bound<'_, PyAny>) -> PyResult<Vec<(Genome, Evaluation)>>
                 successes: s[i],
                 failures: fl[i],
                 timeouts: t[i],
-                steps: st[i].unsigned_abs(),
+                steps: st[i],
             };
             (g[i], e)
         })
@@ -238,29 +214,33 @@ fn evaluations_dict<'py>(
     Ok(d)
 }
 
-/// A row of `generations.csv` as a dict with its columns as keys.
-pub fn row_dict<'py>(py: Python<'py>, r: &GenerationRecord) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    for (key, value) in GenerationRecord::COLUMNS.iter().zip(r.values()) {
-        match value {
-            Column::Count(n) => d.set_item(key, n)?,
-            Column::Fitness(n) => d.set_item(key, n)?,
-            Column::Mean(x) | Column::Seconds(x) => d.set_item(key, x)?,
-            Column::Genome(g) => d.set_item(key, g.to_string())?,
-        }
-    }
+/// A record of the core's as Python reads it: a dict of its serde fields, the genome at
+/// `key` as its seven digits (its serde form is a list of genes).
+fn record<'py>(
+    py: Python<'py>,
+    r: &impl Serialize,
+    key: &str,
+    genome: Genome,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = pythonize(py, r)?.cast_into::<PyDict>()?;
+    d.set_item(key, genome.to_string())?;
     Ok(d)
 }
 
-/// The figures of one genome (as in `best.json`, without the phenotype).
-pub fn figures_dict<'py>(py: Python<'py>, s: &GenomeSummary) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("genome", s.genome.to_string())?;
-    d.set_item("fitness", s.fitness)?;
-    d.set_item("successes", s.successes)?;
-    d.set_item("failures", s.failures)?;
-    d.set_item("timeouts", s.timeouts)?;
-    d.set_item("steps", s.steps)?;
+/// A row of `generations.csv` as a dict with its columns as keys.
+fn row_dict<'py>(py: Python<'py>, r: &GenerationRecord) -> PyResult<Bound<'py, PyDict>> {
+    record(py, r, "best_genome", r.stats.best_genome)
+}
+
+/// The figures of `genome` (as in `best.json`, without the phenotype): a [`GenomeSummary`]
+/// or a `best.json`.
+fn figures_dict<'py>(
+    py: Python<'py>,
+    s: &impl Serialize,
+    genome: Genome,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = record(py, s, "genome", genome)?;
+    d.del_item("phenotype")?;
     Ok(d)
 }
 
@@ -681,7 +661,7 @@ impl PyEvolution {
         guard(|| {
             self.evo()?
                 .best()
-                .map(|(g, e)| figures_dict(py, &GenomeSummary::new(g, &e)))
+                .map(|(g, e)| figures_dict(py, &GenomeSummary::new(g, &e), g))
                 .transpose()
         })
     }
@@ -843,10 +823,7 @@ impl PyRunDir {
             let best = py
                 .detach(|| run.finish(evo))
                 .map_err(|e| run_err(e, Kind::Root))?;
-            let d = figures_dict(py, &best.summary)?;
-            d.set_item("generation", best.generation)?;
-            d.set_item("seed", best.seed)?;
-            Ok(d)
+            figures_dict(py, &best, best.summary.genome)
         })
     }
 }
@@ -881,16 +858,15 @@ pub fn merge_evaluations<'py>(
     parts: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let expected = "a sequence of evaluations dicts";
-        if parts.is_instance_of::<PyString>() || unordered(parts) {
-            return Err(invalid(Kind::Parameter, "evaluations", parts, expected));
-        }
-        let items = parts
-            .try_iter()
-            .map_err(|_| invalid(Kind::Parameter, "evaluations", parts, expected))?;
+        let what = (
+            Kind::Parameter,
+            "evaluations",
+            "a sequence of evaluations dicts",
+        );
+        let parts = items(parts, |_| true, what)?;
         let (mut genomes, mut evals) = (Vec::new(), Vec::new());
-        for (i, part) in items.enumerate() {
-            let read = evaluations_from(&part?).map_err(|e| {
+        for (i, part) in parts.iter().enumerate() {
+            let read = evaluations_from(part).map_err(|e| {
                 let message = format!("evaluations[{i}]: {}", e.value(py));
                 PyErr::from_type(e.get_type(py), message)
             })?;

@@ -15,14 +15,10 @@ use crate::env::outcome_code;
 use crate::errors::{IntoPy, guard};
 use crate::vector::matrix;
 
-/// A learning report as a dict of plain values and NumPy arrays.
-pub fn report_dict<'py>(py: Python<'py>, r: &LearnReport) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("fitness", r.fitness)?;
-    d.set_item("successes", r.successes)?;
-    d.set_item("failures", r.failures)?;
-    d.set_item("timeouts", r.timeouts)?;
-    d.set_item("steps", r.steps)?;
+/// A learning report as a dict: its serde fields (the figures), then the trials as NumPy
+/// arrays.
+fn report_dict<'py>(py: Python<'py>, r: &LearnReport) -> PyResult<Bound<'py, PyDict>> {
+    let d = pythonize::pythonize(py, r)?.cast_into::<PyDict>()?;
     let codes: Vec<u8> = r.outcomes.iter().map(|&o| outcome_code(o)).collect();
     d.set_item("outcomes", PyArray1::from_vec(py, codes))?;
     d.set_item("lengths", PyArray1::from_slice(py, &r.lengths))?;
