@@ -75,6 +75,10 @@ def check_reachable(
         ) from None
 
 
+# Ray's exceptions of a task whose worker or node died (those this Ray version has).
+_LOST = ("WorkerCrashedError", "NodeDiedError", "LocalRayletDiedError", "ObjectLostError")
+
+
 class BatchLostError(TwoLinkError):
     """A batch lost its worker more often than the retries allow; the run stops, and its
     checkpoint still holds the last generation done."""
@@ -113,12 +117,7 @@ class LocalExecutor:
     name = "local"
 
     def __init__(self, threads: int = 0) -> None:
-        if isinstance(threads, bool) or not isinstance(threads, int) or not 0 <= threads <= 1024:
-            raise InvalidParameterError(
-                f"invalid threads {threads!r}: expected a whole number from 0 to 1024 "
-                "(0: one per core)"
-            )
-        self.threads = threads
+        self.threads = threads  # checked by the binding, when the first generation is learned
         self.retries: list[Retry] = []
 
     def describe(self) -> str:
@@ -250,16 +249,7 @@ class RayExecutor:
             num_cpus=self.task_cpus, max_retries=0, retry_exceptions=False
         )
         exc = ray.exceptions
-        self._lost = tuple(
-            getattr(exc, name)
-            for name in (
-                "WorkerCrashedError",
-                "NodeDiedError",
-                "LocalRayletDiedError",
-                "ObjectLostError",
-            )
-            if hasattr(exc, name)
-        )
+        self._lost = tuple(getattr(exc, name) for name in _LOST if hasattr(exc, name))
 
     def describe(self) -> str:
         def n(count: int, what: str) -> str:
