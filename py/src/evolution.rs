@@ -15,7 +15,7 @@ use pythonize::pythonize;
 use serde::Serialize;
 use twolink_trainers::{
     Evaluate, Evaluation, Evaluator, Evolution, EvolveSettings, GENOME_LEN, GenerationRecord,
-    Genome, Learning, MAX_POPULATION, MAX_THREADS, MAX_TRIALS,
+    Genome, Learning, MAX_POPULATION, MAX_THREADS, MAX_TRIALS, TrainError,
 };
 use twolink_ve_app::output::{self, GenomeSummary, OutputError};
 use twolink_ve_app::run_dir::{RunDir, RunError};
@@ -267,10 +267,10 @@ pub struct PyEvolution {
 }
 
 impl PyEvolution {
-    fn of(evo: Evolution) -> Self {
-        Self {
-            evo: Mutex::new(evo),
-        }
+    /// The run the trainers made, or their error.
+    fn of(evo: Result<Evolution, TrainError>) -> PyResult<Self> {
+        let evo = Mutex::new(evo.py_err()?);
+        Ok(Self { evo })
     }
 
     /// The run, for one call; a `TwoLinkError` when another call holds it.
@@ -293,9 +293,12 @@ impl PyEvolution {
 
 /// A thread count (0: every core), whose range the trainers check.
 fn threads_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
-    given("threads", v, 0, |name, v| {
-        whole(name, v, MAX_THREADS as u64)
-    })
+    given("threads", v, 0, |n, v| whole(n, v, MAX_THREADS as u64))
+}
+
+/// A count from 1 to `hi`, read as [`given`] reads an argument.
+fn up_to<T: TryFrom<u64>>(hi: usize) -> impl Fn(&str, &Bound<'_, PyAny>) -> PyResult<T> {
+    move |name, v| positive(name, v, hi as u64)
 }
 
 /// Gene 3 in the run, as `--learning` takes it.
@@ -379,23 +382,17 @@ impl PyEvolution {
             };
             let (g, l) = (&mut s.ga, &mut s.learning);
             s.seed = given("seed", seed, s.seed, |n, v| whole(n, v, u64::MAX))?;
-            g.population = given("population", population, g.population, |n, v| {
-                positive(n, v, MAX_POPULATION as u64)
-            })?;
-            g.generations = given("generations", generations, g.generations, |n, v| {
-                positive(n, v, usize::MAX as u64)
-            })?;
+            let size = up_to(MAX_POPULATION);
+            g.population = given("population", population, g.population, size)?;
+            g.generations = given("generations", generations, g.generations, up_to(usize::MAX))?;
             g.crossover = given("crossover", crossover, g.crossover, real)?;
             g.mutation = given("mutation", mutation, g.mutation, real)?;
             g.elitism = given("elitism", elitism, g.elitism, |n, v| whole(n, v, u64::MAX))?;
             g.learning = given("learning", learning, g.learning, learning_arg)?;
-            l.trials = given("trials", trials, l.trials, |n, v| {
-                positive(n, v, MAX_TRIALS.into())
-            })?;
+            l.trials = given("trials", trials, l.trials, up_to(MAX_TRIALS as usize))?;
             l.integrator = given("integrator", integrator, l.integrator, option)?;
             let threads = threads_arg(threads)?;
-            let evo = py.detach(|| Evolution::new(s, threads)).py_err()?;
-            Ok(Self::of(evo))
+            Self::of(py.detach(|| Evolution::new(s, threads)))
         })
     }
 
@@ -410,8 +407,7 @@ impl PyEvolution {
     ) -> PyResult<Self> {
         guard(|| {
             let (s, threads) = (settings_arg(settings)?, threads_arg(threads)?);
-            let evo = py.detach(|| Evolution::new(s, threads)).py_err()?;
-            Ok(Self::of(evo))
+            Self::of(py.detach(|| Evolution::new(s, threads)))
         })
     }
 
@@ -429,8 +425,7 @@ impl PyEvolution {
             let cp = output::parse_checkpoint(text.as_bytes())
                 .map_err(|m| param(format!("invalid evolve checkpoint: {m}")))?;
             let threads = threads_arg(threads)?;
-            let evo = py.detach(|| Evolution::resume(cp, threads)).py_err()?;
-            Ok(Self::of(evo))
+            Self::of(py.detach(|| Evolution::resume(cp, threads)))
         })
     }
 
@@ -546,26 +541,22 @@ impl PyEvolution {
                     if let Some(f) = &log {
                         f.bind(py).call1((last.log_line(total),))?;
                     }
-                    let Some(f) = &on_generation else {
-                        return Ok(ControlFlow::Continue(()));
-                    };
-                    // Only an explicit False stops; None (no return value) goes on.
-                    Ok(
-                        match f.bind(py).call1((row_dict(py, last)?,))?.extract::<bool>() {
-                            Ok(false) => ControlFlow::Break(()),
-                            _ => ControlFlow::Continue(()),
-                        },
-                    )
+                    if let Some(f) = &on_generation {
+                        // Only an explicit False stops; None (no return value) goes on.
+                        let go = f.bind(py).call1((row_dict(py, last)?,))?.extract::<bool>();
+                        if go.is_ok_and(|go| !go) {
+                            return Ok(ControlFlow::Break(()));
+                        }
+                    }
+                    Ok(ControlFlow::Continue(()))
                 })
                 .map_err(CoreError)
             };
             let given = evaluate.is_some();
-            py.detach(|| {
-                let elsewhere: Option<&mut Evaluate<'_, CoreError>> =
-                    if given { Some(&mut elsewhere) } else { None };
+            Ok(py.detach(|| {
+                let elsewhere = given.then_some(&mut elsewhere as &mut Evaluate<'_, CoreError>);
                 evo.run(elsewhere, &mut after)
-            })?;
-            Ok(())
+            })?)
         })
     }
 
@@ -771,7 +762,7 @@ impl PyRunDir {
             let (run, evo) = py
                 .detach(|| RunDir::resume(&dir, threads))
                 .map_err(|e| run_err(e, Kind::Parameter))?;
-            Ok((Self::of(run), PyEvolution::of(evo)))
+            Ok((Self::of(run), PyEvolution::of(Ok(evo))?))
         })
     }
 
