@@ -3,9 +3,10 @@
 //! data.
 
 use numpy::PyArray1;
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
-use twolink_env_core::{Observed, TaskParams};
+use pyo3::types::{PyDict, PyString};
+use twolink_env_core::Observed;
 use twolink_trainers::{
     Budget, LearnConfig, LearnReport, Learner, MAX_TRIALS, evaluate_genome, learn, learn_for,
 };
@@ -51,32 +52,37 @@ fn report_dict<'py>(py: Python<'py>, r: &LearnReport) -> PyResult<Bound<'py, PyD
 
 type Arg<'a, 'py> = Option<&'a Bound<'py, PyAny>>;
 
-/// The learner's settings of Table 2, each left out (None) the trainers' default.
-#[allow(clippy::too_many_arguments)]
+/// The learner's settings of Table 2 from the options `func` was given (`_LearnOptions`),
+/// each left out (or None) the trainers' default; another name is refused as Python
+/// refuses an unknown keyword.
 fn learn_config(
-    alpha: Arg<'_, '_>,
-    gamma: Arg<'_, '_>,
-    epsilon: Arg<'_, '_>,
-    trials: Arg<'_, '_>,
-    dt: Arg<'_, '_>,
-    max_steps: Arg<'_, '_>,
-    integrator: Arg<'_, '_>,
+    func: &str,
+    options: Option<&Bound<'_, PyDict>>,
     max_trials: u32,
 ) -> PyResult<LearnConfig> {
-    let d = LearnConfig::default();
-    let trials_of = |name: &str, v: &Bound<'_, PyAny>| positive(name, v, u64::from(max_trials));
-    Ok(LearnConfig {
-        alpha: given("alpha", alpha, d.alpha, real)?,
-        gamma: given("gamma", gamma, d.gamma, real)?,
-        epsilon: given("epsilon", epsilon, d.epsilon, real)?,
-        trials: given("trials", trials, d.trials, trials_of)?,
-        task: TaskParams {
-            dt: given("dt", dt, d.task.dt, real)?,
-            max_steps: given("max_steps", max_steps, d.task.max_steps, count)?,
-            start: d.task.start,
-        },
-        integrator: given("integrator", integrator, d.integrator, option)?,
-    })
+    let mut cfg = LearnConfig::default();
+    for (key, v) in options.into_iter().flatten() {
+        let key = key.cast_into::<PyString>()?;
+        let name = key.to_str()?;
+        if v.is_none() {
+            continue;
+        }
+        match name {
+            "alpha" => cfg.alpha = real(name, &v)?,
+            "gamma" => cfg.gamma = real(name, &v)?,
+            "epsilon" => cfg.epsilon = real(name, &v)?,
+            "trials" => cfg.trials = positive(name, &v, max_trials.into())?,
+            "dt" => cfg.task.dt = real(name, &v)?,
+            "max_steps" => cfg.task.max_steps = count(name, &v)?,
+            "integrator" => cfg.integrator = option(name, &v)?,
+            _ => {
+                return Err(PyTypeError::new_err(format!(
+                    "{func}() got an unexpected keyword argument '{name}'"
+                )));
+            }
+        }
+    }
+    Ok(cfg)
 }
 
 /// A seed, 0 when left out.
@@ -89,9 +95,8 @@ fn seed_arg(name: &str, v: Arg<'_, '_>) -> PyResult<u64> {
 /// Table 8's actions, the learner of Table 2).
 #[pyfunction]
 #[pyo3(name = "learn", signature = (*, stiffness=None, damping=None, angles=None,
-    rates=None, actions=None, alpha=None, gamma=None, epsilon=None, trials=None, dt=None,
-    max_steps=None, integrator=None, seed=None, record=None, budget=None,
-    greedy_every=None))]
+    rates=None, actions=None, seed=None, record=None, budget=None, greedy_every=None,
+    **options))]
 #[allow(clippy::too_many_arguments)]
 fn learn_py<'py>(
     py: Python<'py>,
@@ -100,17 +105,11 @@ fn learn_py<'py>(
     angles: Option<bool>,
     rates: Option<bool>,
     actions: Arg<'_, 'py>,
-    alpha: Arg<'_, 'py>,
-    gamma: Arg<'_, 'py>,
-    epsilon: Arg<'_, 'py>,
-    trials: Arg<'_, 'py>,
-    dt: Arg<'_, 'py>,
-    max_steps: Arg<'_, 'py>,
-    integrator: Arg<'_, 'py>,
     seed: Arg<'_, 'py>,
     record: Arg<'_, 'py>,
     budget: Arg<'_, 'py>,
     greedy_every: Arg<'_, 'py>,
+    options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
         let d = Learner::paper_comparison();
@@ -124,16 +123,7 @@ fn learn_py<'py>(
             },
             actions: given("actions", actions, d.actions, option)?,
         };
-        let cfg = learn_config(
-            alpha,
-            gamma,
-            epsilon,
-            trials,
-            dt,
-            max_steps,
-            integrator,
-            u32::MAX,
-        )?;
+        let cfg = learn_config("learn", options, u32::MAX)?;
         let seed = seed_arg("seed", seed)?;
         let record = given("record", record, false, flag)?;
         let steps = |name: &str, v: &Bound<'_, PyAny>| positive(name, v, u64::MAX).map(Some);
@@ -167,28 +157,18 @@ fn learn_py<'py>(
 /// The GA's fitness of one genome: the trainers' `evaluate_genome` (one learning run seeded
 /// from `run_seed` and the genome, or the exact one-trial short-cut when it cannot act).
 #[pyfunction]
-#[pyo3(name = "evaluate_genome", signature = (genome, *, run_seed=None, alpha=None,
-    gamma=None, epsilon=None, trials=None, dt=None, max_steps=None, integrator=None,
-    record=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(name = "evaluate_genome", signature = (genome, *, run_seed=None, record=None,
+    **options))]
 fn evaluate_genome_py<'py>(
     py: Python<'py>,
     genome: &Bound<'py, PyAny>,
     run_seed: Arg<'_, 'py>,
-    alpha: Arg<'_, 'py>,
-    gamma: Arg<'_, 'py>,
-    epsilon: Arg<'_, 'py>,
-    trials: Arg<'_, 'py>,
-    dt: Arg<'_, 'py>,
-    max_steps: Arg<'_, 'py>,
-    integrator: Arg<'_, 'py>,
     record: Arg<'_, 'py>,
+    options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
         let g = parse_genome(genome)?;
-        let cfg = learn_config(
-            alpha, gamma, epsilon, trials, dt, max_steps, integrator, MAX_TRIALS,
-        )?;
+        let cfg = learn_config("evaluate_genome", options, MAX_TRIALS)?;
         let run_seed = seed_arg("run_seed", run_seed)?;
         let record = given("record", record, false, flag)?;
         let report = py
