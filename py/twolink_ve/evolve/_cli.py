@@ -161,10 +161,8 @@ def main(argv: list[str] | None = None) -> int:
     elif flags["threads"]:
         _error("--threads is for --executor local; a Ray task has the threads of --task-cpus")
         return 2
-    quiet = flags["quiet"]
-    say = (lambda _msg: None) if quiet else _note
-    executor = None
-    run = None
+    say = (lambda _msg: None) if flags["quiet"] else _note
+    executor = run = None
     try:
         try:
             # Everything that can refuse the input comes before the folder is created.
