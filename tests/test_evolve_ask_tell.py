@@ -206,6 +206,10 @@ def test_run_dir_writes_the_folder_of_the_binary(tmp_path) -> None:
     assert {k: on_disk[k] for k in best} == best
     for name in ("generations.csv", "response.csv", "response.png", "fitness.png"):
         assert (tmp_path / "run" / name).stat().st_size > 0
+    # A row's keys are the columns of generations.csv, in order; its genome their digits.
+    header, *lines = (tmp_path / "run" / "generations.csv").read_text().splitlines()
+    assert all(list(r) == header.split(",") for r in again.history())
+    assert [r["best_genome"] for r in again.history()] == [x.split(",")[4] for x in lines]
     with pytest.raises(InvalidParameterError, match="not empty"):
         RunDir.create(tmp_path / "run", evo)
     with pytest.raises(InvalidParameterError, match="checkpoint"):
