@@ -566,3 +566,13 @@ def test_learning_is_a_keyword_as_it_is_a_flag() -> None:
     for bad in ("sometimes", 1, None.__class__):
         with pytest.raises(InvalidParameterError, match=r"`learning`.*free, off or on"):
             Evolution(learning=bad)
+
+
+@pytest.mark.parametrize("threads", [-1, 1025, 5000, 2.5, True, "2"])
+def test_a_local_executor_refuses_a_bad_thread_count_when_made(threads) -> None:
+    # Made, not at its first generation: a run folder created next must not be left behind.
+    from twolink_ve.evolve import LocalExecutor
+
+    with pytest.raises(InvalidParameterError, match=r"threads .*from 0 to 1024"):
+        LocalExecutor(threads=threads)
+    assert LocalExecutor(threads=1024).threads == 1024

@@ -117,7 +117,12 @@ class LocalExecutor:
     name = "local"
 
     def __init__(self, threads: int = 0) -> None:
-        self.threads = threads  # checked by the binding, when the first generation is learned
+        if isinstance(threads, bool) or not isinstance(threads, int) or not 0 <= threads <= 1024:
+            raise InvalidParameterError(
+                f"invalid threads {threads!r}: expected a whole number from 0 to 1024 "
+                "(0: one per core)"
+            )
+        self.threads = threads
         self.retries: list[Retry] = []
 
     def describe(self) -> str:
