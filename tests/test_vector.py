@@ -150,6 +150,18 @@ def test_start_rows_of_a_wrong_shape_are_refused_by_either_reset(init) -> None:
     assert envs.states()[:, 0].tolist() == pytest.approx([0.1, 0.2, 0.1])
 
 
+def test_a_masked_reset_checks_and_names_only_the_masked_start_rows() -> None:
+    envs = twolink_ve.TwoLinkVEVectorEnv(num_envs=3, autoreset_mode="Disabled")
+    envs.reset(seed=1)
+    before = envs.states()
+    rows = np.array([[9.0, 0, 0, 0], [0.1, 0, 0, 0], [5.0, 0, 0, 0]])
+    with pytest.raises(twolink_ve.InvalidStateError, match="sub-env 2"):
+        envs.reset(options={"init_state": rows, "reset_mask": np.array([False, True, True])})
+    np.testing.assert_array_equal(envs.states(), before)
+    envs.reset(options={"init_state": rows, "reset_mask": np.array([False, True, False])})
+    assert envs.states()[:, 0].tolist() == pytest.approx([before[0, 0], 0.1, before[2, 0]])
+
+
 def test_render_rgb_array() -> None:
     envs = make_vec(2, render_mode="rgb_array", render_size=(64, 48))
     envs.reset(seed=0)

@@ -7,6 +7,7 @@ use std::fmt::Display;
 use std::str::FromStr;
 
 use numpy::{PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
+use pyo3::exceptions::PyTypeError;
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -251,66 +252,81 @@ pub fn count(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u32> {
     positive(name, v, u64::from(u32::MAX))
 }
 
-/// The arguments every env constructor takes, as Python passes them; `None` is the core's
-/// default.
-#[derive(Clone, Copy)]
-pub struct Args<'a, 'py> {
-    pub stiffness: Option<&'a Bound<'py, PyAny>>,
-    pub damping: Option<&'a Bound<'py, PyAny>>,
-    pub angles: Option<bool>,
-    pub rates: Option<bool>,
-    pub obs_mode: Option<&'a Bound<'py, PyAny>>,
-    pub actions: Option<&'a Bound<'py, PyAny>>,
-    pub integrator: Option<&'a Bound<'py, PyAny>>,
-    pub dt: Option<&'a Bound<'py, PyAny>>,
-    pub max_steps: Option<&'a Bound<'py, PyAny>>,
-    pub frame_skip: Option<&'a Bound<'py, PyAny>>,
-    pub start_noise: Option<&'a Bound<'py, PyAny>>,
+/// The options of every env constructor besides the body, as `**options` passes them; one
+/// left out, or None, is the core's default.
+const OPTIONS: [&str; 9] = [
+    "angles",
+    "rates",
+    "obs_mode",
+    "actions",
+    "integrator",
+    "dt",
+    "max_steps",
+    "frame_skip",
+    "start_noise",
+];
+
+/// Option `name` of `options` as `read` reads it, or `default` when it is left out.
+fn option_or<T>(
+    options: Option<&Bound<'_, PyDict>>,
+    name: &str,
+    default: T,
+    read: impl FnOnce(&str, &Bound<'_, PyAny>) -> PyResult<T>,
+) -> PyResult<T> {
+    let v = options.map(|o| o.get_item(name)).transpose()?.flatten();
+    given(name, v.filter(|v| !v.is_none()).as_ref(), default, read)
 }
 
-impl Args<'_, '_> {
-    /// The validated configuration.
-    pub fn config(&self) -> PyResult<EnvConfig> {
-        let d = EnvConfig::default();
-        let [k1, k2] = given(
-            "stiffness",
-            self.stiffness,
-            [d.params.k1, d.params.k2],
-            pair,
-        )?;
-        let [c1, c2] = given("damping", self.damping, [d.params.c1, d.params.c2], pair)?;
-        let cfg = EnvConfig {
-            params: d.params.with_springs(k1, k2).with_dampers(c1, c2),
-            task: TaskParams {
-                dt: given("dt", self.dt, d.task.dt, real)?,
-                max_steps: given("max_steps", self.max_steps, d.task.max_steps, count)?,
-                start: ArmState::PAPER_START,
-            },
-            integrator: given("integrator", self.integrator, d.integrator, option)?,
-            observed: Observed {
-                angles: self.angles.unwrap_or(d.observed.angles),
-                rates: self.rates.unwrap_or(d.observed.rates),
-            },
-            obs_mode: given("obs_mode", self.obs_mode, d.obs_mode, option)?,
-            action_mode: given("actions", self.actions, d.action_mode, option)?,
-            frame_skip: given("frame_skip", self.frame_skip, d.frame_skip, count)?,
-            start_noise: given("start_noise", self.start_noise, d.start_noise, real)?,
-        };
-        // Name the keyword argument beside the core's field name (k1 is `stiffness[0]`…).
-        if let Err(e) = cfg.params.validate() {
-            let arg = match &e {
-                EnvError::InvalidParameter { name, .. } => match *name {
-                    "k1" | "k2" => " (from `stiffness` = (k1, k2), N·m/rad)",
-                    "c1" | "c2" => " (from `damping` = (c1, c2), N·m·s/rad)",
-                    _ => "",
-                },
-                _ => "",
-            };
-            return Err(param(format!("{e}{arg}")));
+/// The validated configuration of a body and the [`OPTIONS`]; any other option is a
+/// `TypeError`, as a keyword argument the constructor does not take.
+pub fn env_config(
+    stiffness: Option<&Bound<'_, PyAny>>,
+    damping: Option<&Bound<'_, PyAny>>,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<EnvConfig> {
+    for name in options.into_iter().flat_map(|o| o.keys()) {
+        if !OPTIONS.contains(&name.extract::<String>()?.as_str()) {
+            return Err(PyTypeError::new_err(format!(
+                "unexpected keyword argument {}",
+                repr(&name)
+            )));
         }
-        cfg.validate().py_err()?;
-        Ok(cfg)
     }
+    let boolean = |_: &str, v: &Bound<'_, PyAny>| v.extract::<bool>();
+    let d = EnvConfig::default();
+    let [k1, k2] = given("stiffness", stiffness, [d.params.k1, d.params.k2], pair)?;
+    let [c1, c2] = given("damping", damping, [d.params.c1, d.params.c2], pair)?;
+    let cfg = EnvConfig {
+        params: d.params.with_springs(k1, k2).with_dampers(c1, c2),
+        task: TaskParams {
+            dt: option_or(options, "dt", d.task.dt, real)?,
+            max_steps: option_or(options, "max_steps", d.task.max_steps, count)?,
+            start: ArmState::PAPER_START,
+        },
+        integrator: option_or(options, "integrator", d.integrator, option)?,
+        observed: Observed {
+            angles: option_or(options, "angles", d.observed.angles, boolean)?,
+            rates: option_or(options, "rates", d.observed.rates, boolean)?,
+        },
+        obs_mode: option_or(options, "obs_mode", d.obs_mode, option)?,
+        action_mode: option_or(options, "actions", d.action_mode, option)?,
+        frame_skip: option_or(options, "frame_skip", d.frame_skip, count)?,
+        start_noise: option_or(options, "start_noise", d.start_noise, real)?,
+    };
+    // Name the keyword argument beside the core's field name (k1 is `stiffness[0]`…).
+    if let Err(e) = cfg.params.validate() {
+        let arg = match &e {
+            EnvError::InvalidParameter { name, .. } => match *name {
+                "k1" | "k2" => " (from `stiffness` = (k1, k2), N·m/rad)",
+                "c1" | "c2" => " (from `damping` = (c1, c2), N·m·s/rad)",
+                _ => "",
+            },
+            _ => "",
+        };
+        return Err(param(format!("{e}{arg}")));
+    }
+    cfg.validate().py_err()?;
+    Ok(cfg)
 }
 
 /// Parses a genome given as a string ("0007845", "0,0,0,7,8,4,5") or a sequence of ints.

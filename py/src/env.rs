@@ -13,7 +13,7 @@ use twolink_env_core::{
     clip_torque, render,
 };
 
-use crate::config::{Args, invalid, real_array, repr};
+use crate::config::{env_config, invalid, real_array, repr};
 use crate::errors::{IntoPy, Kind, err, error, exclusive, guard};
 
 /// One simulated arm with the task, as the Gymnasium env drives it.
@@ -22,7 +22,6 @@ use crate::errors::{IntoPy, Kind, err, error, exclusive, guard};
 pub struct CoreEnv {
     env: Env,
     /// Whether `reset` has been called.
-    #[pyo3(get)]
     has_reset: bool,
     last: Outcome,
     // The modes, read once: every step needs them.
@@ -211,43 +210,33 @@ pub const fn outcome_code(o: Outcome) -> u8 {
     }
 }
 
+/// What the Python envs build their spaces and rates from, the same for every sub-env of
+/// a batch: `obs_mode` (its name), `dt` (simulated time of one env step, `dt ·
+/// frame_skip`, s), `obs_width` (values per observation), `obs_nvec` (exclusive upper
+/// bounds of integer observations, one per value) and `n_actions` (None for torques).
+pub fn layout<'py>(py: Python<'py>, c: &EnvConfig) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("obs_mode", c.obs_mode.name())?;
+    d.set_item("dt", c.task.dt * f64::from(c.frame_skip))?;
+    d.set_item("obs_width", c.obs_width())?;
+    d.set_item("obs_nvec", c.obs_nvec())?;
+    d.set_item("n_actions", c.action_mode.n_actions())?;
+    Ok(d)
+}
+
 #[pymethods]
 impl CoreEnv {
     /// Builds the env; every value is validated by the core, and one left out (None) is the
     /// core's default.
     #[new]
-    #[pyo3(signature = (*, stiffness=None, damping=None, angles=None, rates=None,
-        obs_mode=None, actions=None, integrator=None, dt=None, max_steps=None,
-        frame_skip=None, start_noise=None))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (*, stiffness=None, damping=None, **options))]
     fn new(
         stiffness: Option<&Bound<'_, PyAny>>,
         damping: Option<&Bound<'_, PyAny>>,
-        angles: Option<bool>,
-        rates: Option<bool>,
-        obs_mode: Option<&Bound<'_, PyAny>>,
-        actions: Option<&Bound<'_, PyAny>>,
-        integrator: Option<&Bound<'_, PyAny>>,
-        dt: Option<&Bound<'_, PyAny>>,
-        max_steps: Option<&Bound<'_, PyAny>>,
-        frame_skip: Option<&Bound<'_, PyAny>>,
-        start_noise: Option<&Bound<'_, PyAny>>,
+        options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         guard(|| {
-            let cfg: EnvConfig = Args {
-                stiffness,
-                damping,
-                angles,
-                rates,
-                obs_mode,
-                actions,
-                integrator,
-                dt,
-                max_steps,
-                frame_skip,
-                start_noise,
-            }
-            .config()?;
+            let cfg = env_config(stiffness, damping, options)?;
             Ok(Self {
                 env: Env::new(cfg).py_err()?,
                 has_reset: false,
@@ -358,47 +347,16 @@ impl CoreEnv {
         self.env.arm().time()
     }
 
-    /// The observation mode's name: "discrete", "index" or "continuous".
+    /// What the Python env builds its spaces and rates from (see [`layout`]).
     #[getter]
-    fn obs_mode(&self) -> &'static str {
-        self.obs_mode.name()
-    }
-
-    /// Simulated time of one env step, `dt · frame_skip` (s).
-    #[getter]
-    fn dt(&self) -> f64 {
-        let c = self.env.config();
-        c.task.dt * f64::from(c.frame_skip)
-    }
-
-    /// Values per observation.
-    #[getter]
-    fn obs_width(&self) -> usize {
-        self.env.config().obs_width()
-    }
-
-    /// Exclusive upper bounds of integer observations (one per value).
-    #[getter]
-    fn obs_nvec(&self) -> Vec<u64> {
-        self.env.config().obs_nvec()
+    fn layout<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        layout(py, &self.env.config())
     }
 
     /// Bounds `(low, high)` of each continuous observation value (rad, rad/s).
     #[getter]
     fn obs_bounds(&self) -> PyResult<Vec<(f64, f64)>> {
         self.env.config().obs_bounds().py_err()
-    }
-
-    /// Names of the observed raw variables.
-    #[getter]
-    fn observed_names(&self) -> Vec<&'static str> {
-        self.env.config().observed_names()
-    }
-
-    /// Number of discrete actions, or None for continuous torques.
-    #[getter]
-    fn n_actions(&self) -> Option<usize> {
-        self.env.config().action_mode.n_actions()
     }
 
     /// The torque pairs of the discrete action set (N·m), or None.

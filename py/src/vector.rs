@@ -7,6 +7,7 @@ use numpy::{
 };
 use pyo3::intern;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use std::borrow::Cow;
 
 use twolink_env_core::{
@@ -14,8 +15,10 @@ use twolink_env_core::{
     Outputs,
 };
 
-use crate::config::{Args, bad_arg, count, pair, param, positive, real_array, repr, shape, whole};
-use crate::env::{image, outcome_code, state_of};
+use crate::config::{
+    bad_arg, count, env_config, pair, param, positive, real_array, repr, shape, whole,
+};
+use crate::env::{image, layout, outcome_code, state_of};
 use crate::errors::{IntoPy, Kind, err, error, exclusive, guard, shared};
 
 /// Many arms stepped together with next-step autoreset; the Python vector env builds the
@@ -76,9 +79,13 @@ fn in_index_order<'a, T: Copy, D: numpy::ndarray::Dimension>(
     }
 }
 
-/// The rows of `states` (shape `(n, 4)`) as starts, every one checked (finite, inside the
-/// allowed box) before any is returned; the error names the first bad sub-env.
-fn start_states(states: &PyReadonlyArray2<'_, f64>, n: usize) -> PyResult<Vec<ArmState>> {
+/// The rows of `states` (shape `(n, 4)`) as starts, every one in `mask` checked (finite,
+/// inside the allowed box) before any is returned; the error names the first bad sub-env.
+fn start_states(
+    states: &PyReadonlyArray2<'_, f64>,
+    n: usize,
+    mask: &[bool],
+) -> PyResult<Vec<ArmState>> {
     if states.shape() != [n, 4] {
         return Err(error!(
             Kind::State,
@@ -90,9 +97,11 @@ fn start_states(states: &PyReadonlyArray2<'_, f64>, n: usize) -> PyResult<Vec<Ar
     let mut out = Vec::with_capacity(n);
     for (index, r) in rows.rows().into_iter().enumerate() {
         let s = arm_state(r);
-        Env::check_start(&s)
-            .map_err(|source| BatchError { index, source })
-            .py_err()?;
+        if mask[index] {
+            Env::check_start(&s)
+                .map_err(|source| BatchError { index, source })
+                .py_err()?;
+        }
         out.push(s);
     }
     Ok(out)
@@ -194,25 +203,15 @@ impl CoreBatch {
     /// steps. `threads`: from 1 to 256 (default: one per CPU this process may use, at most
     /// 256).
     #[new]
-    #[pyo3(signature = (num_envs, *, stiffness=None, damping=None, angles=None, rates=None,
-        obs_mode=None, actions=None, integrator=None, dt=None, max_steps=None,
-        max_episode_steps=None, frame_skip=None, start_noise=None, threads=None))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (num_envs, *, stiffness=None, damping=None, max_episode_steps=None,
+        threads=None, **options))]
     fn new(
         num_envs: &Bound<'_, PyAny>,
         stiffness: Option<&Bound<'_, PyAny>>,
         damping: Option<&Bound<'_, PyAny>>,
-        angles: Option<bool>,
-        rates: Option<bool>,
-        obs_mode: Option<&Bound<'_, PyAny>>,
-        actions: Option<&Bound<'_, PyAny>>,
-        integrator: Option<&Bound<'_, PyAny>>,
-        dt: Option<&Bound<'_, PyAny>>,
-        max_steps: Option<&Bound<'_, PyAny>>,
         max_episode_steps: Option<&Bound<'_, PyAny>>,
-        frame_skip: Option<&Bound<'_, PyAny>>,
-        start_noise: Option<&Bound<'_, PyAny>>,
         threads: Option<&Bound<'_, PyAny>>,
+        options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         guard(|| {
             let n = positive("num_envs", num_envs, 1 << 24)?;
@@ -227,20 +226,7 @@ impl CoreBatch {
             let d = ArmParams::default();
             let ks = per_env("stiffness", stiffness, n, [d.k1, d.k2])?;
             let cs = per_env("damping", damping, n, [d.c1, d.c2])?;
-            let mut base = Args {
-                stiffness: None,
-                damping: None,
-                angles,
-                rates,
-                obs_mode,
-                actions,
-                integrator,
-                dt,
-                max_steps,
-                frame_skip,
-                start_noise,
-            }
-            .config()?;
+            let mut base = env_config(None, None, options)?;
             let mut time_limit_after = None;
             if let Some(limit) = max_episode_steps {
                 let limit = count("max_episode_steps", limit)?;
@@ -384,7 +370,7 @@ impl CoreBatch {
 
     /// `init_state` as one start row per sub-env: real numbers NumPy reads in shape `(4,)`
     /// (the row of every sub-env) or `(num_envs, 4)`, as a C-contiguous float64 array.
-    /// `check_states` checks the values.
+    /// `reset_some` checks the values.
     fn start_rows<'py>(
         slf: &Bound<'py, Self>,
         init: &Bound<'py, PyAny>,
@@ -408,12 +394,6 @@ impl CoreBatch {
                 .call_method1(intern!(py, "ascontiguousarray"), (rows,))?
                 .cast_into::<PyArray2<f64>>()?)
         })
-    }
-
-    /// Checks every row of `states` (shape `(num_envs, 4)`) as a start, changing nothing:
-    /// what `reset_states` would refuse.
-    fn check_states(slf: &Bound<'_, Self>, states: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
-        guard(|| start_states(&states, shared(slf)?.batch.len()).map(|_| ()))
     }
 
     /// Starts sub-env `index` from `[q1, q2, dq1, dq2]`; the next `step` moves it from there.
@@ -495,9 +475,9 @@ impl CoreBatch {
 
     /// Starts a new trial now in every sub-env whose entry of `mask` is true, reseeding it
     /// first with its entry of `seeds` if given (as `TwoLinkVEEnv.reset` would), from its
-    /// row of `states` if given (shape `(num_envs, 4)`, every row a valid start; no start
-    /// noise is drawn, as the single env's `init_state`), and writes every sub-env's
-    /// current observation into `obs`.
+    /// row of `states` if given (shape `(num_envs, 4)`, every masked row a valid start,
+    /// checked before any sub-env changes; no start noise is drawn, as the single env's
+    /// `init_state`), and writes every sub-env's current observation into `obs`.
     #[pyo3(signature = (mask, seeds, obs, states=None))]
     fn reset_some(
         slf: &Bound<'_, Self>,
@@ -519,7 +499,7 @@ impl CoreBatch {
                 )));
             }
             // Every row is checked before any is applied: a bad row changes nothing.
-            let starts = states.map(|s| start_states(&s, n)).transpose()?;
+            let starts = states.map(|s| start_states(&s, n, mask)).transpose()?;
             for i in (0..n).filter(|&i| mask[i]) {
                 if let Some(seeds) = seeds {
                     let (s, steps, _, pending) = this.batch.snapshot(i).unwrap_or_default();
@@ -662,35 +642,10 @@ impl CoreBatch {
         Ok(shared(slf)?.batch.threads())
     }
 
-    /// The observation mode's name: "discrete", "index" or "continuous".
+    /// What the Python env builds its spaces and rates from (see [`layout`]).
     #[getter]
-    fn obs_mode(slf: &Bound<'_, Self>) -> PyResult<&'static str> {
-        Ok(shared(slf)?.cfg.obs_mode.name())
-    }
-
-    /// Simulated time of one env step, `dt · frame_skip` (s).
-    #[getter]
-    fn dt(slf: &Bound<'_, Self>) -> PyResult<f64> {
-        let this = shared(slf)?;
-        Ok(this.cfg.task.dt * f64::from(this.cfg.frame_skip))
-    }
-
-    /// Values per observation.
-    #[getter]
-    fn obs_width(slf: &Bound<'_, Self>) -> PyResult<usize> {
-        Ok(shared(slf)?.batch.obs_width())
-    }
-
-    /// Exclusive upper bounds of integer observations.
-    #[getter]
-    fn obs_nvec(slf: &Bound<'_, Self>) -> PyResult<Vec<u64>> {
-        Ok(shared(slf)?.cfg.obs_nvec())
-    }
-
-    /// Number of discrete actions, or None for continuous torques.
-    #[getter]
-    fn n_actions(slf: &Bound<'_, Self>) -> PyResult<Option<usize>> {
-        Ok(shared(slf)?.cfg.action_mode.n_actions())
+    fn layout<'py>(slf: &Bound<'py, Self>, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        layout(py, &shared(slf)?.cfg)
     }
 
     /// Bounds `(low, high)` of each continuous observation value over all sub-envs (their

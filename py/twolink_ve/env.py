@@ -266,10 +266,10 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
         self._core_kwargs = kwargs
         self._core = CoreEnv(**kwargs)
         self.genome = genes
-        self.obs_mode = self._core.obs_mode
+        layout = self._core.layout
+        self.obs_mode, self.dt = layout["obs_mode"], layout["dt"]
         self.render_mode = render_mode
         self.observation_space, self.action_space = make_spaces(self._core, self.obs_mode)
-        self.dt = self._core.dt
         self._noise_from: np.random.Generator | None = None  # what seeded the start noise
         self._renderer: Any = None
         self.metadata = {**type(self).metadata, "render_fps": 1.0 / self.dt}
@@ -428,18 +428,19 @@ def frame_due(t: float, last: float, period: float) -> bool:
 
 
 def make_spaces(core: Any, obs_mode: str) -> tuple[spaces.Space, spaces.Space]:
+    nvec, n_actions = core.layout["obs_nvec"], core.layout["n_actions"]
     if obs_mode == "index":
-        obs: spaces.Space = spaces.Discrete(core.obs_nvec[0])
+        obs: spaces.Space = spaces.Discrete(nvec[0])
     elif obs_mode == "discrete":
-        obs = spaces.MultiDiscrete(np.array(core.obs_nvec, dtype=np.int64), dtype=np.int64)
+        obs = spaces.MultiDiscrete(np.array(nvec, dtype=np.int64), dtype=np.int64)
     else:
         lo, hi = np.array(core.obs_bounds, dtype=np.float64).T
         # Rounded outwards so that every float32 observation lies inside.
         low = np.nextafter(lo.astype(np.float32), np.float32(-np.inf))
         high = np.nextafter(hi.astype(np.float32), np.float32(np.inf))
         obs = spaces.Box(low, high, dtype=np.float32)
-    if core.n_actions is None:
+    if n_actions is None:
         act: spaces.Space = spaces.Box(-TORQUE_LIMIT, TORQUE_LIMIT, shape=(2,), dtype=np.float32)
     else:
-        act = spaces.Discrete(core.n_actions)
+        act = spaces.Discrete(n_actions)
     return obs, act

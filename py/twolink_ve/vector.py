@@ -203,7 +203,8 @@ class TwoLinkVEVectorEnv(VectorEnv):
         self._token = [True]
         self.num_envs = n = self._core.num_envs
         self.genome = genes
-        self.obs_mode = self._core.obs_mode
+        layout = self._core.layout
+        self.obs_mode, self.dt = layout["obs_mode"], layout["dt"]
         self.render_mode = render_mode
         self.copy = _args.flag("copy", copy)
         self._render_size = _core.image_size(render_size)
@@ -215,14 +216,13 @@ class TwoLinkVEVectorEnv(VectorEnv):
         )
         self.observation_space = batch_space(self.single_observation_space, n)
         self.action_space = batch_space(self.single_action_space, n)
-        self.dt = self._core.dt
-        obs_shape = (n,) if self.obs_mode == "index" else (n, self._core.obs_width)
+        obs_shape = (n,) if self.obs_mode == "index" else (n, layout["obs_width"])
         obs_dtype = np.float32 if self.obs_mode == "continuous" else np.int64
         self._obs = np.zeros(obs_shape, dtype=obs_dtype)
         self._rew = np.zeros(n, dtype=np.float64)
         self._term = np.zeros(n, dtype=np.bool_)
         self._trunc = np.zeros(n, dtype=np.bool_)
-        self._continuous = self._core.n_actions is None
+        self._continuous = layout["n_actions"] is None
         self._seeded = False
         self._has_reset = False
         self.autoreset_mode = mode
@@ -249,10 +249,8 @@ class TwoLinkVEVectorEnv(VectorEnv):
             return self._reset_masked(seed, options["reset_mask"], init)
         n = self.num_envs
         # Everything is checked before anything changes: a bad seed or start row leaves the
-        # env as it was.
+        # env, and its generator, as they were.
         states = None if init is None else self._core.start_rows(init)
-        if states is not None:
-            self._core.check_states(states)
         per = _per_env(seed, n)
         if seed is None and self._seeded:
             native = None
@@ -263,13 +261,13 @@ class TwoLinkVEVectorEnv(VectorEnv):
             for i, s in enumerate(per):
                 if s is not None or not self._seeded:
                     native[i] = _native_seed(s)
+        if states is None:
+            self._core.reset(native, self._obs)
+        else:  # the start rows are checked before any sub-env changes
+            self._core.reset_some(np.ones(n, np.bool_), native, self._obs, states)
         super().reset(seed=per[0] if isinstance(seed, Integral) else None)
         if native is not None:
             self._seeded = True
-        if states is None:
-            self._core.reset(native, self._obs)
-        else:
-            self._core.reset_some(np.ones(n, np.bool_), native, self._obs, states)
         self._has_reset = True
         self._ended[:] = False
         self._frames = None
@@ -408,11 +406,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
             if per[i] is not None:
                 seeds[i] = _native_seed(per[i])
         states = None if init is None else self._core.start_rows(init)
-        if states is not None:
-            # Only the masked rows start a trial: check those (the others are not used).
-            states = states.copy()
-            states[~mask] = states[np.flatnonzero(mask)[0]]
-            self._core.check_states(states)
+        # Only the masked rows start a trial: those are checked (before any sub-env changes).
         self._core.reset_some(mask, seeds, self._obs, states)
         self._ended[mask] = False
         obs = self._obs.copy() if self.copy else self._obs
@@ -508,8 +502,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         continuous observations the body must keep them inside the observation space that
         was fixed when the env was made: its bounds grow with the gains, so make the env with
         the largest gains it is to hold."""
-        continuous = self._core.obs_mode == "continuous"
-        before = self._core.bodies() if continuous else None
+        before = self._core.bodies() if self.obs_mode == "continuous" else None
         self._core.set_body(index, stiffness, damping)
         if before is not None:
             space = self.single_observation_space
