@@ -56,21 +56,15 @@ pub fn bad_arg(name: &str, v: &Bound<'_, PyAny>, expected: impl Display) -> PyEr
 /// accepted names the core gives. (A `FromPyObject` type could not name the argument in its
 /// message.)
 pub fn option<T: FromStr<Err = EnvError>>(name: &str, v: &Bound<'_, PyAny>) -> PyResult<T> {
-    let given = match v.cast::<PyString>() {
-        Ok(s) => s.to_str()?.to_owned(),
-        // Not a string: parsed as its repr, which names no option, for the core's names.
-        Err(_) => repr(v),
-    };
-    let e = match given.parse::<T>() {
-        Ok(t) if v.is_instance_of::<PyString>() => return Ok(t),
-        Ok(_) => None,
-        Err(e) => Some(e),
-    };
-    let expected = match &e {
-        Some(EnvError::UnknownName { expected, .. }) => format!("one of {expected}"),
-        _ => "a string".to_owned(),
-    };
-    Err(bad_arg(name, v, expected))
+    let given = v.cast::<PyString>().ok().map(|s| s.to_str()).transpose()?;
+    // Not a string: parsed as "", which names no option, for the core's names.
+    match given.unwrap_or_default().parse::<T>() {
+        Ok(t) if given.is_some() => Ok(t),
+        Err(EnvError::UnknownName { expected, .. }) => {
+            Err(bad_arg(name, v, format_args!("one of {expected}")))
+        }
+        _ => Err(bad_arg(name, v, "a string")),
+    }
 }
 
 /// `numbers.Real`, the class of every real number Python and NumPy make.
@@ -105,18 +99,14 @@ pub fn real_array<'py>(v: &Bound<'py, PyAny>) -> PyResult<Result<Bound<'py, PyAn
             )));
         }
     };
-    let Ok(arr) = a.cast::<PyUntypedArray>() else {
-        return Ok(Err("an object NumPy cannot read as an array".to_owned()));
-    };
-    let dtype = arr.dtype();
+    let dtype = a.cast::<PyUntypedArray>()?.dtype();
     let real = match dtype.kind() {
         b'b' | b'i' | b'u' | b'f' => true,
         b'O' => {
             let real = real_class(py)?;
             let mut all = true;
             for x in a.call_method0(intern!(py, "ravel"))?.try_iter()? {
-                let x = x?;
-                all &= !x.is_instance_of::<PyString>() && x.is_instance(real)?;
+                all &= x?.is_instance(real)?;
             }
             all
         }

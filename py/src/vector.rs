@@ -11,8 +11,8 @@ use pyo3::types::PyDict;
 use std::borrow::Cow;
 
 use twolink_env_core::{
-    ActionMode, Actions, ArmParams, ArmState, Batch, BatchError, Env, EnvConfig, ObsBuf, Outcome,
-    Outputs,
+    ActionMode, Actions, ArmParams, ArmState, Batch, BatchError, Env, EnvConfig, EnvError, ObsBuf,
+    Outcome, Outputs,
 };
 
 use crate::config::{
@@ -48,13 +48,7 @@ fn per_env(
             format_args!("a pair or an array of shape ({n}, 2) of real numbers, not {read}"),
         )
     })?;
-    let a = a.cast_into::<PyArrayDyn<f64>>().map_err(|_| {
-        bad_arg(
-            name,
-            v,
-            format_args!("a pair or an array of shape ({n}, 2)"),
-        )
-    })?;
+    let a = a.cast_into::<PyArrayDyn<f64>>()?;
     let rows = a.readonly();
     let rows = rows.as_array();
     match *rows.shape() {
@@ -652,18 +646,18 @@ impl CoreBatch {
     /// bodies differ, so the widest).
     #[getter]
     fn obs_bounds(slf: &Bound<'_, Self>) -> PyResult<Vec<(f64, f64)>> {
-        let this = shared(slf)?;
-        let mut out: Vec<(f64, f64)> = Vec::new();
-        for c in this.batch.configs() {
-            let b = c.obs_bounds().py_err()?;
-            if out.is_empty() {
-                out = b;
-            } else {
-                for (o, n) in out.iter_mut().zip(b) {
-                    *o = (o.0.min(n.0), o.1.max(n.1));
-                }
-            }
-        }
-        Ok(out)
+        let widest = |out: Vec<(f64, f64)>, c: EnvConfig| {
+            let b = c.obs_bounds()?;
+            let wider = out
+                .iter()
+                .zip(&b)
+                .map(|(o, n)| (o.0.min(n.0), o.1.max(n.1)));
+            Ok::<_, EnvError>(if out.is_empty() { b } else { wider.collect() })
+        };
+        shared(slf)?
+            .batch
+            .configs()
+            .try_fold(Vec::new(), widest)
+            .py_err()
     }
 }
