@@ -187,21 +187,22 @@ pub fn text(name: &str, v: &Bound<'_, PyAny>, bytes: bool, what: &str) -> PyResu
     if let Ok(s) = v.cast::<PyString>() {
         return Ok(s.to_str()?.to_owned());
     }
-    if bytes && let Ok(b) = v.cast::<pyo3::types::PyBytes>() {
+    if bytes && let Ok(b) = v.cast::<PyBytes>() {
         return Ok(String::from_utf8_lossy(b.as_bytes()).into_owned());
     }
-    Err(param(format!(
+    Err(error!(
+        Kind::Parameter,
         "invalid {name} {}: expected {what}",
         type_name(v)
-    )))
+    ))
 }
 
 /// A path: a `str` or an `os.PathLike`.
 pub fn path(name: &str, v: &Bound<'_, PyAny>) -> PyResult<std::path::PathBuf> {
-    if v.is_instance_of::<PyString>() || v.hasattr("__fspath__")? {
-        if let Ok(p) = v.extract::<std::path::PathBuf>() {
-            return Ok(p);
-        }
+    if (v.is_instance_of::<PyString>() || v.hasattr("__fspath__")?)
+        && let Ok(p) = v.extract::<std::path::PathBuf>()
+    {
+        return Ok(p);
     }
     Err(invalid(Kind::Parameter, name, v, "a path"))
 }
@@ -396,7 +397,7 @@ pub fn image_size(size: &Bound<'_, PyAny>) -> PyResult<(usize, usize)> {
 pub fn genome_phenotype(
     genome: &Bound<'_, PyAny>,
 ) -> PyResult<(Vec<i64>, bool, bool, String, (f64, f64), (f64, f64))> {
-    crate::errors::guard(|| {
+    guard(|| {
         let g = parse_genome(genome)?;
         let p = g.phenotype();
         Ok((
