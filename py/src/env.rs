@@ -18,7 +18,6 @@ use crate::errors::{IntoPy, Kind, err, error, exclusive, guard};
 
 /// One simulated arm with the task, as the Gymnasium env drives it.
 #[pyclass(module = "twolink_ve._core", name = "CoreEnv")]
-#[derive(Clone)]
 pub struct CoreEnv {
     env: Env,
     /// Whether `reset` has been called.
@@ -415,14 +414,6 @@ impl CoreEnv {
             this.last = last;
             Ok(())
         })
-    }
-
-    fn __copy__(&self) -> Self {
-        self.clone()
-    }
-
-    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
-        self.clone()
     }
 }
 
