@@ -278,7 +278,7 @@ pub fn env_config(
     for name in options.into_iter().flat_map(|o| o.keys()) {
         if !OPTIONS.contains(&name.extract::<String>()?.as_str()) {
             return Err(PyTypeError::new_err(format!(
-                "unexpected keyword argument {}",
+                "got an unexpected keyword argument {}",
                 repr(&name)
             )));
         }

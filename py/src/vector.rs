@@ -11,8 +11,8 @@ use pyo3::types::PyDict;
 use std::borrow::Cow;
 
 use twolink_env_core::{
-    ActionMode, Actions, ArmParams, ArmState, Batch, BatchError, Env, EnvConfig, EnvError, ObsBuf,
-    Outcome, Outputs,
+    ActionMode, Actions, ArmParams, ArmState, Batch, BatchError, Env, EnvConfig, ObsBuf, Outcome,
+    Outputs,
 };
 
 use crate::config::{
@@ -646,18 +646,18 @@ impl CoreBatch {
     /// bodies differ, so the widest).
     #[getter]
     fn obs_bounds(slf: &Bound<'_, Self>) -> PyResult<Vec<(f64, f64)>> {
-        let widest = |out: Vec<(f64, f64)>, c: EnvConfig| {
-            let b = c.obs_bounds()?;
-            let wider = out
-                .iter()
-                .zip(&b)
-                .map(|(o, n)| (o.0.min(n.0), o.1.max(n.1)));
-            Ok::<_, EnvError>(if out.is_empty() { b } else { wider.collect() })
-        };
-        shared(slf)?
-            .batch
-            .configs()
-            .try_fold(Vec::new(), widest)
-            .py_err()
+        let this = shared(slf)?;
+        let mut out: Vec<(f64, f64)> = Vec::new();
+        for c in this.batch.configs() {
+            let b = c.obs_bounds().py_err()?;
+            if out.is_empty() {
+                out = b;
+            } else {
+                for (o, n) in out.iter_mut().zip(b) {
+                    *o = (o.0.min(n.0), o.1.max(n.1));
+                }
+            }
+        }
+        Ok(out)
     }
 }
