@@ -4,17 +4,17 @@
 
 use std::fmt::Write as _;
 use std::fs;
+use std::io::ErrorKind;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::{Deserialize, Serialize};
+use serde_json::Value;
 use thiserror::Error;
 
-use twolink_trainers::Evaluation;
-use twolink_trainers::Genome;
-use twolink_trainers::Learning;
-use twolink_trainers::Sample;
-use twolink_trainers::{Checkpoint, EvolveSettings, GenerationRecord};
+use twolink_trainers::{
+    Checkpoint, Evaluation, EvolveSettings, GenerationRecord, Genome, Learning, Sample,
+};
 
 /// Failure to read or write a run's files.
 #[derive(Debug, Error)]
@@ -86,11 +86,20 @@ pub(crate) fn io<'a>(
     }
 }
 
+/// The error of a file `path` that is not a valid `what`, as the parser's message says.
+fn invalid<'a>(path: &'a Path, what: &'static str) -> impl Fn(String) -> OutputError + 'a {
+    move |message| OutputError::Invalid {
+        path: path.to_owned(),
+        what,
+        message,
+    }
+}
+
 /// The refusal to `action` `path`, of the `kind` the system would give, in our words.
 pub(crate) fn refused(
     action: &'static str,
     path: &Path,
-    kind: std::io::ErrorKind,
+    kind: ErrorKind,
     message: impl Into<String>,
 ) -> OutputError {
     io(action, path)(std::io::Error::new(kind, message.into()))
@@ -131,7 +140,7 @@ pub fn is_temporary(name: &str) -> bool {
 /// Writes `contents` to `path` through a temporary file of the same folder (with the same
 /// extension), flushed to disk and renamed into place: a reader (or a run resumed after a
 /// kill) sees the old file or the new one, never a part.
-pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), OutputError> {
+pub fn write_atomic(path: &Path, contents: impl AsRef<[u8]>) -> Result<(), OutputError> {
     let tmp = tmp_path(path);
     if let Err(cause) = fs::write(&tmp, contents).and_then(|()| fs::File::open(&tmp)?.sync_all()) {
         let _ = fs::remove_file(&tmp);
@@ -168,25 +177,20 @@ pub mod kill_hook {
         if SEEN.fetch_add(1, Ordering::SeqCst) + 1 != at {
             return;
         }
-        if let Some(tmp) = tmp {
-            if let Ok(f) = std::fs::OpenOptions::new().write(true).open(tmp) {
-                let len = f.metadata().map_or(0, |m| m.len());
-                let _ = f.set_len(len / 2);
-            }
+        if let Some(f) = tmp.and_then(|t| std::fs::OpenOptions::new().write(true).open(t).ok()) {
+            let len = f.metadata().map_or(0, |m| m.len());
+            let _ = f.set_len(len / 2);
         }
         eprintln!("{VAR}={at}: killed at this write point");
         die();
     }
 
-    #[cfg(unix)]
     fn die() -> ! {
-        use rustix::process::{Signal, getpid, kill_process};
-        let _ = kill_process(getpid(), Signal::KILL);
-        std::process::abort()
-    }
-
-    #[cfg(not(unix))]
-    fn die() -> ! {
+        #[cfg(unix)]
+        {
+            use rustix::process::{Signal, getpid, kill_process};
+            let _ = kill_process(getpid(), Signal::KILL);
+        }
         std::process::abort()
     }
 }
@@ -228,7 +232,7 @@ fn refuse_a_file_on_the_way(dir: &Path) -> Result<(), OutputError> {
         Some(file) => Err(refused(
             "create",
             dir,
-            std::io::ErrorKind::NotADirectory,
+            ErrorKind::NotADirectory,
             format!("`{}` is a file, not a folder", file.display()),
         )),
     }
@@ -256,9 +260,7 @@ pub fn create_run_dir(dir: &Path) -> Result<(), OutputError> {
     }
     match fs::create_dir(dir) {
         Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && dir.is_dir() => {
-            ensure_empty(dir)
-        }
+        Err(e) if e.kind() == ErrorKind::AlreadyExists && dir.is_dir() => ensure_empty(dir),
         Err(cause) => Err(io("create", dir)(cause)),
     }
 }
@@ -274,8 +276,7 @@ pub fn claim_dir(dir: &Path) -> Result<DirLock, OutputError> {
 /// [`claim_dir`] of a new folder named `base`, `base-2`, … (see [`create_unique_dir`]).
 pub fn claim_unique_dir(base: &Path) -> Result<(PathBuf, DirLock), OutputError> {
     let dir = create_unique_dir(base)?;
-    let lock = lock_empty(&dir)?;
-    Ok((dir, lock))
+    lock_empty(&dir).map(|lock| (dir, lock))
 }
 
 /// Takes the lock of the folder `dir`, made empty a moment ago, and checks it is still
@@ -293,7 +294,7 @@ pub fn ensure_empty(dir: &Path) -> Result<(), OutputError> {
         return Err(refused(
             "use",
             dir,
-            std::io::ErrorKind::AlreadyExists,
+            ErrorKind::AlreadyExists,
             "the folder exists and is not empty; choose another",
         ));
     }
@@ -304,10 +305,8 @@ pub fn ensure_empty(dir: &Path) -> Result<(), OutputError> {
 /// taken by creating the folder (which fails if it exists), so runs started at the same
 /// moment never share one. Returns the folder.
 pub fn create_unique_dir(base: &Path) -> Result<PathBuf, OutputError> {
-    if let Some(parent) = base.parent() {
-        refuse_a_file_on_the_way(parent)?;
-    }
     if let Some(parent) = base.parent().filter(|p| !p.as_os_str().is_empty()) {
+        refuse_a_file_on_the_way(parent)?;
         fs::create_dir_all(parent).map_err(io("create", parent))?;
     }
     let name = base.as_os_str().to_string_lossy().into_owned();
@@ -319,7 +318,7 @@ pub fn create_unique_dir(base: &Path) -> Result<PathBuf, OutputError> {
         };
         match fs::create_dir(&dir) {
             Ok(()) => return Ok(dir),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+            Err(e) if e.kind() == ErrorKind::AlreadyExists => {}
             Err(cause) => return Err(io("create", &dir)(cause)),
         }
     }
@@ -365,11 +364,11 @@ pub fn generations_csv(history: &[GenerationRecord]) -> String {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Table7 {
     /// Whether q1, q2 are part of the learner's state.
-    pub q1_q2: &'static str,
+    pub q1_q2: String,
     /// Whether q̇1, q̇2 are part of the learner's state.
-    pub dq1_dq2: &'static str,
+    pub dq1_dq2: String,
     /// Whether τ1, τ2 are actions.
-    pub tau1_tau2: &'static str,
+    pub tau1_tau2: String,
     /// Joint-1 damping (N·m·s/rad).
     pub c1: f64,
     /// Joint-2 damping (N·m·s/rad).
@@ -384,21 +383,13 @@ impl Table7 {
     /// The Table 7 view of `genome`.
     pub fn of(genome: &Genome) -> Self {
         let p = genome.phenotype();
-        let state = |b: bool| {
-            if b {
-                "used as state"
-            } else {
-                "not used as state"
-            }
-        };
+        // "used as state", "not used as action", ...
+        let used =
+            |yes: bool, role: &str| format!("{}used as {role}", if yes { "" } else { "not " });
         Self {
-            q1_q2: state(p.observed.angles),
-            dq1_dq2: state(p.observed.rates),
-            tau1_tau2: if genome.learns() {
-                "used as action"
-            } else {
-                "not used as action"
-            },
+            q1_q2: used(p.observed.angles, "state"),
+            dq1_dq2: used(p.observed.rates, "state"),
+            tau1_tau2: used(genome.learns(), "action"),
             c1: p.body.c1,
             c2: p.body.c2,
             k1: p.body.k1,
@@ -445,11 +436,8 @@ impl GenomeSummary {
 /// end of a step and the torques held during it.
 pub fn response_csv(start: [f64; 4], samples: &[Sample]) -> String {
     let mut s = String::from("t,q1,q2,dq1,dq2,tau1,tau2\n");
-    let _ = writeln!(
-        s,
-        "0,{},{},{},{},0,0",
-        start[0], start[1], start[2], start[3]
-    );
+    let [q1, q2, dq1, dq2] = start;
+    let _ = writeln!(s, "0,{q1},{q2},{dq1},{dq2},0,0");
     for x in samples {
         let _ = writeln!(
             s,
@@ -471,13 +459,10 @@ pub fn success_rate_csv(rates: &[(usize, f64)]) -> String {
 
 /// Writes a value as pretty JSON with a final newline.
 pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), OutputError> {
-    let mut text = serde_json::to_string_pretty(value).map_err(|e| OutputError::Invalid {
-        path: path.to_owned(),
-        what: "JSON value",
-        message: e.to_string(),
-    })?;
+    let mut text = serde_json::to_string_pretty(value)
+        .map_err(|e| invalid(path, "JSON value")(e.to_string()))?;
     text.push('\n');
-    write_atomic(path, text.as_bytes())
+    write_atomic(path, text)
 }
 
 /// The settings as TOML, with a header saying what the file is.
@@ -497,7 +482,7 @@ pub const MAX_CHECKPOINT_BYTES: u64 = 1 << 30;
 /// grows past the limit while being read is refused too.
 pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>, OutputError> {
     use std::io::Read as _;
-    let refuse = |message: String| refused("read", path, std::io::ErrorKind::InvalidInput, message);
+    let refuse = |message: String| refused("read", path, ErrorKind::InvalidInput, message);
     let meta = fs::metadata(path).map_err(io("read", path))?;
     if !meta.is_file() {
         return Err(refuse("not a regular file".into()));
@@ -533,18 +518,14 @@ pub fn read_run_settings(path: &Path) -> Result<EvolveSettings, OutputError> {
 
 fn read_settings_as(path: &Path, all: bool) -> Result<EvolveSettings, OutputError> {
     let bytes = read_bounded(path, MAX_SETTINGS_BYTES)?;
-    let invalid = |message| OutputError::Invalid {
-        path: path.to_owned(),
-        what: "evolve config",
-        message,
-    };
+    let invalid = invalid(path, "evolve config");
     let text = String::from_utf8(bytes).map_err(|e| invalid(format!("not UTF-8 text: {e}")))?;
     settings_from(&text, all).map_err(invalid)
 }
 
 /// The settings' keys, nested as in the file (the defaults', serialised), with the keys a
 /// file holds only when they are not at their default (see [`OPTIONAL_KEYS`]).
-fn settings_shape() -> serde_json::Value {
+fn settings_shape() -> Value {
     let mut s = EvolveSettings::default();
     s.ga.learning = Learning::Off;
     serde_json::to_value(s).expect("settings are plain data")
@@ -574,21 +555,17 @@ fn key_path(at: &str, key: &str) -> String {
 /// Checks the nesting of `given` against `shape`: each section a table (not, e.g., an array
 /// read position by position), and no key that `shape` does not have; with `all`, no key of
 /// `shape` missing either. Values themselves are the parser's to check.
-fn check_keys(
-    given: &serde_json::Value,
-    shape: &serde_json::Value,
-    at: &str,
-    all: bool,
-) -> Result<(), String> {
-    let serde_json::Value::Object(fields) = shape else {
+fn check_keys(given: &Value, shape: &Value, at: &str, all: bool) -> Result<(), String> {
+    let Value::Object(fields) = shape else {
         return Ok(());
     };
-    let serde_json::Value::Object(map) = given else {
+    let names = || fields.keys().cloned().collect::<Vec<_>>().join(", ");
+    let Value::Object(map) = given else {
         return Err(format!(
             "`{at}` must be a table of named keys ({}), not {}",
-            fields.keys().cloned().collect::<Vec<_>>().join(", "),
+            names(),
             match given {
-                serde_json::Value::Array(_) => "an array",
+                Value::Array(_) => "an array",
                 _ => "a single value",
             }
         ));
@@ -599,7 +576,7 @@ fn check_keys(
             return Err(format!(
                 "unknown key `{}`: expected one of {}",
                 path(key),
-                fields.keys().cloned().collect::<Vec<_>>().join(", ")
+                names()
             ));
         };
         check_keys(value, inner, &path(key), all)?;
@@ -709,18 +686,12 @@ pub fn settings_difference(
     a: &EvolveSettings,
     b: &EvolveSettings,
 ) -> Option<(String, String, String)> {
-    fn walk(
-        a: &serde_json::Value,
-        b: &serde_json::Value,
-        at: String,
-    ) -> Option<(String, String, String)> {
+    fn walk(a: &Value, b: &Value, at: String) -> Option<(String, String, String)> {
         match (a, b) {
-            (serde_json::Value::Object(x), serde_json::Value::Object(y)) => {
-                x.iter().find_map(|(k, v)| {
-                    let value = y.get(k).unwrap_or(&serde_json::Value::Null);
-                    walk(v, value, key_path(&at, k))
-                })
-            }
+            (Value::Object(x), Value::Object(y)) => x.iter().find_map(|(k, v)| {
+                let value = y.get(k).unwrap_or(&Value::Null);
+                walk(v, value, key_path(&at, k))
+            }),
             _ if a == b => None,
             _ => Some((at, a.to_string(), b.to_string())),
         }
@@ -747,7 +718,7 @@ pub fn checkpoint_json(cp: &Checkpoint) -> String {
 /// Parses the JSON text of a checkpoint (the parser's words on failure). Its settings must
 /// name every key, so that a deleted section is not read as the defaults.
 pub fn parse_checkpoint(text: &[u8]) -> Result<Checkpoint, String> {
-    let value: serde_json::Value = serde_json::from_slice(text).map_err(|e| e.to_string())?;
+    let value: Value = serde_json::from_slice(text).map_err(|e| e.to_string())?;
     let settings = value
         .get("settings")
         .ok_or_else(|| "missing key `settings`".to_owned())?;
@@ -775,16 +746,12 @@ pub fn parse_checkpoint(text: &[u8]) -> Result<Checkpoint, String> {
 
 /// Saves a checkpoint atomically.
 pub fn write_checkpoint(dir: &Path, cp: &Checkpoint) -> Result<(), OutputError> {
-    write_atomic(&dir.join(CHECKPOINT_FILE), checkpoint_json(cp).as_bytes())
+    write_atomic(&dir.join(CHECKPOINT_FILE), checkpoint_json(cp))
 }
 
 /// Loads the checkpoint of a run folder.
 pub fn read_checkpoint(dir: &Path) -> Result<Checkpoint, OutputError> {
     let path = dir.join(CHECKPOINT_FILE);
     let text = read_bounded(&path, MAX_CHECKPOINT_BYTES)?;
-    parse_checkpoint(&text).map_err(|message| OutputError::Invalid {
-        path,
-        what: "evolve checkpoint",
-        message,
-    })
+    parse_checkpoint(&text).map_err(invalid(&path, "evolve checkpoint"))
 }

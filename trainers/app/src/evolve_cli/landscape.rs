@@ -42,11 +42,7 @@ pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
     let start = Instant::now();
     let bodies = passive_landscape(&cfg, args.threads).map_err(failed)?;
     let seconds = start.elapsed().as_secs_f64();
-    output::write_atomic(
-        &dir.join("landscape.csv"),
-        landscape_csv(&bodies).as_bytes(),
-    )
-    .map_err(failed)?;
+    output::write_atomic(&dir.join("landscape.csv"), landscape_csv(&bodies)).map_err(failed)?;
     let subtitle = format!(
         "genome 0 0 0 c1 c2 k1 k2: no state, no torque; start q1 = q2 = π/6 rad at rest; {} integrator, dt = {} s",
         cfg.integrator, cfg.task.dt
