@@ -3,21 +3,18 @@
 //! The binary and the Python bindings both drive runs through this type, so a run looks the
 //! same whoever started it.
 
+use std::io::ErrorKind;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 use serde::Serialize;
 use thiserror::Error;
+use twolink_trainers::{
+    Checkpoint, Evolution, EvolveSettings, GenerationRecord, TrainError, evaluate_genome,
+};
 
 use crate::output::{self, DirLock, GenomeSummary, OutputError, refused};
-use crate::plots;
-use crate::run_figures;
-use std::io::ErrorKind::NotFound;
-use twolink_trainers::Genome;
-use twolink_trainers::LearnReport;
-use twolink_trainers::TrainError;
-use twolink_trainers::evaluate_genome;
-use twolink_trainers::{Checkpoint, Evolution, EvolveSettings, GenerationRecord};
+use crate::{plots, run_figures};
 
 /// Failure of a run: bad settings or a file that could not be written.
 #[derive(Debug, Error)]
@@ -69,14 +66,6 @@ struct Held {
     settings: EvolveSettings,
     /// The rows of `generations.csv` as last written or read.
     saved: Mutex<Vec<GenerationRecord>>,
-}
-
-/// A row without its wall time, which two runs of the same settings may differ in.
-fn results(r: &GenerationRecord) -> GenerationRecord {
-    GenerationRecord {
-        seconds: 0.0,
-        ..r.clone()
-    }
 }
 
 /// `best.json`: the best individual of the last generation.
@@ -132,10 +121,7 @@ impl RunDir {
         let lock = output::lock_empty(dir)?;
         output::remove_temporaries(dir)?;
         let run = Self::holding(dir, lock, *settings, Vec::new());
-        output::write_atomic(
-            &dir.join(CONFIG_FILE),
-            output::settings_toml(settings).as_bytes(),
-        )?;
+        output::write_atomic(&dir.join(CONFIG_FILE), output::settings_toml(settings))?;
         output::write_checkpoint(dir, &Checkpoint::initial(*settings)?)?;
         Ok(run)
     }
@@ -145,7 +131,7 @@ impl RunDir {
     /// before its first checkpoint was written starts from its `config.toml`.
     pub fn open(dir: &Path) -> Result<(Self, Checkpoint), RunError> {
         let checkpoint = dir.join(output::CHECKPOINT_FILE);
-        let not_found = |message| refused("read", &checkpoint, NotFound, message);
+        let not_found = |message| refused("read", &checkpoint, ErrorKind::NotFound, message);
         if !dir.is_dir() {
             return Err(not_found("no such run folder").into());
         }
@@ -224,6 +210,11 @@ impl RunDir {
             )));
         }
         let (saved, given) = (self.saved(), evo.history());
+        // A row without its wall time, which two runs of the same settings may differ in.
+        let results = |r: &GenerationRecord| GenerationRecord {
+            seconds: 0.0,
+            ..r.clone()
+        };
         if given.len() < saved.len() {
             return Err(other(format!(
                 "it has {} generations done and the state given {}; writing it would lose \
@@ -260,12 +251,12 @@ impl RunDir {
         self.check_run(evo)?;
         let config = self.dir.join(CONFIG_FILE);
         if !config.exists() {
-            output::write_atomic(&config, output::settings_toml(evo.settings()).as_bytes())?;
+            output::write_atomic(&config, output::settings_toml(evo.settings()))?;
         }
         let table = self.dir.join("generations.csv");
         let text = output::generations_csv(evo.history());
         if std::fs::read(&table).ok().as_deref() != Some(text.as_bytes()) {
-            output::write_atomic(&table, text.as_bytes())?;
+            output::write_atomic(&table, text)?;
         }
         *self.saved() = evo.history().to_vec();
         Ok(())
@@ -282,14 +273,14 @@ impl RunDir {
         output::write_checkpoint(&self.dir, &evo.checkpoint())?;
         output::write_atomic(
             &self.dir.join("generations.csv"),
-            output::generations_csv(evo.history()).as_bytes(),
+            output::generations_csv(evo.history()),
         )?;
         *self.saved() = evo.history().to_vec();
         run_figures::write_genes(&self.dir, evo)?;
         Ok(())
     }
 
-    /// The final files: `best.json`, `response.csv` / `response.png` of the best
+    /// The final files: `best.json`, `response.csv` / `.png` / `.gif` of the best
     /// individual's last trial, and `fitness.png`. The best genome is learned once more
     /// with its own seed — the same run, this time keeping its last trial. Generations of
     /// `evo` the folder does not hold yet are saved first, so that its files agree.
@@ -314,11 +305,13 @@ impl RunDir {
             seed: s.seed,
         };
         output::write_json(&self.dir.join("best.json"), &file)?;
-        write_response(
+        run_figures::write_response(
             &self.dir,
+            &best.phenotype().body,
             &report,
-            s.learning.task.start.to_array(),
+            &s.learning.task,
             &format!("Response of the best individual {best}, its last trial (cf. Fig. 6)"),
+            &run_figures::genome_caption(&best),
         )?;
         plots::fitness_png(
             &self.dir.join("fitness.png"),
@@ -326,46 +319,6 @@ impl RunDir {
             s.learning.trials,
         )?;
         run_figures::write_genes(&self.dir, evo)?;
-        let caption = run_figures::genome_caption(&best);
-        run_figures::write_response_gif(
-            &self.dir,
-            &best.phenotype().body,
-            &report,
-            &s.learning.task,
-            &caption,
-        )?;
         Ok(file)
     }
-}
-
-/// `response.csv` and `response.png` of a report's recorded last trial.
-pub fn write_response(
-    dir: &Path,
-    report: &LearnReport,
-    start: [f64; 4],
-    title: &str,
-) -> Result<(), OutputError> {
-    let samples = report.last_trial.as_deref().unwrap_or_default();
-    output::write_atomic(
-        &dir.join("response.csv"),
-        output::response_csv(start, samples).as_bytes(),
-    )?;
-    plots::response_png(&dir.join("response.png"), title, start, samples)
-}
-
-/// The genome of a run folder's `best.json`, for tools that start from an evolve run.
-pub fn best_genome(dir: &Path) -> Result<Genome, OutputError> {
-    let path = dir.join("best.json");
-    let text = std::fs::read_to_string(&path).map_err(output::io("read", &path))?;
-    #[derive(serde::Deserialize)]
-    struct Partial {
-        genome: Genome,
-    }
-    serde_json::from_str::<Partial>(&text)
-        .map(|p| p.genome)
-        .map_err(|e| OutputError::Invalid {
-            path,
-            what: "best.json",
-            message: e.to_string(),
-        })
 }

@@ -1,20 +1,19 @@
 //! The files of a run folder that show the run rather than store it: `genes.csv` and
-//! `genes.png` (the population's genes per generation) and `response.gif` (the best
-//! individual's last trial). [`RunDir`](crate::run_dir::RunDir) writes them after every
-//! generation and when the run finishes (also when a finished run is resumed).
+//! `genes.png` (the population's genes per generation) and `response.csv`, `response.png`
+//! and `response.gif` (a trial, e.g. the best individual's last).
+//! [`RunDir`](crate::run_dir::RunDir) writes them after every generation and when the run
+//! finishes (also when a finished run is resumed).
 
 use std::path::Path;
 
 use twolink_env_core::{ArmParams, TaskParams};
+use twolink_trainers::genes::{gene_rows, genes_csv, replay_populations};
+use twolink_trainers::{Evolution, Genome, LearnReport};
 
 use crate::output::{self, OutputError};
 use crate::plots;
 use crate::response_gif::response_gif;
 use crate::run_dir::RunError;
-use twolink_trainers::Evolution;
-use twolink_trainers::Genome;
-use twolink_trainers::LearnReport;
-use twolink_trainers::genes::{gene_rows, genes_csv, replay_populations};
 
 /// `genes.csv` and `genes.png` of the generations done so far, from the run's own seed and
 /// fitness (see [`twolink_trainers::genes`]).
@@ -24,7 +23,7 @@ pub fn write_genes(dir: &Path, evo: &Evolution) -> Result<(), RunError> {
         evo.evaluator().get(g).map(|e| e.fitness)
     })?;
     let rows = gene_rows(&populations);
-    output::write_atomic(&dir.join("genes.csv"), genes_csv(&rows).as_bytes())?;
+    output::write_atomic(&dir.join("genes.csv"), genes_csv(&rows))?;
     let title = format!(
         "Genes per generation: seed {}, {} individuals, {} trials per learning run, learning {}",
         s.seed, s.ga.population, s.learning.trials, s.ga.learning
@@ -33,19 +32,26 @@ pub fn write_genes(dir: &Path, evo: &Evolution) -> Result<(), RunError> {
     Ok(())
 }
 
-/// `response.gif` in `dir`: the recorded last trial of `report` (nothing is written when it
-/// holds none), the arm of `body` started from `task.start`.
-pub fn write_response_gif(
+/// `response.csv`, `response.png` (under `title`) and `response.gif` (over `caption`) in
+/// `dir`: the recorded last trial of `report`, the arm of `body` started from `task.start`
+/// (no animation is written when the report holds no trial).
+pub fn write_response(
     dir: &Path,
     body: &ArmParams,
     report: &LearnReport,
     task: &TaskParams,
+    title: &str,
     caption: &str,
 ) -> Result<(), OutputError> {
-    let Some(samples) = report.last_trial.as_deref() else {
-        return Ok(());
-    };
-    response_gif(&dir.join("response.gif"), body, task, samples, caption)
+    let start = task.start.to_array();
+    let samples = report.last_trial.as_deref().unwrap_or_default();
+    let csv = output::response_csv(start, samples);
+    output::write_atomic(&dir.join("response.csv"), csv)?;
+    plots::response_png(&dir.join("response.png"), title, start, samples)?;
+    match &report.last_trial {
+        Some(samples) => response_gif(&dir.join("response.gif"), body, task, samples, caption),
+        None => Ok(()),
+    }
 }
 
 /// The caption of a genome's animation: its genes and what they build.

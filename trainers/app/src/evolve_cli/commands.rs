@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use crate::output::{self, DirLock, GenomeSummary};
-use crate::run_dir::{self, RunDir, RunError};
+use crate::run_dir::{RunDir, RunError};
 use crate::{plots, run_figures};
 use anyhow::Context;
 use serde::Serialize;
@@ -78,18 +78,15 @@ fn default_base(kind: &str, seed: u64) -> PathBuf {
 }
 
 fn evolve(args: &RunArgs) -> Result<(), Failure> {
-    let (mut evo, run) = match args.request().map_err(bad_input)? {
-        RunRequest::Resume(dir) => {
-            let (run, evo) = RunDir::resume(&dir, args.threads).map_err(folder_err)?;
-            (evo, run)
-        }
+    let (run, mut evo) = match args.request().map_err(bad_input)? {
+        RunRequest::Resume(dir) => RunDir::resume(&dir, args.threads).map_err(folder_err)?,
         RunRequest::New { settings, out } => {
             let evo = Evolution::new(settings, args.threads).map_err(bad_input)?;
             let run = match &out {
                 Some(dir) => RunDir::create(dir, &settings),
                 None => RunDir::create_unique(&default_base("evolve", settings.seed), &settings),
             };
-            (evo, run.map_err(folder_err)?)
+            (run.map_err(folder_err)?, evo)
         }
     };
     let total = evo.settings().ga.generations;
@@ -205,14 +202,13 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
     if let Some(dir) = &args.out {
         output::write_json(&dir.join("summary.json"), &summary).map_err(failed)?;
         let title = format!("Genome {}: last of {} trials", args.genome, cfg.trials);
-        run_dir::write_response(dir, &report, cfg.task.start.to_array(), &title).map_err(failed)?;
-        let caption = run_figures::genome_caption(&args.genome);
-        run_figures::write_response_gif(
+        run_figures::write_response(
             dir,
             &args.genome.phenotype().body,
             &report,
             &cfg.task,
-            &caption,
+            &title,
+            &run_figures::genome_caption(&args.genome),
         )
         .map_err(failed)?;
     }
@@ -238,25 +234,19 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
     let rates = report.success_rate(args.window);
     output::write_atomic(
         &dir.join("success_rate.csv"),
-        output::success_rate_csv(&rates).as_bytes(),
+        output::success_rate_csv(&rates),
     )
     .map_err(failed)?;
     plots::success_rate_png(&dir.join("success_rate.png"), &rates, args.window).map_err(failed)?;
-    run_dir::write_response(
-        &dir,
-        &report,
-        cfg.task.start.to_array(),
-        &format!(
-            "Bare arm after {} trials of Q-learning: the last trial (cf. Fig. 8)",
-            cfg.trials
-        ),
-    )
-    .map_err(failed)?;
+    let title = format!(
+        "Bare arm after {} trials of Q-learning: the last trial (cf. Fig. 8)",
+        cfg.trials
+    );
     let caption = format!(
         "bare arm (no springs, no dampers), trial {} of Q-learning",
         cfg.trials
     );
-    run_figures::write_response_gif(&dir, &learner.body, &report, &cfg.task, &caption)
+    run_figures::write_response(&dir, &learner.body, &report, &cfg.task, &title, &caption)
         .map_err(failed)?;
     #[derive(Serialize)]
     struct CompareSummary {
