@@ -192,11 +192,8 @@ fn ensure(
     field: impl Into<String>,
     problem: impl FnOnce() -> String,
 ) -> Result<(), TrainError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(inconsistent(field, problem()))
-    }
+    ok.then_some(())
+        .ok_or_else(|| inconsistent(field, problem()))
 }
 
 /// Checks that an evaluation's figures fit a learning run of `cfg`: the outcomes add up to

@@ -33,8 +33,9 @@ pub fn check_trials(trials: u32) -> Result<(), TrainError> {
     Ok(())
 }
 
-/// Refuses a thread count above [`MAX_THREADS`].
-pub fn check_threads(threads: usize) -> Result<(), TrainError> {
+/// A pool of `threads` worker threads (0: one per core), a count above [`MAX_THREADS`]
+/// refused before any thread starts.
+pub(crate) fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, TrainError> {
     if threads > MAX_THREADS {
         return Err(TrainError::InvalidSetting {
             name: "threads",
@@ -42,13 +43,6 @@ pub fn check_threads(threads: usize) -> Result<(), TrainError> {
             expected: "a whole number from 0 to 1024 (0: one per core)",
         });
     }
-    Ok(())
-}
-
-/// A pool of `threads` worker threads (0: one per core), the count checked before any
-/// thread starts.
-pub(crate) fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, TrainError> {
-    check_threads(threads)?;
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -217,11 +211,7 @@ impl Evaluator {
         todo.sort_unstable();
         todo.dedup();
         todo.sort_by_cached_key(|g| {
-            let steps = if g.learns() {
-                self.expected_steps(g)
-            } else {
-                0
-            };
+            let steps = g.learns().then(|| self.expected_steps(g));
             (!g.learns(), std::cmp::Reverse(steps), *g)
         });
         todo

@@ -258,16 +258,6 @@ impl Ga {
         })
     }
 
-    /// The settings.
-    pub const fn config(&self) -> &GaConfig {
-        &self.config
-    }
-
-    /// The run's seed.
-    pub const fn seed(&self) -> u64 {
-        self.seed
-    }
-
     /// The current generation, from 1.
     pub const fn generation(&self) -> usize {
         self.generation

@@ -15,14 +15,12 @@
 
 mod queue;
 
-use twolink_env_core::simd::{ARM_LANES, Arms4};
+use twolink_env_core::simd::{self, ARM_LANES, Arms4, Isa, Kernel, Path};
 use twolink_env_core::{ArmParams, ArmState, Integrator, Outcome, Reading};
 
 use queue::{HandedRun, Queue};
 
 use crate::error::TrainError;
-use twolink_env_core::simd::{self, Isa, Kernel, Path};
-
 use crate::qlearning::{self, LearnConfig, LearnReport, Learner, Run, row_shape};
 
 /// One learning run to do: who learns, and the seed of its generator.
@@ -30,12 +28,6 @@ pub type Job = (Learner, u64);
 
 /// A finished run: its index in the jobs, and its report or why it could not start.
 pub(crate) type Done = (usize, Result<LearnReport, TrainError>);
-
-/// Whether the runs of `cfg` can be stepped in lockstep: [`Arms4`] integrates by
-/// semi-implicit Euler only.
-fn supports(cfg: &LearnConfig) -> bool {
-    cfg.integrator == Integrator::SemiImplicitEuler
-}
 
 /// Learns every `(learner, seed)` of `jobs` on the calling thread, each for `cfg.trials`
 /// trials, and reports them in order: the reports [`learn`](crate::learn) gives each alone
@@ -79,7 +71,8 @@ pub(crate) fn learn_jobs_on_path(
     if let Err(e) = cfg.validate() {
         return (0..jobs.len()).map(|i| (i, Err(e.clone()))).collect();
     }
-    if !supports(cfg) {
+    // [`Arms4`] integrates by semi-implicit Euler only: runs of another integrator go alone.
+    if cfg.integrator != Integrator::SemiImplicitEuler {
         let alone = |(i, (l, seed)): (usize, &Job)| {
             (i, qlearning::learn_on_path(path, l, cfg, *seed, false))
         };

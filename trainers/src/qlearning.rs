@@ -254,19 +254,13 @@ impl Kernel for Learn<'_> {
 
     #[inline(always)]
     fn run<S: Isa>(self, isa: S) -> Self::Output {
-        let Self {
-            learner,
-            cfg,
-            seed,
-            record,
-        } = self;
         // The row shapes of the action sets (9 and 100 actions) are compiled apart, so that
         // addresses in the table and its one-block case are constants; any other size reads
         // the shape from the table.
-        match row_shape(learner) {
-            1 => learn_trials::<1, S>(isa, learner, cfg, seed, record),
-            7 => learn_trials::<7, S>(isa, learner, cfg, seed, record),
-            _ => learn_trials::<0, S>(isa, learner, cfg, seed, record),
+        match row_shape(self.learner) {
+            1 => learn_trials::<1, S>(isa, self.learner, self.cfg, self.seed, self.record),
+            7 => learn_trials::<7, S>(isa, self.learner, self.cfg, self.seed, self.record),
+            _ => learn_trials::<0, S>(isa, self.learner, self.cfg, self.seed, self.record),
         }
     }
 }
@@ -341,20 +335,19 @@ pub fn learn_for(
 impl Budget {
     /// Checks that the budget and the greedy interval are at least one step.
     pub fn validate(&self) -> Result<(), TrainError> {
-        let positive = |name: &'static str, v: u64| {
-            if v == 0 {
-                Err(TrainError::InvalidSetting {
+        for (name, steps) in [
+            ("budget", Some(self.steps)),
+            ("greedy_every", self.greedy_every),
+        ] {
+            if steps == Some(0) {
+                return Err(TrainError::InvalidSetting {
                     name,
                     value: "0".into(),
                     expected: "an integer of at least 1 (env steps)",
-                })
-            } else {
-                Ok(())
+                });
             }
-        };
-        positive("budget", self.steps)?;
-        self.greedy_every
-            .map_or(Ok(()), |every| positive("greedy_every", every))
+        }
+        Ok(())
     }
 }
 
@@ -371,16 +364,10 @@ impl Kernel for LearnFor<'_> {
 
     #[inline(always)]
     fn run<S: Isa>(self, isa: S) -> Self::Output {
-        let Self {
-            learner,
-            cfg,
-            seed,
-            budget,
-        } = self;
-        match row_shape(learner) {
-            1 => learn_budget::<1, S>(isa, learner, cfg, seed, budget),
-            7 => learn_budget::<7, S>(isa, learner, cfg, seed, budget),
-            _ => learn_budget::<0, S>(isa, learner, cfg, seed, budget),
+        match row_shape(self.learner) {
+            1 => learn_budget::<1, S>(isa, self.learner, self.cfg, self.seed, self.budget),
+            7 => learn_budget::<7, S>(isa, self.learner, self.cfg, self.seed, self.budget),
+            _ => learn_budget::<0, S>(isa, self.learner, self.cfg, self.seed, self.budget),
         }
     }
 }
