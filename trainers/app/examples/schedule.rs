@@ -34,7 +34,8 @@ fn main() -> anyhow::Result<()> {
     let (_, cp) = RunDir::open(&dir)?;
     let known: HashMap<Genome, Evaluation> = cp.known.iter().copied().collect();
     let mut evo = Evolution::new(cp.settings, 1)?;
-    let (mut sum, mut longest, mut bound, mut given, mut lpt) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    // Over all generations: steps, longest runs, lower bounds, as ordered, longest first.
+    let mut totals = [0.0; 5];
     let mut runs = 0usize;
     println!("generation,learning_runs,steps,longest,lower_bound,as_ordered,longest_first");
     while !evo.finished() {
@@ -56,17 +57,14 @@ fn main() -> anyhow::Result<()> {
             "{generation},{},{total},{max},{lb},{ordered},{best}",
             costs.len()
         );
-        (sum, longest, bound, given, lpt) = (
-            sum + total,
-            longest + max,
-            bound + lb,
-            given + ordered,
-            lpt + best,
-        );
+        for (sum, x) in totals.iter_mut().zip([total, max, lb, ordered, best]) {
+            *sum += x;
+        }
         runs += costs.len();
         let evaluations = asked.iter().map(|g| (*g, known[g])).collect();
         evo.tell(evaluations, 0.0)?;
     }
+    let [sum, longest, bound, given, lpt] = totals;
     let per = |x: f64| x / sum * threads as f64;
     eprintln!(
         "{runs} learning runs, {sum:.3e} steps. On {threads} threads, taking time as \

@@ -9,8 +9,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::output::OutputError;
-use twolink_trainers::GenerationRecord;
-use twolink_trainers::Sample;
+use twolink_trainers::{GenerationRecord, Sample};
 
 mod bands;
 mod genes;

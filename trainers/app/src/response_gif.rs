@@ -60,14 +60,11 @@ fn shots(start: [f64; 4], samples: &[Sample], dt: f64) -> Vec<Shot> {
         if (i + 1) % every != 0 && !last {
             continue;
         }
-        let end = if last {
-            match Outcome::of(&s.state) {
-                Outcome::Success => format!("reached the target at {:.3} s", s.t),
-                Outcome::Failure => format!("failed at {:.3} s", s.t),
-                Outcome::Running => format!("timed out at {:.3} s", s.t),
-            }
-        } else {
-            String::new()
+        let end = match (last, Outcome::of(&s.state)) {
+            (false, _) => String::new(),
+            (true, Outcome::Success) => format!("reached the target at {:.3} s", s.t),
+            (true, Outcome::Failure) => format!("failed at {:.3} s", s.t),
+            (true, Outcome::Running) => format!("timed out at {:.3} s", s.t),
         };
         out.push(Shot {
             state: s.state,

@@ -30,13 +30,6 @@ pub fn whole<T: TryFrom<u64>>(
     }
 }
 
-/// [`whole`] over all that `T` stores.
-pub fn any<T: TryFrom<u64>>() -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static
-{
-    let hi = u64::MAX >> (64 - 8 * std::mem::size_of::<T>().min(8));
-    whole(0, hi)
-}
-
 /// The parser of a probability flag: any number (the settings' check holds it to [0, 1]),
 /// text that is none said in the same words.
 fn probability(text: &str) -> Result<f64, String> {
@@ -86,7 +79,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "N", value_parser = whole::<usize>(1, MAX_POPULATION as u64), conflicts_with = "resume")]
     pub population: Option<usize>,
     /// Best individuals copied unchanged to the next generation [default: 0].
-    #[arg(long, value_name = "N", value_parser = any::<usize>(), conflicts_with = "resume")]
+    #[arg(long, value_name = "N", value_parser = whole::<usize>(0, usize::MAX as u64), conflicts_with = "resume")]
     pub elitism: Option<usize>,
     /// Crossover probability per selected pair [default: 0.3].
     #[arg(long, value_name = "P", value_parser = probability, conflicts_with = "resume")]

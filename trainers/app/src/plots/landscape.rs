@@ -109,10 +109,15 @@ fn draw(root: &Canvas, bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str)
     )?;
 
     // The cells: within a panel k1 runs to the right and k2 up.
+    let cell = |genome: &Genome| {
+        let [c1, c2, k1, k2] = [3, 4, 5, 6].map(|i| i32::from(genome.genes()[i]));
+        (
+            LEFT + c2 * PITCH + k1 * CELL,
+            TOP + c1 * PITCH + (n - 1 - k2) * CELL,
+        )
+    };
     for b in bodies {
-        let [c1, c2, k1, k2] = b.gains().map(i32::from);
-        let x = LEFT + c2 * PITCH + k1 * CELL;
-        let y = TOP + c1 * PITCH + (n - 1 - k2) * CELL;
+        let (x, y) = cell(&b.genome);
         root.draw(&Rectangle::new(
             [(x, y), (x + CELL, y + CELL)],
             colour(b, max_steps).filled(),
@@ -120,11 +125,7 @@ fn draw(root: &Canvas, bodies: &[Body], max_steps: u32, dt: f64, subtitle: &str)
     }
 
     // The paper's evolved body (Fig. 5), outlined.
-    let paper = Genome::PAPER_BEST.genes().map(i32::from);
-    let (x, y) = (
-        LEFT + paper[4] * PITCH + paper[5] * CELL,
-        TOP + paper[3] * PITCH + (n - 1 - paper[6]) * CELL,
-    );
+    let (x, y) = cell(&Genome::PAPER_BEST);
     root.draw(&Rectangle::new(
         [(x - 1, y - 1), (x + CELL + 1, y + CELL + 1)],
         BLACK.stroke_width(2),
