@@ -222,7 +222,17 @@ fn encode(params: &ArmParams, shots: &[Shot], caption: &str) -> Drawn<Vec<u8>> {
     if colours.len() > 255 {
         return Err(format!("{} colours in the frames, at most 255 fit", colours.len()).into());
     }
-    let mut index = Lookup::new(&colours);
+    // Palette indices of RGB pixels. The frames are long runs of one colour, so the colour
+    // found last is tried first, then the palette in order (at most 255 entries).
+    let mut last = None;
+    let mut index = |c: [u8; 3]| match last {
+        Some((was, i)) if was == c => Some(i),
+        _ => {
+            let i = colours.iter().position(|&x| x == c)? as u8;
+            last = Some((c, i));
+            Some(i)
+        }
+    };
     // The last palette entry marks the pixels a frame leaves as they were.
     let clear = colours.len() as u8;
     let mut palette: Vec<u8> = colours.concat();
@@ -238,7 +248,7 @@ fn encode(params: &ArmParams, shots: &[Shot], caption: &str) -> Drawn<Vec<u8>> {
         for (k, shot) in shots.iter().enumerate() {
             let idx = frame_rgb(params, shot, caption, crop, bg)?
                 .chunks_exact(3)
-                .map(|px| index.get([px[0], px[1], px[2]]))
+                .map(|px| index([px[0], px[1], px[2]]))
                 .collect::<Option<Vec<u8>>>()
                 .ok_or("a frame has a colour outside the palette")?;
             let (x0, y0, x1, y1, pixels) = match &previous {
@@ -265,31 +275,6 @@ fn encode(params: &ArmParams, shots: &[Shot], caption: &str) -> Drawn<Vec<u8>> {
         }
     }
     Ok(out)
-}
-
-/// Palette indices of RGB pixels. The frames are long runs of one colour, so the colour
-/// found last is tried first, then the palette in order (at most 255 entries).
-struct Lookup<'a> {
-    colours: &'a [[u8; 3]],
-    last: ([u8; 3], u8),
-}
-
-impl<'a> Lookup<'a> {
-    fn new(colours: &'a [[u8; 3]]) -> Self {
-        let last = colours.first().map_or(([0; 3], u8::MAX), |&c| (c, 0));
-        Self { colours, last }
-    }
-
-    /// The index of colour `c`, if the palette has it.
-    #[inline]
-    fn get(&mut self, c: [u8; 3]) -> Option<u8> {
-        if c == self.last.0 && self.last.1 != u8::MAX {
-            return Some(self.last.1);
-        }
-        let i = self.colours.iter().position(|&x| x == c)? as u8;
-        self.last = (c, i);
-        Some(i)
-    }
 }
 
 /// The rectangle `[x0, x1) × [y0, y1)` where `now` differs from `prev` (at least one pixel,
