@@ -103,7 +103,8 @@ impl std::fmt::Display for Column {
 
 impl GenerationRecord {
     /// The columns of `generations.csv`, in order: the one statement of its schema, which
-    /// the CSV writer, the Python rows and the checks of a resumed run all read.
+    /// the CSV writer and the checks of a resumed run read. Python's rows are the record's
+    /// serde form, whose keys a test holds to these.
     pub const COLUMNS: [&'static str; 11] = [
         "generation",
         "mean_fitness",
