@@ -3,7 +3,7 @@
 //! through [`crate::simd::Arms4`], which runs the same physics and classification lane by lane.
 //! So the physics and the task exist once.
 
-use crate::actions::{ActionSet, clip_torque};
+use crate::actions::clip_torque;
 use crate::dynamics::Dynamics;
 use crate::error::Result;
 use crate::integrator::Integrator;
@@ -52,6 +52,18 @@ impl Step {
     }
 }
 
+/// The equations of motion of body `params`, after the checks every body passes: its
+/// parameters in range, and one step of `dt` with `integrator` finite (its one-step reach
+/// bounded).
+pub(crate) fn checked_dynamics(
+    params: &ArmParams,
+    dt: f64,
+    integrator: Integrator,
+) -> Result<Dynamics> {
+    one_step_reach(params, dt, integrator)?;
+    Dynamics::new(params)
+}
+
 /// A two-link arm running the paper's task.
 ///
 /// ```
@@ -82,11 +94,9 @@ impl Arm {
     /// task's start state.
     pub fn new(params: ArmParams, task: TaskParams, integrator: Integrator) -> Result<Self> {
         task.validate()?;
-        one_step_reach(&params, task.dt, integrator)?;
-        let dynamics = Dynamics::new(&params)?;
         Ok(Self {
             params,
-            dynamics,
+            dynamics: checked_dynamics(&params, task.dt, integrator)?,
             task,
             integrator,
             state: task.start,
@@ -169,11 +179,6 @@ impl Arm {
         )
     }
 
-    /// One step with action `a` of `set`; an index outside the set is an error.
-    pub fn step_action(&mut self, set: ActionSet, a: i64) -> Result<Step> {
-        Ok(self.step(set.torque(a)?))
-    }
-
     /// One step with continuous torques, checked finite and clipped to ±0.5 N·m.
     pub fn step_continuous(&mut self, tau: [f64; 2]) -> Result<Step> {
         Ok(self.step(clip_torque(tau)?))
@@ -181,8 +186,7 @@ impl Arm {
 
     /// Replaces the body (springs, dampers, masses…) keeping state and step count.
     pub fn set_params(&mut self, params: ArmParams) -> Result<()> {
-        one_step_reach(&params, self.task.dt, self.integrator)?;
-        self.dynamics = Dynamics::new(&params)?;
+        self.dynamics = checked_dynamics(&params, self.task.dt, self.integrator)?;
         self.params = params;
         Ok(())
     }

@@ -10,10 +10,10 @@ use std::fmt;
 use thiserror::Error;
 
 use crate::actions::clip_torque;
+use crate::arm::checked_dynamics;
 use crate::dynamics::Dynamics;
 use crate::error::{EnvError, Result};
 use crate::params::ArmParams;
-use crate::reach::one_step_reach;
 use crate::rng::SplitMix64;
 use crate::state::ArmState;
 use crate::task::Outcome;
@@ -22,7 +22,7 @@ use crate::env::{Env, ObsLayout, write_float_obs, write_int_obs};
 use crate::modes::{ActionMode, EnvConfig};
 
 use bodies::Bodies;
-use kernel::{Chunk, ObsChunk, SharedSettings, SubEnvRecord, step_chunk};
+use kernel::{Chunk, SharedSettings, SubEnvRecord, step_chunk};
 use parallel::Workers;
 
 /// Actions for every sub-env of a [`Batch`], in sub-env order.
@@ -34,16 +34,6 @@ pub enum Actions<'a> {
     Continuous(&'a [f64]),
     /// Two torques per sub-env (N·m), `f32`.
     Continuous32(&'a [f32]),
-}
-
-impl Actions<'_> {
-    fn len(&self) -> usize {
-        match self {
-            Actions::Discrete(a) => a.len(),
-            Actions::Continuous(a) => a.len() / 2,
-            Actions::Continuous32(a) => a.len() / 2,
-        }
-    }
 }
 
 /// The observation buffer of a batch: integers or floats, `obs_width` values per sub-env.
@@ -115,31 +105,44 @@ impl fmt::Debug for Batch {
     }
 }
 
-/// The error of a batch holding more distinct bodies than a record can name: `bodies` of
-/// them are held already.
-fn too_many_bodies(bodies: &Bodies) -> EnvError {
-    EnvError::InvalidCount {
-        name: "distinct bodies",
-        value: bodies.dynamics().len().saturating_add(1),
-        expected: "at most 2^32 distinct bodies in one batch",
-    }
+/// An error of the batch as a whole (its size, threads or buffers), reported as sub-env 0's.
+fn whole(source: EnvError) -> BatchError {
+    BatchError { index: 0, source }
 }
 
-/// Sub-env `index`'s record, its body entered in `bodies`.
-fn record_of(index: usize, env: &Env, bodies: &mut Bodies) -> Result<SubEnvRecord, BatchError> {
-    let (state, steps, rng) = env.snapshot();
-    let body = bodies
-        .acquire(env.arm().params(), env.arm().dynamics())
-        .ok_or(BatchError {
-            index,
-            source: too_many_bodies(bodies),
-        })?;
-    Ok(SubEnvRecord {
-        state,
-        rng: SplitMix64::new(rng),
-        steps,
-        body,
-        pending: false,
+/// Checks that `name` holds `expected` entries; `per` says how that number is made up.
+fn check_len(
+    name: &'static str,
+    len: usize,
+    expected: usize,
+    per: &'static str,
+) -> Result<(), BatchError> {
+    if len == expected {
+        return Ok(());
+    }
+    Err(whole(EnvError::WrongLength {
+        name,
+        len,
+        expected,
+        per,
+    }))
+}
+
+/// Enters sub-env `index`'s body in `bodies` and returns its entry, or the error of a batch
+/// holding more distinct bodies than a record can name.
+fn enter(
+    bodies: &mut Bodies,
+    index: usize,
+    params: &ArmParams,
+    dynamics: &Dynamics,
+) -> Result<u32, BatchError> {
+    bodies.acquire(params, dynamics).ok_or_else(|| BatchError {
+        index,
+        source: EnvError::InvalidCount {
+            name: "distinct bodies",
+            value: bodies.dynamics().len().saturating_add(1),
+            expected: "at most 2^32 distinct bodies in one batch",
+        },
     })
 }
 
@@ -150,35 +153,27 @@ impl Batch {
     /// [`Batch::reset`]). `threads` is the number of threads for batches of at least
     /// [`PARALLEL_MIN`] (1: always serial).
     pub fn new(configs: &[EnvConfig], threads: usize) -> Result<Self, BatchError> {
-        let first = configs.first().ok_or(BatchError {
-            index: 0,
-            source: EnvError::InvalidCount {
-                name: "num_envs",
-                value: 0,
-                expected: "at least one sub-env",
-            },
-        })?;
+        let count = |name, value, expected| {
+            whole(EnvError::InvalidCount {
+                name,
+                value,
+                expected,
+            })
+        };
+        let first =
+            (configs.first()).ok_or_else(|| count("num_envs", 0, "at least one sub-env"))?;
         if threads == 0 {
-            return Err(BatchError {
-                index: 0,
-                source: EnvError::InvalidCount {
-                    name: "threads",
-                    value: 0,
-                    expected: "at least one thread",
-                },
-            });
+            return Err(count("threads", 0, "at least one thread"));
         }
         let mut bodies = Bodies::default();
         let mut records = Vec::with_capacity(configs.len());
         for (index, c) in configs.iter().enumerate() {
-            let same = c.obs_mode == first.obs_mode
-                && c.observed == first.observed
-                && c.action_mode == first.action_mode
-                && c.integrator == first.integrator
-                && c.task == first.task
-                && c.frame_skip == first.frame_skip
-                && c.start_noise == first.start_noise;
-            if !same {
+            // Everything but the body is shared.
+            if (EnvConfig {
+                params: first.params,
+                ..*c
+            }) != *first
+            {
                 return Err(BatchError {
                     index,
                     source: EnvError::MismatchedConfig {
@@ -200,17 +195,25 @@ impl Batch {
                 });
             }
             let env = Env::new(*c).map_err(|source| BatchError { index, source })?;
-            records.push(record_of(index, &env, &mut bodies)?);
+            let (state, steps, rng) = env.snapshot();
+            let body = enter(&mut bodies, index, &c.params, env.arm().dynamics())?;
+            records.push(SubEnvRecord {
+                state,
+                rng: SplitMix64::new(rng),
+                steps,
+                body,
+                pending: false,
+            });
         }
         let workers = if threads > 1 {
-            Some(Workers::new(threads).map_err(|_| BatchError {
-                index: 0,
-                source: EnvError::InvalidCount {
-                    name: "threads",
-                    value: threads,
-                    expected: "a thread count the operating system grants",
-                },
-            })?)
+            let refused = |_| {
+                count(
+                    "threads",
+                    threads,
+                    "a thread count the operating system grants",
+                )
+            };
+            Some(Workers::new(threads).map_err(refused)?)
         } else {
             None
         };
@@ -303,9 +306,9 @@ impl Batch {
     }
 
     /// The record of sub-env `index`, or the error of an index past the end.
-    fn record_mut(&mut self, index: usize) -> Result<&mut SubEnvRecord, BatchError> {
+    fn record(&self, index: usize) -> Result<&SubEnvRecord, BatchError> {
         let len = self.len();
-        (self.records.get_mut(index)).ok_or(BatchError {
+        (self.records.get(index)).ok_or(BatchError {
             index,
             source: EnvError::IndexOutOfRange { index, len },
         })
@@ -313,26 +316,17 @@ impl Batch {
 
     /// Replaces the body of sub-env `index`, keeping its state.
     pub fn set_params(&mut self, index: usize, params: ArmParams) -> Result<(), BatchError> {
-        let old = self.record_mut(index)?.body;
-        // The checks of Arm::set_params, in its order.
-        let (dt, integrator) = (self.config.task.dt, self.config.integrator);
-        let dynamics = one_step_reach(&params, dt, integrator)
-            .and_then(|_| Dynamics::new(&params))
+        let old = self.record(index)?.body;
+        let dynamics = checked_dynamics(&params, self.config.task.dt, self.config.integrator)
             .map_err(|source| BatchError { index, source })?;
         // Entered before the old one is released, so that re-setting a body keeps its entry.
-        let Some(body) = self.bodies.acquire(&params, &dynamics) else {
-            return Err(BatchError {
-                index,
-                source: too_many_bodies(&self.bodies),
-            });
-        };
+        let body = enter(&mut self.bodies, index, &params, &dynamics)?;
         self.bodies.release(old);
         self.records[index].body = body;
         Ok(())
     }
 
     fn check_obs(&self, obs: &ObsBuf<'_>) -> Result<(), BatchError> {
-        let want = self.len() * self.shared.width;
         let (given, len) = match obs {
             ObsBuf::Int(o) => ("i64", o.len()),
             ObsBuf::Float(o) => ("f32", o.len()),
@@ -342,19 +336,11 @@ impl Batch {
         } else {
             "f32"
         };
-        let source = if given != expected {
-            EnvError::WrongObsType { given, expected }
-        } else if len != want {
-            EnvError::WrongLength {
-                name: "the obs buffer",
-                len,
-                expected: want,
-                per: "num_envs × obs_width values",
-            }
-        } else {
-            return Ok(());
-        };
-        Err(BatchError { index: 0, source })
+        if given != expected {
+            return Err(whole(EnvError::WrongObsType { given, expected }));
+        }
+        let want = self.len() * self.shared.width;
+        check_len("the obs buffer", len, want, "num_envs × obs_width values")
     }
 
     /// Reseeds every sub-env (`seeds.len()` = `len()`, as [`Env::seed`]) and resets them
@@ -362,17 +348,7 @@ impl Batch {
     pub fn reset(&mut self, seeds: Option<&[u64]>, obs: ObsBuf<'_>) -> Result<(), BatchError> {
         self.check_obs(&obs)?;
         if let Some(seeds) = seeds {
-            if seeds.len() != self.len() {
-                return Err(BatchError {
-                    index: 0,
-                    source: EnvError::WrongLength {
-                        name: "seeds",
-                        len: seeds.len(),
-                        expected: self.len(),
-                        per: "one seed per sub-env",
-                    },
-                });
-            }
+            check_len("seeds", seeds.len(), self.len(), "one seed per sub-env")?;
             for (h, &s) in self.records.iter_mut().zip(seeds) {
                 h.rng = SplitMix64::new(s);
             }
@@ -406,11 +382,10 @@ impl Batch {
     /// Starts sub-env `index` from `state` (see [`Env::reset_to`]); its pending autoreset,
     /// if any, is cancelled. The caller reads the new observation from the next step.
     pub fn reset_to(&mut self, index: usize, state: ArmState) -> Result<(), BatchError> {
-        let h = self.record_mut(index)?;
+        self.record(index)?;
         Env::check_start(&state).map_err(|source| BatchError { index, source })?;
-        h.state = state;
-        h.steps = 0;
-        h.pending = false;
+        let h = &mut self.records[index];
+        (h.state, h.steps, h.pending) = (state, 0, false);
         Ok(())
     }
 
@@ -429,9 +404,8 @@ impl Batch {
         index: usize,
         (state, steps, rng, pending): (ArmState, u32, u64, bool),
     ) -> Result<(), BatchError> {
-        let h = *self.record_mut(index)?;
-        let mut env =
-            Env::new(self.config_of(&h)).map_err(|source| BatchError { index, source })?;
+        let env = Env::new(self.config_of(self.record(index)?))
+            .map_err(|source| BatchError { index, source })?;
         // A sub-env waiting for its autoreset holds the state its trial ended in; any other
         // is inside a trial. Either is checked as the single env checks an unpickled one.
         let outcome = if pending {
@@ -439,44 +413,26 @@ impl Batch {
         } else {
             Outcome::Running
         };
-        env.check_snapshot(&state, steps, outcome)
-            .and_then(|()| env.restore(state, steps, rng))
+        (env.check_snapshot(&state, steps, outcome))
             .map_err(|source| BatchError { index, source })?;
         let h = &mut self.records[index];
-        *h = SubEnvRecord {
-            state,
-            rng: SplitMix64::new(rng),
-            steps,
-            body: h.body,
-            pending,
-        };
+        (h.state, h.rng, h.steps, h.pending) = (state, SplitMix64::new(rng), steps, pending);
         Ok(())
     }
 
     /// Starts a new trial of sub-env `index` now, drawing its start from its own noise
     /// generator as [`Env::reset`] does; its pending autoreset, if any, is dropped.
     pub fn reset_one(&mut self, index: usize) -> Result<(), BatchError> {
-        let shared = self.shared;
-        self.record_mut(index)?.reset(&shared);
+        self.record(index)?;
+        self.records[index].reset(&self.shared);
         Ok(())
     }
 
     /// Checks every action before anything moves: the right count, in range, finite.
     fn check_actions(&self, actions: &Actions<'_>) -> Result<(), BatchError> {
-        let bad_len = |len: usize, per_env: usize| BatchError {
-            index: 0,
-            source: EnvError::WrongLength {
-                name: "actions",
-                len,
-                expected: per_env * self.len(),
-                per: "one action per sub-env, two torques each when continuous",
-            },
-        };
         match (actions, self.config.action_mode) {
             (Actions::Discrete(a), ActionMode::Discrete(set)) => {
-                if a.len() != self.len() {
-                    return Err(bad_len(a.len(), 1));
-                }
+                self.check_count(a.len(), 1)?;
                 let n = set.len() as u64;
                 // A branch-free scan first (it vectorises); the search only on failure.
                 if a.iter().fold(false, |bad, &x| bad | (x as u64 >= n)) {
@@ -484,41 +440,42 @@ impl Batch {
                     let source = set.torque(a[index]).unwrap_err();
                     return Err(BatchError { index, source });
                 }
+                Ok(())
             }
             (Actions::Continuous(a), ActionMode::Continuous) => {
-                if a.len() != 2 * self.len() {
-                    return Err(bad_len(a.len(), 2));
-                }
-                if !a.iter().fold(true, |ok, x| ok & x.is_finite()) {
-                    let index = a.iter().position(|x| !x.is_finite()).unwrap_or(0) / 2;
-                    let source = clip_torque([a[2 * index], a[2 * index + 1]]).unwrap_err();
-                    return Err(BatchError { index, source });
-                }
+                self.check_torques(a, f64::is_finite)
             }
             (Actions::Continuous32(a), ActionMode::Continuous) => {
-                if a.len() != 2 * self.len() {
-                    return Err(bad_len(a.len(), 2));
-                }
-                if !a.iter().fold(true, |ok, x| ok & x.is_finite()) {
-                    let index = a.iter().position(|x| !x.is_finite()).unwrap_or(0) / 2;
-                    let pair = [f64::from(a[2 * index]), f64::from(a[2 * index + 1])];
-                    let source = clip_torque(pair).unwrap_err();
-                    return Err(BatchError { index, source });
-                }
+                self.check_torques(a, f32::is_finite)
             }
-            _ => {
-                return Err(BatchError {
-                    index: 0,
-                    source: EnvError::UnknownName {
-                        what: "action kind",
-                        given: match actions {
-                            Actions::Discrete(_) => "discrete actions".to_owned(),
-                            _ => "continuous torques".to_owned(),
-                        },
-                        expected: "actions of the batch's action mode",
-                    },
-                });
-            }
+            _ => Err(whole(EnvError::UnknownName {
+                what: "action kind",
+                given: match actions {
+                    Actions::Discrete(_) => "discrete actions".to_owned(),
+                    _ => "continuous torques".to_owned(),
+                },
+                expected: "actions of the batch's action mode",
+            })),
+        }
+    }
+
+    /// Checks that there are `per_env` actions for each sub-env.
+    fn check_count(&self, len: usize, per_env: usize) -> Result<(), BatchError> {
+        let per = "one action per sub-env, two torques each when continuous";
+        check_len("actions", len, per_env * self.len(), per)
+    }
+
+    /// Checks two finite torques for each sub-env (`finite` is their type's own test).
+    fn check_torques<T: Copy + Into<f64>>(
+        &self,
+        a: &[T],
+        finite: impl Fn(T) -> bool,
+    ) -> Result<(), BatchError> {
+        self.check_count(a.len(), 2)?;
+        if !a.iter().fold(true, |ok, &x| ok & finite(x)) {
+            let index = a.iter().position(|&x| !finite(x)).unwrap_or(0) / 2;
+            let source = clip_torque([a[2 * index].into(), a[2 * index + 1].into()]).unwrap_err();
+            return Err(BatchError { index, source });
         }
         Ok(())
     }
@@ -528,7 +485,6 @@ impl Batch {
     /// sub-env moves.
     pub fn step(&mut self, actions: Actions<'_>, out: Outputs<'_>) -> Result<(), BatchError> {
         let n = self.len();
-        debug_assert_eq!(actions.len(), n);
         self.check_actions(&actions)?;
         self.check_obs(&out.obs)?;
         for (name, len) in [
@@ -536,34 +492,12 @@ impl Batch {
             ("the terminated buffer", out.terminated.len()),
             ("the truncated buffer", out.truncated.len()),
         ] {
-            if len != n {
-                return Err(BatchError {
-                    index: 0,
-                    source: EnvError::WrongLength {
-                        name,
-                        len,
-                        expected: n,
-                        per: "one entry per sub-env",
-                    },
-                });
-            }
+            check_len(name, len, n, "one entry per sub-env")?;
         }
-        let Outputs {
-            obs,
-            reward,
-            terminated,
-            truncated,
-        } = out;
         let all = Chunk {
             records: &mut self.records,
             bodies: self.bodies.dynamics(),
-            reward,
-            terminated,
-            truncated,
-            obs: match obs {
-                ObsBuf::Int(o) => ObsChunk::Int(o),
-                ObsBuf::Float(o) => ObsChunk::Float(o),
-            },
+            out,
             offset: 0,
         };
         match &mut self.workers {

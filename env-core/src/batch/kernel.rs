@@ -29,7 +29,7 @@ use crate::rng::SplitMix64;
 use crate::simd::{self, Isa, Kernel};
 use crate::state::ArmState;
 
-use super::Actions;
+use super::{Actions, ObsBuf, Outputs};
 
 /// What a step, an autoreset included, reads and writes of one sub-env, in one cache
 /// line.
@@ -131,66 +131,46 @@ fn simulate<const PLAIN: bool, S: Isa>(
     Step::with(outcome, h.steps, shared.max_steps)
 }
 
-/// The observation slice of a chunk, by element type.
-pub(super) enum ObsChunk<'a> {
-    Int(&'a mut [i64]),
-    Float(&'a mut [f32]),
-}
-
 /// One contiguous piece of a batch and its outputs: sub-envs `offset..offset + records.len()`.
 pub(super) struct Chunk<'a> {
     pub records: &'a mut [SubEnvRecord],
     /// The whole batch's bodies, which [`SubEnvRecord::body`] indexes.
     pub bodies: &'a [Dynamics],
-    pub reward: &'a mut [f64],
-    pub terminated: &'a mut [bool],
-    pub truncated: &'a mut [bool],
-    pub obs: ObsChunk<'a>,
+    pub out: Outputs<'a>,
     pub offset: usize,
 }
 
 impl<'a> Chunk<'a> {
-    /// The first `k` sub-envs and the rest; `w` is the observation width.
-    pub fn split_at(self, k: usize, w: usize) -> (Chunk<'a>, Chunk<'a>) {
-        let (h, h2) = self.records.split_at_mut(k);
-        let (r, r2) = self.reward.split_at_mut(k);
-        let (te, te2) = self.terminated.split_at_mut(k);
-        let (tr, tr2) = self.truncated.split_at_mut(k);
-        let (o, o2) = match self.obs {
-            ObsChunk::Int(o) => {
-                let (a, b) = o.split_at_mut(k * w);
-                (ObsChunk::Int(a), ObsChunk::Int(b))
-            }
-            ObsChunk::Float(o) => {
-                let (a, b) = o.split_at_mut(k * w);
-                (ObsChunk::Float(a), ObsChunk::Float(b))
-            }
+    /// Cuts this chunk after its first `k` sub-envs and returns the rest; `w` is the
+    /// observation width.
+    pub fn split_off(&mut self, k: usize, w: usize) -> Chunk<'a> {
+        let out = &mut self.out;
+        let obs = match &mut out.obs {
+            ObsBuf::Int(o) => ObsBuf::Int(tail(o, k * w)),
+            ObsBuf::Float(o) => ObsBuf::Float(tail(o, k * w)),
         };
-        let head = Chunk {
-            records: h,
+        Chunk {
+            records: tail(&mut self.records, k),
             bodies: self.bodies,
-            reward: r,
-            terminated: te,
-            truncated: tr,
-            obs: o,
-            offset: self.offset,
-        };
-        let tail = Chunk {
-            records: h2,
-            bodies: self.bodies,
-            reward: r2,
-            terminated: te2,
-            truncated: tr2,
-            obs: o2,
+            out: Outputs {
+                obs,
+                reward: tail(&mut out.reward, k),
+                terminated: tail(&mut out.terminated, k),
+                truncated: tail(&mut out.truncated, k),
+            },
             offset: self.offset + k,
-        };
-        (head, tail)
+        }
     }
 
     /// Number of sub-envs.
     pub fn len(&self) -> usize {
         self.records.len()
     }
+}
+
+/// Cuts `s` after its first `k` entries and returns the rest.
+fn tail<'a, T>(s: &mut &'a mut [T], k: usize) -> &'a mut [T] {
+    s.split_off_mut(k..).unwrap_or_default()
 }
 
 /// Steps every sub-env of `chunk` once with next-step autoreset. `actions` are the whole
@@ -330,10 +310,13 @@ fn by_layout<const PLAIN: bool, S: Isa, A: Torques>(
     let Chunk {
         records,
         bodies,
-        reward,
-        terminated,
-        truncated,
-        obs,
+        out:
+            Outputs {
+                obs,
+                reward,
+                terminated,
+                truncated,
+            },
         ..
     } = chunk;
     let out = Flags {
@@ -352,11 +335,11 @@ fn by_layout<const PLAIN: bool, S: Isa, A: Torques>(
         };
     }
     match (obs, layout) {
-        (ObsChunk::Int(o), ObsLayout::Bins) => run!(o, 4, Ints(ObsLayout::Bins, observed)),
-        (ObsChunk::Int(o), ObsLayout::Index) => run!(o, 1, Ints(ObsLayout::Index, observed)),
-        (ObsChunk::Float(o), ObsLayout::Raw) => run!(o, 4, Floats(ObsLayout::Raw)),
-        (ObsChunk::Int(o), _) => run!(o, w, Ints(layout, observed)),
-        (ObsChunk::Float(o), _) => run!(o, w, Floats(layout)),
+        (ObsBuf::Int(o), ObsLayout::Bins) => run!(o, 4, Ints(ObsLayout::Bins, observed)),
+        (ObsBuf::Int(o), ObsLayout::Index) => run!(o, 1, Ints(ObsLayout::Index, observed)),
+        (ObsBuf::Float(o), ObsLayout::Raw) => run!(o, 4, Floats(ObsLayout::Raw)),
+        (ObsBuf::Int(o), _) => run!(o, w, Ints(layout, observed)),
+        (ObsBuf::Float(o), _) => run!(o, w, Floats(layout)),
     }
 }
 

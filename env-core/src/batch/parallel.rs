@@ -177,18 +177,12 @@ impl Workers {
             std::array::from_fn(|_| Mutex::new(None));
         let mut count = 0;
         let mut rest = Some(all);
-        while let Some(c) = rest.take() {
-            let (head, tail) = if c.len() > size {
-                let (h, t) = c.split_at(size, w);
-                (h, Some(t))
-            } else {
-                (c, None)
-            };
+        while let Some(mut head) = rest.take() {
+            rest = (head.len() > size).then(|| head.split_off(size, w));
             if let Ok(mut slot) = slots[count].lock() {
                 *slot = Some(head);
             }
             count += 1;
-            rest = tail;
         }
         let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
