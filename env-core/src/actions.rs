@@ -1,12 +1,11 @@
 //! Action sets: the torque tables of the paper (Tables 5 and 8; docs/MODEL.md) and continuous
 //! torques.
 
-use std::fmt;
 use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{EnvError, Result};
+use crate::error::{EnvError, Result, by_name};
 
 /// Torque levels of Table 5 for each joint (N·m). Ten values, as printed: 0.5 is absent.
 pub const TABLE5_TORQUES: [f64; 10] = [-0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4];
@@ -104,24 +103,12 @@ impl ActionSet {
     }
 }
 
-impl fmt::Display for ActionSet {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
 impl FromStr for ActionSet {
     type Err = EnvError;
 
     fn from_str(s: &str) -> Result<Self> {
-        [ActionSet::Table5, ActionSet::Table8, ActionSet::None]
-            .into_iter()
-            .find(|a| a.name() == s)
-            .ok_or_else(|| EnvError::UnknownName {
-                what: "action set",
-                given: s.to_owned(),
-                expected: Self::NAMES,
-            })
+        let all = [ActionSet::Table5, ActionSet::Table8, ActionSet::None];
+        by_name(&all, Self::name, s, "action set", Self::NAMES)
     }
 }
 

@@ -205,3 +205,19 @@ fn finite_and(ok: bool, name: &'static str, value: f64, expected: &'static str) 
         })
     }
 }
+
+/// The one of `all` whose `name` is `given`, or the error naming `given`, `what` it was for
+/// and the `expected` names.
+pub(crate) fn by_name<T: Copy>(
+    all: &[T],
+    name: fn(T) -> &'static str,
+    given: &str,
+    what: &'static str,
+    expected: &'static str,
+) -> Result<T> {
+    (all.iter().copied().find(|&t| name(t) == given)).ok_or_else(|| EnvError::UnknownName {
+        what,
+        given: given.to_owned(),
+        expected,
+    })
+}

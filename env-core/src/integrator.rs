@@ -1,12 +1,11 @@
 //! Time integration of the arm over one sampling step, with the torque held (docs/MODEL.md, the arm).
 
-use std::fmt;
 use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::Dynamics;
-use crate::error::EnvError;
+use crate::error::{EnvError, by_name};
 use crate::state::ArmState;
 
 /// How one step of `dt` seconds is integrated.
@@ -80,24 +79,16 @@ fn rk4(dynamics: &Dynamics, s: &mut ArmState, tau: [f64; 2], dt: f64) {
     *s = ArmState::from_array(x);
 }
 
-impl fmt::Display for Integrator {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
 impl FromStr for Integrator {
     type Err = EnvError;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "semi-implicit-euler" | "euler" => Ok(Integrator::SemiImplicitEuler),
-            "rk4" => Ok(Integrator::Rk4),
-            _ => Err(EnvError::UnknownName {
-                what: "integrator",
-                given: s.to_owned(),
-                expected: Self::NAMES,
-            }),
-        }
+        let all = [Integrator::SemiImplicitEuler, Integrator::Rk4];
+        let s = if s == "euler" {
+            Integrator::SemiImplicitEuler.name()
+        } else {
+            s
+        };
+        by_name(&all, Self::name, s, "integrator", Self::NAMES)
     }
 }

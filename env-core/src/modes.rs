@@ -1,17 +1,29 @@
 //! The shape of a Gymnasium-style env on the arm: observation and action modes and the
 //! whole configuration of one env ([`EnvConfig`]).
 
-use std::fmt;
 use std::str::FromStr;
 
 use crate::actions::ActionSet;
-use crate::error::{EnvError, Result};
+use crate::error::{EnvError, Result, by_name};
 use crate::integrator::Integrator;
 use crate::observation::{N_BINS, Observed};
 use crate::params::ArmParams;
 use crate::reach::one_step_reach;
 use crate::state::ArmState;
 use crate::task::{FAILURE_BOX, TaskParams};
+
+/// `Display` for option enums: each is written as its canonical `name()`.
+macro_rules! display_as_name {
+    ($($t:ty),+) => {
+        $(impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        })+
+    };
+}
+
+display_as_name!(ObsMode, ActionMode, ActionSet, Integrator);
 
 /// How an observation is presented.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -56,24 +68,12 @@ impl ObsMode {
     }
 }
 
-impl fmt::Display for ObsMode {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
 impl FromStr for ObsMode {
     type Err = EnvError;
 
     fn from_str(s: &str) -> Result<Self> {
-        [ObsMode::Discrete, ObsMode::Index, ObsMode::Continuous]
-            .into_iter()
-            .find(|m| m.name() == s)
-            .ok_or_else(|| EnvError::UnknownName {
-                what: "observation mode",
-                given: s.to_owned(),
-                expected: Self::NAMES,
-            })
+        let all = [ObsMode::Discrete, ObsMode::Index, ObsMode::Continuous];
+        by_name(&all, Self::name, s, "observation mode", Self::NAMES)
     }
 }
 
@@ -113,26 +113,17 @@ impl ActionMode {
     }
 }
 
-impl fmt::Display for ActionMode {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
 impl FromStr for ActionMode {
     type Err = EnvError;
 
     fn from_str(s: &str) -> Result<Self> {
-        if s == "continuous" {
-            return Ok(ActionMode::Continuous);
-        }
-        ActionSet::from_str(s)
-            .map(ActionMode::Discrete)
-            .map_err(|_| EnvError::UnknownName {
-                what: "action mode",
-                given: s.to_owned(),
-                expected: Self::NAMES,
-            })
+        let all = [
+            ActionMode::Discrete(ActionSet::Table8),
+            ActionMode::Discrete(ActionSet::Table5),
+            ActionMode::Discrete(ActionSet::None),
+            ActionMode::Continuous,
+        ];
+        by_name(&all, Self::name, s, "action mode", Self::NAMES)
     }
 }
 
