@@ -20,19 +20,9 @@ use crate::rng::SplitMix64;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Env {
     arm: Arm,
-    // The rest of the configuration; body, task and integrator live in `arm` only.
-    cfg: Modes,
+    /// The configuration, its body always the arm's.
+    cfg: EnvConfig,
     rng: SplitMix64,
-}
-
-/// The parts of an [`EnvConfig`] that the [`Arm`] does not hold.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Modes {
-    observed: Observed,
-    obs_mode: ObsMode,
-    action_mode: ActionMode,
-    frame_skip: u32,
-    start_noise: f64,
 }
 
 /// What an observation holds, resolved once from the observation mode and the observed
@@ -78,13 +68,7 @@ impl Env {
         cfg.validate()?;
         Ok(Self {
             arm: Arm::new(cfg.params, cfg.task, cfg.integrator)?,
-            cfg: Modes {
-                observed: cfg.observed,
-                obs_mode: cfg.obs_mode,
-                action_mode: cfg.action_mode,
-                frame_skip: cfg.frame_skip,
-                start_noise: cfg.start_noise,
-            },
+            cfg,
             rng: SplitMix64::default(),
         })
     }
@@ -230,23 +214,16 @@ impl Env {
         &self.arm
     }
 
-    /// The configuration (body, task and integrator as the arm holds them now).
+    /// The configuration (with the body as it is now).
     pub fn config(&self) -> EnvConfig {
-        EnvConfig {
-            params: *self.arm.params(),
-            task: *self.arm.task(),
-            integrator: self.arm.integrator(),
-            observed: self.cfg.observed,
-            obs_mode: self.cfg.obs_mode,
-            action_mode: self.cfg.action_mode,
-            frame_skip: self.cfg.frame_skip,
-            start_noise: self.cfg.start_noise,
-        }
+        self.cfg
     }
 
     /// Replaces the body, keeping state and step count.
     pub fn set_params(&mut self, params: ArmParams) -> Result<()> {
-        self.arm.set_params(params)
+        self.arm.set_params(params)?;
+        self.cfg.params = params;
+        Ok(())
     }
 }
 
