@@ -194,6 +194,11 @@ pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
     finite_and(value > 0.0, name, value, "a finite number > 0")
 }
 
+/// Checks that a count is at least one (the value is shown as a number).
+pub(crate) fn at_least_one(name: &'static str, value: u32) -> Result<()> {
+    finite_and(value >= 1, name, f64::from(value), "an integer >= 1").map(|_| ())
+}
+
 fn finite_and(ok: bool, name: &'static str, value: f64, expected: &'static str) -> Result<f64> {
     if value.is_finite() && ok {
         Ok(value)

@@ -4,7 +4,7 @@
 use std::str::FromStr;
 
 use crate::actions::ActionSet;
-use crate::error::{EnvError, Result, by_name};
+use crate::error::{EnvError, Result, at_least_one, by_name};
 use crate::integrator::Integrator;
 use crate::observation::{N_BINS, Observed};
 use crate::params::ArmParams;
@@ -171,13 +171,7 @@ impl EnvConfig {
         self.params.validate()?;
         self.task.validate()?;
         one_step_reach(&self.params, self.task.dt, self.integrator)?;
-        if self.frame_skip == 0 {
-            return Err(EnvError::InvalidParameter {
-                name: "frame_skip",
-                value: 0.0,
-                expected: "an integer >= 1",
-            });
-        }
+        at_least_one("frame_skip", self.frame_skip)?;
         let (lo, hi) = FAILURE_BOX;
         let inside = self
             .task

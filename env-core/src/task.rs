@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{EnvError, Result, positive};
+use crate::error::{EnvError, Result, at_least_one, positive};
 use crate::reading::Reading;
 use crate::state::ArmState;
 
@@ -93,13 +93,7 @@ impl TaskParams {
     /// Checks `dt` (finite, > 0), `max_steps` (≥ 1) and the start state (finite).
     pub fn validate(&self) -> Result<()> {
         positive("dt", self.dt)?;
-        if self.max_steps == 0 {
-            return Err(EnvError::InvalidParameter {
-                name: "max_steps",
-                value: 0.0,
-                expected: "an integer >= 1",
-            });
-        }
+        at_least_one("max_steps", self.max_steps)?;
         self.start.validate()
     }
 }
