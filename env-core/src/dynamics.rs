@@ -89,15 +89,9 @@ impl Dynamics<F64x4> {
 
     /// Puts `body` in lane `i`.
     pub fn set_lane(&mut self, i: usize, body: &Dynamics) {
-        self.a.0[i] = body.a;
-        self.b.0[i] = body.b;
-        self.d.0[i] = body.d;
-        self.d0.0[i] = body.d0;
-        self.b2.0[i] = body.b2;
-        for j in 0..2 {
-            self.k[j].0[i] = body.k[j];
-            self.c[j].0[i] = body.c[j];
-        }
+        let mut each: [Dynamics; 4] = std::array::from_fn(|j| self.lane(j));
+        each[i] = *body;
+        *self = Self::lanes(&each);
     }
 
     /// The body of lane `i`.

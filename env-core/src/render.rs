@@ -156,14 +156,10 @@ pub fn render(params: &ArmParams, state: &ArmState, width: usize, height: usize)
     for (centre, rest, angle, k, c) in joints {
         if k > 0.0 {
             let amp = 0.06 * r_link;
-            let pts = arc(centre, 0.36 * r_link, rest, angle, 24, |i| {
-                if i == 0 || i == 24 {
-                    0.0
-                } else if i % 2 == 0 {
-                    amp
-                } else {
-                    -amp
-                }
+            let pts = arc(centre, 0.36 * r_link, rest, angle, 24, |i| match i {
+                0 | 24 => 0.0,
+                _ if i % 2 == 0 => amp,
+                _ => -amp,
             });
             f.polyline(&pts, (1.0 + 1.5 * k.min(2.0)) * u, SPRING);
         }
