@@ -27,15 +27,10 @@ pub struct Step {
 }
 
 impl Step {
-    /// The step that left the arm in `state` as step `steps` of a trial of at most
-    /// `max_steps`: its Table 3 outcome and reward, and the time limit. The one
-    /// statement of that rule; [`Arm::step`] and the vector env's loop both use it.
-    #[inline(always)]
-    pub fn after(state: &ArmState, steps: u32, max_steps: u32) -> Self {
-        Self::with(Outcome::of(state), steps, max_steps)
-    }
-
-    /// [`Step::after`] for a state already classified as `outcome`.
+    /// The step that left the arm in a state classified as `outcome`, as step `steps` of a
+    /// trial of at most `max_steps`: its Table 3 reward, and the time limit. The one
+    /// statement of that rule; [`Arm::step`], the lockstep arms and the vector env's loop
+    /// all use it.
     #[inline(always)]
     pub fn with(outcome: Outcome, steps: u32, max_steps: u32) -> Self {
         Step {

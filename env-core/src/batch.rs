@@ -502,7 +502,7 @@ impl Batch {
         };
         match &mut self.workers {
             Some(workers) if n >= PARALLEL_MIN => {
-                workers.step(all, self.shared.width, &self.shared, &actions);
+                workers.step(all, &self.shared, &actions);
             }
             _ => step_chunk(all, &self.shared, &actions),
         }

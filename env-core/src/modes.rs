@@ -215,13 +215,8 @@ impl EnvConfig {
     pub fn obs_bounds(&self) -> Result<Vec<(f64, f64)>> {
         let (lo, hi) = FAILURE_BOX;
         let (dq, dv) = one_step_reach(&self.params, self.task.dt, self.integrator)?;
-        let mut out = Vec::new();
-        if self.observed.angles {
-            out.extend([(lo - dq, hi + dq); 2]);
-        }
-        if self.observed.rates {
-            out.extend([(lo - dv, hi + dv); 2]);
-        }
+        let (angle, rate) = ((lo - dq, hi + dq), (lo - dv, hi + dv));
+        let mut out = self.observed.pick([angle, angle, rate, rate]);
         if out.is_empty() {
             out.push((0.0, 0.0));
         }
@@ -230,13 +225,6 @@ impl EnvConfig {
 
     /// Names of the observed raw variables, in observation order.
     pub fn observed_names(&self) -> Vec<&'static str> {
-        let mut v = Vec::new();
-        if self.observed.angles {
-            v.extend(&ArmState::NAMES[..2]);
-        }
-        if self.observed.rates {
-            v.extend(&ArmState::NAMES[2..]);
-        }
-        v
+        self.observed.pick(ArmState::NAMES)
     }
 }

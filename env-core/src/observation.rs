@@ -97,6 +97,15 @@ impl Observed {
         Reading::of(s).index(self.weights())
     }
 
+    /// The entries of `all` (one per variable, in the order q1, q2, q̇1, q̇2) of the observed
+    /// variables, in that order.
+    pub(crate) fn pick<T>(self, all: [T; 4]) -> Vec<T> {
+        let keep = [self.angles, self.angles, self.rates, self.rates];
+        (all.into_iter().zip(keep))
+            .filter_map(|(x, k)| k.then_some(x))
+            .collect()
+    }
+
     /// The place value of each variable's bin in the state index, in the order q1, q2,
     /// q̇1, q̇2; 0 for a variable not observed. The index is `Σ bin · weight`
     /// ([`Reading::index`]).

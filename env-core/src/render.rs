@@ -29,11 +29,6 @@ const DAMPER: Rgb = [128, 60, 170];
 const BASE: Rgb = [120, 120, 120];
 
 impl Frame {
-    fn new(width: usize, height: usize) -> Self {
-        let rgb = BACKGROUND.repeat(width * height);
-        Self { width, height, rgb }
-    }
-
     /// The colour at pixel (`x`, `y`), `x` to the right and `y` down from the top-left.
     pub fn pixel(&self, x: usize, y: usize) -> [u8; 3] {
         let i = 3 * (y * self.width + x);
@@ -123,7 +118,8 @@ pub fn check_image_size(width: usize, height: usize) -> Result<()> {
 pub fn render(params: &ArmParams, state: &ArmState, width: usize, height: usize) -> Result<Frame> {
     check_image_size(width, height)?;
     state.validate()?;
-    let mut f = Frame::new(width, height);
+    let rgb = BACKGROUND.repeat(width * height);
+    let mut f = Frame { width, height, rgb };
     let u = width.min(height) as f64 / 500.0;
     let scale = 0.45 * width.min(height) as f64 / (params.l1 + params.l2);
     let origin = (width as f64 / 2.0, height as f64 / 2.0);
@@ -135,11 +131,9 @@ pub fn render(params: &ArmParams, state: &ArmState, width: usize, height: usize)
         elbow.0 + params.l2 * (q1 + q2).cos(),
         elbow.1 + params.l2 * (q1 + q2).sin(),
     );
-    let (o, e, t) = (
-        to_px(0.0, 0.0),
-        to_px(elbow.0, elbow.1),
-        to_px(tip.0, tip.1),
-    );
+    let o = to_px(0.0, 0.0);
+    let e = to_px(elbow.0, elbow.1);
+    let t = to_px(tip.0, tip.1);
 
     // Target pose.
     let target_elbow = to_px(params.l1, 0.0);

@@ -126,7 +126,7 @@ fn simulate<const PLAIN: bool, S: Isa>(
     };
     integrator.step(d, &mut h.state, tau, shared.dt);
     h.steps += 1;
-    // `Step::after`, its classification on the instructions of `isa`.
+    // Classified on the instructions of `isa`.
     let outcome = Reading::of_on(isa, &h.state).outcome;
     Step::with(outcome, h.steps, shared.max_steps)
 }

@@ -145,18 +145,12 @@ impl Workers {
     /// Steps every sub-env of `all` (the whole batch): on the calling thread alone or
     /// shared with the workers, as the [`Chooser`] finds cheaper. Which thread steps a
     /// sub-env never changes its result.
-    pub fn step(
-        &mut self,
-        all: Chunk<'_>,
-        w: usize,
-        shared: &SharedSettings,
-        actions: &Actions<'_>,
-    ) {
+    pub fn step(&mut self, all: Chunk<'_>, shared: &SharedSettings, actions: &Actions<'_>) {
         let start = Instant::now();
         match self.chooser.mode {
             Mode::Serial => step_chunk(all, shared, actions),
             Mode::Shared => {
-                self.share(all, w, shared, actions);
+                self.share(all, shared, actions);
             }
         }
         self.chooser.record(start.elapsed());
@@ -166,7 +160,7 @@ impl Workers {
     }
 
     /// One step shared between the calling thread and the workers.
-    fn share(&self, all: Chunk<'_>, w: usize, shared: &SharedSettings, actions: &Actions<'_>) {
+    fn share(&self, all: Chunk<'_>, shared: &SharedSettings, actions: &Actions<'_>) {
         let n = all.len();
         // At least one chunk per thread, but never more than the slots: with more threads
         // than slots (a machine with more than `MAX_CHUNKS` CPUs) the extra workers find
@@ -178,7 +172,7 @@ impl Workers {
         let mut count = 0;
         let mut rest = Some(all);
         while let Some(mut head) = rest.take() {
-            rest = (head.len() > size).then(|| head.split_off(size, w));
+            rest = (head.len() > size).then(|| head.split_off(size, shared.width));
             if let Ok(mut slot) = slots[count].lock() {
                 *slot = Some(head);
             }
