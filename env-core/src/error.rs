@@ -199,7 +199,13 @@ pub(crate) fn at_least_one(name: &'static str, value: u32) -> Result<()> {
     finite_and(value >= 1, name, f64::from(value), "an integer >= 1").map(|_| ())
 }
 
-fn finite_and(ok: bool, name: &'static str, value: f64, expected: &'static str) -> Result<f64> {
+/// Checks that `value` is finite and that `ok` holds of it; `expected` says both in words.
+pub(crate) fn finite_and(
+    ok: bool,
+    name: &'static str,
+    value: f64,
+    expected: &'static str,
+) -> Result<f64> {
     if value.is_finite() && ok {
         Ok(value)
     } else {

@@ -4,7 +4,7 @@
 use std::str::FromStr;
 
 use crate::actions::ActionSet;
-use crate::error::{EnvError, Result, at_least_one, by_name};
+use crate::error::{EnvError, Result, at_least_one, by_name, finite_and};
 use crate::integrator::Integrator;
 use crate::observation::{N_BINS, Observed};
 use crate::params::ArmParams;
@@ -172,21 +172,12 @@ impl EnvConfig {
         self.task.validate()?;
         one_step_reach(&self.params, self.task.dt, self.integrator)?;
         at_least_one("frame_skip", self.frame_skip)?;
-        let (lo, hi) = FAILURE_BOX;
-        let inside = self
-            .task
-            .start
-            .to_array()
-            .iter()
-            .all(|&x| lo <= x - self.start_noise && x + self.start_noise < hi);
-        if !(self.start_noise.is_finite() && self.start_noise >= 0.0 && inside) {
-            return Err(EnvError::InvalidParameter {
-                name: "start_noise",
-                value: self.start_noise,
-                expected: "a finite number >= 0 keeping every start variable ± noise inside \
-                           the allowed box -0.9 <= x < 0.7",
-            });
-        }
+        let (lo, hi, noise) = (FAILURE_BOX.0, FAILURE_BOX.1, self.start_noise);
+        let start = self.task.start.to_array();
+        let inside = start.iter().all(|&x| lo <= x - noise && x + noise < hi);
+        let expected = "a finite number >= 0 keeping every start variable ± noise inside the \
+                        allowed box -0.9 <= x < 0.7";
+        finite_and(noise >= 0.0 && inside, "start_noise", noise, expected)?;
         Ok(())
     }
 

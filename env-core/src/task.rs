@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{EnvError, Result, at_least_one, positive};
+use crate::error::{EnvError, Result, at_least_one, finite_and, positive};
 use crate::reading::Reading;
 use crate::state::ArmState;
 
@@ -110,13 +110,12 @@ impl TaskParams {
 /// ```
 pub fn max_steps_for(max_time: f64, dt: f64) -> Result<u32> {
     positive("dt", dt)?;
-    if !max_time.is_finite() {
-        return Err(EnvError::InvalidParameter {
-            name: "max_time",
-            value: max_time,
-            expected: "a finite number of seconds >= dt",
-        });
-    }
+    finite_and(
+        true,
+        "max_time",
+        max_time,
+        "a finite number of seconds >= dt",
+    )?;
     let steps = (max_time / dt).round_ties_even();
     if !(max_time >= dt && steps <= f64::from(u32::MAX)) {
         return Err(EnvError::StepCount {
