@@ -2,7 +2,7 @@
 //! (both angles 0) and, when present, the joint springs (zig-zags) and dampers (dashpots)
 //! drawn between each link and its rest direction. RGB bytes, no display, no dependencies.
 
-use crate::error::{EnvError, Result};
+use crate::error::{Result, finite_and};
 use crate::params::ArmParams;
 use crate::state::ArmState;
 
@@ -101,13 +101,8 @@ pub const IMAGE_SIDE: std::ops::RangeInclusive<usize> = 16..=4096;
 /// Refuses an image size of [`render`] outside [`IMAGE_SIDE`] (16 to 4096 pixels a side).
 pub fn check_image_size(width: usize, height: usize) -> Result<()> {
     for (name, v) in [("width", width), ("height", height)] {
-        if !IMAGE_SIDE.contains(&v) {
-            return Err(EnvError::InvalidParameter {
-                name,
-                value: v as f64,
-                expected: "an image size from 16 to 4096 pixels",
-            });
-        }
+        let expected = "an image size from 16 to 4096 pixels";
+        finite_and(IMAGE_SIDE.contains(&v), name, v as f64, expected)?;
     }
     Ok(())
 }

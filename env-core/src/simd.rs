@@ -90,10 +90,7 @@ impl Path {
 
     /// Whether this CPU can run the path.
     pub fn is_available(self) -> bool {
-        match self {
-            Path::Portable => true,
-            Path::Avx2 => self.token().is_some(),
-        }
+        self == Path::Portable || self.token().is_some()
     }
 
     /// The AVX2 token if the path is [`Path::Avx2`] and the CPU has its instructions.

@@ -149,9 +149,7 @@ impl Workers {
         let start = Instant::now();
         match self.chooser.mode {
             Mode::Serial => step_chunk(all, shared, actions),
-            Mode::Shared => {
-                self.share(all, shared, actions);
-            }
+            Mode::Shared => self.share(all, shared, actions),
         }
         self.chooser.record(start.elapsed());
         if self.chooser.mode == Mode::Shared {
