@@ -128,6 +128,14 @@ fn check_len(
     }))
 }
 
+/// What every sub-env of a batch must share: its configuration but for the body.
+fn shared_part(c: &EnvConfig) -> EnvConfig {
+    EnvConfig {
+        params: ArmParams::default(),
+        ..*c
+    }
+}
+
 /// Enters sub-env `index`'s body in `bodies` and returns its entry, or the error of a batch
 /// holding more distinct bodies than a record can name.
 fn enter(
@@ -168,12 +176,7 @@ impl Batch {
         let mut bodies = Bodies::default();
         let mut records = Vec::with_capacity(configs.len());
         for (index, c) in configs.iter().enumerate() {
-            // Everything but the body is shared.
-            if (EnvConfig {
-                params: first.params,
-                ..*c
-            }) != *first
-            {
+            if shared_part(c) != shared_part(first) {
                 return Err(BatchError {
                     index,
                     source: EnvError::MismatchedConfig {

@@ -559,6 +559,14 @@ fn sub_envs_must_share_their_step_settings() {
         ..a
     };
     assert!(Batch::new(&[a, b], 1).is_ok());
+    // A bad body is named as a bad body, even sub-env 0's (a NaN is unequal to itself).
+    let nan = EnvConfig {
+        params: ArmParams::default().with_springs(f64::NAN, 0.1),
+        ..a
+    };
+    let err = Batch::new(&[nan, a], 1).unwrap_err();
+    assert_eq!(err.index, 0);
+    assert!(err.to_string().contains("`k1` = NaN"), "{err}");
 }
 
 #[test]
