@@ -382,6 +382,9 @@ def test_bad_genomes_are_named() -> None:
         evaluate_genomes([[2, 0, 0, 0, 0, 0, 0]], settings)
     with pytest.raises(InvalidGenomeError, match="does not fit"):
         evaluate_genomes([[2**70, 0, 0, 0, 0, 0, 0]], settings)
+    huge = np.array([[2**63, 0, 0, 0, 0, 0, 0]], dtype=np.uint64)  # not wrapped to -2**63
+    with pytest.raises(InvalidGenomeError, match="does not fit"):
+        evaluate_genomes(huge, settings)
     for raw in (b"0007845", bytearray(b"0007845")):  # not read as the codes 48, 48, …
         with pytest.raises(InvalidGenomeError, match=re.escape(repr(raw))):
             evaluate_genomes(raw, settings)
