@@ -808,3 +808,23 @@ def test_an_unsigned_action_beyond_int64_is_named_as_given() -> None:
         with pytest.raises(InvalidActionError, match=str(big)):
             envs.step(np.array([big, 0], dtype=np.uint64))
     envs.step(np.array([8, 0], dtype=np.uint64))
+
+
+@pytest.mark.parametrize(
+    ("call", "func", "name"),
+    [
+        (lambda v: twolink_ve._core.learn(trials=1, foo=v), "learn", "foo"),
+        (lambda v: twolink_ve._core.evaluate_genome("0007845", bar=v), "evaluate_genome", "bar"),
+        (lambda v: twolink_ve._core.CoreEnv(speed=v), "CoreEnv.__new__", "speed"),
+        (lambda v: twolink_ve._core.CoreBatch(2, speed=v), "CoreBatch.__new__", "speed"),
+    ],
+)
+@pytest.mark.parametrize("value", [1, None])
+def test_the_native_option_readers_refuse_an_unknown_option_as_python_does(
+    call, func, name, value
+) -> None:
+    # Even as None, which every known option takes for its default.
+    with pytest.raises(
+        TypeError, match=rf"^{func}\(\) got an unexpected keyword argument '{name}'$"
+    ):
+        call(value)

@@ -12,7 +12,9 @@ use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBool, PyByteArray, PyBytes, PyDict, PyString};
-use twolink_env_core::{ArmState, EnvConfig, EnvError, IMAGE_SIDE, Observed, TaskParams};
+use twolink_env_core::{
+    ArmParams, ArmState, EnvConfig, EnvError, IMAGE_SIDE, Observed, TaskParams,
+};
 use twolink_trainers::{Genome, LearnConfig};
 
 use crate::errors::{IntoPy, Kind, err, error, guard};
@@ -258,7 +260,7 @@ const OPTIONS: [&str; 9] = [
 ];
 
 /// Option `name` of `options` as `read` reads it, or `default` when it is left out.
-fn option_or<T>(
+pub fn option_or<T>(
     options: Option<&Bound<'_, PyDict>>,
     name: &str,
     default: T,
@@ -268,27 +270,49 @@ fn option_or<T>(
     given(name, v.filter(|v| !v.is_none()).as_ref(), default, read)
 }
 
-/// The validated configuration of a body and the [`OPTIONS`]; any other option is a
-/// `TypeError`, as a keyword argument the constructor does not take.
-pub fn env_config(
+/// The body of `stiffness` and `damping` (pairs of real numbers, N·m/rad and N·m·s/rad),
+/// `default`'s gains where one is left out.
+pub fn body(
     stiffness: Option<&Bound<'_, PyAny>>,
     damping: Option<&Bound<'_, PyAny>>,
+    default: ArmParams,
+) -> PyResult<ArmParams> {
+    let [k1, k2] = given("stiffness", stiffness, [default.k1, default.k2], pair)?;
+    let [c1, c2] = given("damping", damping, [default.c1, default.c2], pair)?;
+    Ok(default.with_springs(k1, k2).with_dampers(c1, c2))
+}
+
+/// Refuses an option of `options` not in `known` as Python refuses a keyword argument
+/// `func` does not take: a `TypeError`, "`func`() got an unexpected keyword argument …".
+pub fn known_options(
+    func: &str,
     options: Option<&Bound<'_, PyDict>>,
-) -> PyResult<EnvConfig> {
+    known: &[&str],
+) -> PyResult<()> {
     for name in options.into_iter().flat_map(|o| o.keys()) {
-        if !OPTIONS.contains(&name.extract::<String>()?.as_str()) {
+        if !known.contains(&name.extract::<String>()?.as_str()) {
             return Err(PyTypeError::new_err(format!(
-                "got an unexpected keyword argument {}",
+                "{func}() got an unexpected keyword argument {}",
                 repr(&name)
             )));
         }
     }
+    Ok(())
+}
+
+/// The validated configuration of a body and the [`OPTIONS`] given to `func`; any other
+/// option is refused by [`known_options`].
+pub fn env_config(
+    func: &str,
+    stiffness: Option<&Bound<'_, PyAny>>,
+    damping: Option<&Bound<'_, PyAny>>,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<EnvConfig> {
+    known_options(func, options, &OPTIONS)?;
     let boolean = |_: &str, v: &Bound<'_, PyAny>| v.extract::<bool>();
     let d = EnvConfig::default();
-    let [k1, k2] = given("stiffness", stiffness, [d.params.k1, d.params.k2], pair)?;
-    let [c1, c2] = given("damping", damping, [d.params.c1, d.params.c2], pair)?;
     let cfg = EnvConfig {
-        params: d.params.with_springs(k1, k2).with_dampers(c1, c2),
+        params: body(stiffness, damping, d.params)?,
         task: TaskParams {
             dt: option_or(options, "dt", d.task.dt, real)?,
             max_steps: option_or(options, "max_steps", d.task.max_steps, count)?,

@@ -235,7 +235,7 @@ impl CoreEnv {
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         guard(|| {
-            let cfg = env_config(stiffness, damping, options)?;
+            let cfg = env_config("CoreEnv.__new__", stiffness, damping, options)?;
             Ok(Self {
                 env: Env::new(cfg).py_err()?,
                 has_reset: false,

@@ -3,15 +3,17 @@
 //! data.
 
 use numpy::PyArray1;
-use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString};
-use twolink_env_core::Observed;
+use pyo3::types::PyDict;
+use twolink_env_core::{Observed, TaskParams};
 use twolink_trainers::{
     Budget, LearnConfig, LearnReport, Learner, MAX_TRIALS, evaluate_genome, learn, learn_for,
 };
 
-use crate::config::{count, flag, given, option, pair, param, parse_genome, positive, real, whole};
+use crate::config::{
+    body, count, flag, given, known_options, option, option_or, param, parse_genome, positive,
+    real, whole,
+};
 use crate::env::outcome_code;
 use crate::errors::{IntoPy, guard};
 use crate::vector::matrix;
@@ -60,29 +62,30 @@ fn learn_config(
     options: Option<&Bound<'_, PyDict>>,
     max_trials: u32,
 ) -> PyResult<LearnConfig> {
-    let mut cfg = LearnConfig::default();
-    for (key, v) in options.into_iter().flatten() {
-        let key = key.cast_into::<PyString>()?;
-        let name = key.to_str()?;
-        if v.is_none() {
-            continue;
-        }
-        match name {
-            "alpha" => cfg.alpha = real(name, &v)?,
-            "gamma" => cfg.gamma = real(name, &v)?,
-            "epsilon" => cfg.epsilon = real(name, &v)?,
-            "trials" => cfg.trials = positive(name, &v, max_trials.into())?,
-            "dt" => cfg.task.dt = real(name, &v)?,
-            "max_steps" => cfg.task.max_steps = count(name, &v)?,
-            "integrator" => cfg.integrator = option(name, &v)?,
-            _ => {
-                return Err(PyTypeError::new_err(format!(
-                    "{func}() got an unexpected keyword argument '{name}'"
-                )));
-            }
-        }
-    }
-    Ok(cfg)
+    let names = [
+        "alpha",
+        "gamma",
+        "epsilon",
+        "trials",
+        "dt",
+        "max_steps",
+        "integrator",
+    ];
+    known_options(func, options, &names)?;
+    let d = LearnConfig::default();
+    let trials_of = |name: &str, v: &Bound<'_, PyAny>| positive(name, v, max_trials.into());
+    Ok(LearnConfig {
+        alpha: option_or(options, "alpha", d.alpha, real)?,
+        gamma: option_or(options, "gamma", d.gamma, real)?,
+        epsilon: option_or(options, "epsilon", d.epsilon, real)?,
+        trials: option_or(options, "trials", d.trials, trials_of)?,
+        task: TaskParams {
+            dt: option_or(options, "dt", d.task.dt, real)?,
+            max_steps: option_or(options, "max_steps", d.task.max_steps, count)?,
+            start: d.task.start,
+        },
+        integrator: option_or(options, "integrator", d.integrator, option)?,
+    })
 }
 
 /// A seed, 0 when left out.
@@ -113,10 +116,8 @@ fn learn_py<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
         let d = Learner::paper_comparison();
-        let [k1, k2] = given("stiffness", stiffness, [d.body.k1, d.body.k2], pair)?;
-        let [c1, c2] = given("damping", damping, [d.body.c1, d.body.c2], pair)?;
         let learner = Learner {
-            body: d.body.with_springs(k1, k2).with_dampers(c1, c2),
+            body: body(stiffness, damping, d.body)?,
             observed: Observed {
                 angles: angles.unwrap_or(d.observed.angles),
                 rates: rates.unwrap_or(d.observed.rates),

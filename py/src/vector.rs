@@ -220,7 +220,7 @@ impl CoreBatch {
             let d = ArmParams::default();
             let ks = per_env("stiffness", stiffness, n, [d.k1, d.k2])?;
             let cs = per_env("damping", damping, n, [d.c1, d.c2])?;
-            let mut base = env_config(None, None, options)?;
+            let mut base = env_config("CoreBatch.__new__", None, None, options)?;
             let mut time_limit_after = None;
             if let Some(limit) = max_episode_steps {
                 let limit = count("max_episode_steps", limit)?;
