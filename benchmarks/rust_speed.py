@@ -52,6 +52,9 @@ import machine
 
 LOCK_FLOOR = "lockstep_8_arms_classify_index/semi-implicit-euler"
 N8 = "8_runs_1117845_table5"
+#: The whole learning runs timed: the paper's genome at 20 000 trials, and `compare`.
+EVAL = ["eval", "--genome", "1,1,1,7,8,4,5", "--json"]
+COMPARE = ["compare", "--json"]
 
 
 def criterion_means(home: Path, keep) -> dict[str, float]:
@@ -76,16 +79,17 @@ def criterion(package: str, bench: str, seconds: float) -> dict[str, float]:
     return criterion_means(home, lambda meta: meta.get("group_id") == f"{bench}_step")
 
 
-def timed_json(exe: Path, args: list[str], env: dict | None = None) -> tuple[float, dict]:
-    """Wall time of one run of `exe ARGS` and its JSON output."""
-    wall, out = machine.stopwatch(machine.output, str(exe), *args, env=env)
-    return wall, json.loads(out)
-
-
-def median_run(args: list[str], repeat: int) -> tuple[float, dict]:
-    """Wall time (median of `repeat`) of an evolve command, and its JSON output."""
-    runs = [timed_json(machine.EVOLVE, args) for _ in range(repeat)]
-    return statistics.median(t for t, _ in runs), runs[-1][1]
+def timed_run(
+    args: list[str], repeat: int = 1, out: bool = False, exe: Path = machine.EVOLVE, env=None
+) -> tuple[float, dict]:
+    """Wall time (median of `repeat` runs) of `exe ARGS` and the JSON output of the last run;
+    with `out`, each run writes its files into a new folder (`--out`), thrown away after."""
+    runs = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeat):
+            to = ["--out", f"{tmp}/{i}"] if out else []
+            runs.append(machine.stopwatch(machine.output, str(exe), *args, *to, env=env))
+    return statistics.median(t for t, _ in runs), json.loads(runs[-1][1])
 
 
 def evolve_wall(extra: list[str]) -> tuple[float, int, str]:
@@ -112,11 +116,10 @@ def sampled_step_cost(run: Path, n: int, seed: int) -> list[tuple[str, int, floa
         return []
     rng = random.Random(seed)
     picked = rng.choices(learners, weights=[st for _, st in learners], k=n)
-    out = []
+    out, run_seed = [], str(cp["settings"]["seed"])
     for genome, steps in picked:
         code = ",".join(map(str, genome))
-        t, j = median_run(["eval", "--genome", code, "--seed", str(cp["settings"]["seed"]),
-                           "--json"], 1)  # fmt: skip
+        t, j = timed_run(["eval", "--genome", code, "--seed", run_seed, "--json"])
         out.append(("".join(map(str, genome)), steps, t / j["steps"] * 1e9))
     return out
 
@@ -255,8 +258,8 @@ def ab_results(evolve: Path, env: dict, tmp: Path) -> str:
     tmp.mkdir()
     parts = []
     for name, args in [
-        ("eval", ["eval", "--genome", "1,1,1,7,8,4,5", "--trials", "2000", "--json"]),
-        ("compare", ["compare", "--trials", "2000", "--json"]),
+        ("eval", [*EVAL, "--trials", "2000"]),
+        ("compare", [*COMPARE, "--trials", "2000"]),
         ("evolve", ["--generations", "3", "--population", "20", "--trials", "500",
                     "--seed", "2", "-q"]),
     ]:  # fmt: skip
@@ -294,21 +297,19 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
     plain = {k: v for k, v in os.environ.items() if k != "TWOLINK_SIMD"}
     # A: commit REV; B: this tree, dispatched; C: this tree, the portable path forced.
     variants = [(v3, plain), (base, plain), (base, {**plain, "TWOLINK_SIMD": "portable"})]
-    times: defaultdict[tuple[int, str], list[float]] = defaultdict(list)
+    times: list[defaultdict[str, list[float]]] = [defaultdict(list) for _ in variants]
     steps = {}
     for k in range(rounds):
         for i in machine.in_turns(range(len(variants)), k):
             exes, env = variants[i]
-            for name, args in [("eval", ["eval", "--genome", "1,1,1,7,8,4,5", "--json"]),
-                               ("compare", ["compare", "--json"])]:  # fmt: skip
-                with tempfile.TemporaryDirectory() as tmp:
-                    wall, j = timed_json(exes["evolve"], [*args, "--out", f"{tmp}/o"], env)
+            for name, args in [("eval", EVAL), ("compare", COMPARE)]:
+                wall, j = timed_run(args, out=True, exe=exes["evolve"], env=env)
                 steps[name] = j["steps"]
-                times[(i, name)].append(wall)
+                times[i][name].append(wall)
             crit = ab_criterion(exes["learning"], [LOCKSTEP_ID], seconds, env)
             crit |= ab_criterion(exes["batch"], BATCH_IDS, seconds, env)
             for r, bid in zip(list(AB_ROWS)[2:], [LOCKSTEP_ID, *BATCH_IDS], strict=True):
-                times[(i, r)].append(crit[bid])
+                times[i][r].append(crit[bid])
     with tempfile.TemporaryDirectory() as tmp:
         results = {
             ab_results(ex["evolve"], env, Path(tmp, str(i)))
@@ -316,7 +317,6 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         }
     same = len(results) == 1
     load_end = os.getloadavg()
-    med = {key: statistics.median(v) for key, v in times.items()}
     title = SAME_TITLE if same_build else AB_TITLE
     a_is = (
         f"A is commit {short} built for the baseline x86-64 target, as B is (the A/B of a "
@@ -347,12 +347,13 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         f"| what | {a_col} | B: baseline | B ÷ A | B ÷ A, fastest rounds | C: portable | C ÷ A |",
         "|---|---|---|---|---|---|---|",
     ]
+    every = []  # every round's values of each row
     for r, what in AB_ROWS.items():
         d = 2 if what.endswith("wall s") else 1
-        a, b, c = (med[(i, r)] for i in range(3))
-        fa, fb = (min(times[(i, r)]) for i in range(2))
+        (a, fa), (b, fb), (c, _) = ((statistics.median(t[r]), min(t[r])) for t in times)
         lines.append(f"| {what.format(steps.get(r))} | {a:.{d}f} | {b:.{d}f} | {b / a:.3f} | "
                      f"{fb / fa:.3f} | {c:.{d}f} | {c / a:.2f} |")  # fmt: skip
+        every.append(f"- {r}: " + "; ".join(", ".join(f"{v:.{d}f}" for v in t[r]) for t in times))
     lines += [
         "",
         "Results: "
@@ -366,11 +367,8 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         "",
         "Every round's values (A, B, C):",
         "",
+        *every,
     ]
-    for r, what in AB_ROWS.items():
-        d = 2 if what.endswith("wall s") else 1
-        vals = "; ".join(", ".join(f"{v:.{d}f}" for v in times[(i, r)]) for i in range(3))
-        lines.append(f"- {r}: {vals}")
     text = out_file.read_text() if out_file.exists() else "# Native speed\n"
     section = "\n".join(lines) + "\n"
     if title in text:
@@ -417,13 +415,8 @@ def main() -> int:
     secs, rep = (2, 1) if a.quick else (5, 3)
     phys = criterion("twolink-env-core", "physics", secs)
     learn = criterion("twolink-trainers", "learning", secs)
-    eval_s, eval_j = median_run(["eval", "--genome", "1,1,1,7,8,4,5", "--json"], rep)
-    with tempfile.TemporaryDirectory() as tmp:
-        cmp = [
-            timed_json(machine.EVOLVE, ["compare", "--json", "--out", f"{tmp}/c{i}"])
-            for i in range(rep)
-        ]
-    cmp_s, cmp_j = statistics.median(t for t, _ in cmp), cmp[-1][1]
+    eval_s, eval_j = timed_run(EVAL, rep)
+    cmp_s, cmp_j = timed_run(COMPARE, rep, out=True)
     # The speed-up on a generation of the paper's shape, its learners as many as in the
     # paper's first generation; each pair back to back, as the machine's speed drifts.
     gen1 = ["--generations", "1", "--population", "100", "--seed", "0", "--trials", "2000"]
