@@ -28,28 +28,6 @@ MODES = ("free", "off", "on")
 SIZES = ("generations", "population", "trials")
 
 
-def run_folder(evolve: Path, d: Path, mode: str, seed: int, a: argparse.Namespace) -> None:
-    """Makes or continues one run."""
-    # In the order the message below names them (the flags go in SIZES' order).
-    want = {"seed": seed, **{k: getattr(a, k) for k in ("population", "generations", "trials")}}
-    want["learning"] = mode
-
-    def check(cfg: dict) -> None:
-        have = {
-            "seed": cfg["seed"],
-            "population": cfg["ga"]["population"],
-            "generations": cfg["ga"]["generations"],
-            "trials": cfg["learning"]["trials"],
-            "learning": cfg["ga"].get("learning", "free"),
-        }
-        if want != have:
-            sys.exit(f"{d} holds a run of other settings ({have}, wanted {want}): move it away")
-
-    sizes = [f for k in SIZES for f in (f"--{k}", str(getattr(a, k)))]
-    start = ["--learning", mode, "--seed", str(seed), *sizes]
-    machine.evolve_into(evolve, d, start, a.threads, check)
-
-
 def learning_free_from(history: list[dict]) -> int | None:
     """The first generation from which the listed best individual never learns again."""
     first = None
@@ -101,9 +79,14 @@ def main() -> int:
         a.evolve = machine.EVOLVE
     runs = a.out / "runs"
     runs.mkdir(parents=True, exist_ok=True)
+    sizes = [f for k in SIZES for f in (f"--{k}", str(getattr(a, k)))]
+    # The settings a run folder must hold, in the order a refusal names them.
+    scale = {k: getattr(a, k) for k in ("population", "generations", "trials")}
     for mode in MODES:
         for seed in a.seeds:
-            run_folder(a.evolve, runs / f"{mode}__seed{seed}", mode, seed, a)
+            start = ["--learning", mode, "--seed", str(seed), *sizes]
+            wanted = {"seed": seed, **scale, "learning": mode}
+            machine.evolve_into(a.evolve, runs / f"{mode}__seed{seed}", start, a.threads, wanted)
 
     max_f = 100 * a.trials
     hist = {m: {s: machine.generations(runs / f"{m}__seed{s}") for s in a.seeds} for m in MODES}

@@ -11,6 +11,7 @@ import os
 import platform
 import shutil
 import subprocess
+import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -126,15 +127,24 @@ def without_seconds(run: Path) -> list[str]:
     return [ln.rsplit(",", 1)[0] for ln in (run / "generations.csv").read_text().splitlines()]
 
 
-def evolve_into(
-    evolve: Path, run: Path, start: list[str], threads: int, check: Callable[[dict], None]
-) -> None:
+def evolve_into(evolve: Path, run: Path, start: list[str], threads: int, want: dict) -> None:
     """Makes or continues one run folder: a folder with a checkpoint is continued with
-    `evolve --resume` (a finished run finishes at once and only redraws its figures) after
-    `check(its settings)`, which stops the script when they are not the run wanted; any other
-    is started anew with the flags `start`."""
+    `evolve --resume` (a finished run finishes at once and only redraws its figures) when its
+    settings are `want` (by the flag that sets each: `seed`, `population`, `generations`,
+    `trials`, `learning`), else the script stops; any other is started anew with the flags
+    `start`."""
     if (run / "checkpoint.json").exists():
-        check(json.loads((run / "checkpoint.json").read_text())["settings"])
+        cfg = json.loads((run / "checkpoint.json").read_text())["settings"]
+        have = {
+            "seed": cfg["seed"],
+            "population": cfg["ga"]["population"],
+            "generations": cfg["ga"]["generations"],
+            "trials": cfg["learning"]["trials"],
+            "learning": cfg["ga"].get("learning", "free"),
+        }
+        have = {k: have[k] for k in want}
+        if have != want:
+            sys.exit(f"{run} holds a run of other settings ({have}, wanted {want}): move it away")
         cmd = [str(evolve), "--resume", str(run)]
     else:
         if run.exists():

@@ -33,14 +33,6 @@ def folder(seed: int) -> Path:
     return RESULTS / f"evolve_paper_seed{seed}"
 
 
-def run(evolve: Path, seed: int, threads: int) -> None:
-    def check(settings: dict) -> None:
-        if settings["seed"] != seed or settings["ga"]["generations"] != GENERATIONS:
-            sys.exit(f"{folder(seed)} holds a run of other settings: move it away")
-
-    evolve_into(evolve, folder(seed), ["--seed", str(seed)], threads, check)
-
-
 def row(seed: int) -> str:
     d = folder(seed)
     hist = generations(d)
@@ -98,7 +90,8 @@ def main() -> int:
         if not a.evolve.exists():
             cargo("build", "--release", "--bin", "evolve")
         for seed in a.seeds:
-            run(a.evolve, seed, a.threads)
+            want = {"seed": seed, "generations": GENERATIONS}
+            evolve_into(a.evolve, folder(seed), ["--seed", str(seed)], a.threads, want)
     out = RESULTS / "paper_seeds.md"
     out.write_text(table(a.seeds))
     print(f"wrote {out}")
