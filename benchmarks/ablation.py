@@ -132,8 +132,7 @@ def main() -> int:
     version = machine.output(str(a.evolve), "--version", cwd=None).strip()
     seeds = " ".join(map(str, a.seeds))
     command = (
-        f"python3 benchmarks/ablation.py --seeds {seeds} --generations {a.generations}"
-        f" --population {a.population} --trials {a.trials} --threads {a.threads}"
+        f"python3 benchmarks/ablation.py --seeds {seeds} {' '.join(sizes)} --threads {a.threads}"
     )
     day = time.strftime("%Y-%m-%d", time.gmtime())
     readme = (

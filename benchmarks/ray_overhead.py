@@ -88,7 +88,7 @@ def table(pairs: list[tuple[Run, Run]]) -> str:
         f"| {i + 1} | {r.name} | {r.generation_s:.2f} | {r.wall_s:.2f} "
         f"| {r.load[0]:.2f} → {r.load[1]:.2f} |"
         for i, pair in enumerate(pairs)
-        for r in (pair if i % 2 == 0 else pair[::-1])
+        for r in machine.in_turns(pair, i)
     )
 
 
