@@ -265,7 +265,6 @@ def clients(python: Path, work: Path, env: dict[str, str]) -> list[dict]:
         if r.get("video"):
             frames, secs = video_frames(python, env, r["video"])
             size = Path(r["video"]).stat().st_size
-            r["frames"], r["video_seconds"], r["video_bytes"] = frames, secs, size
             slow = secs / r["sim_seconds"]
             pace = (
                 "in real time"
