@@ -69,14 +69,13 @@ def parser() -> argparse.ArgumentParser:
         "--env-kwargs",
         nargs="*",
         type=env_kwarg,
-        default=[],
         metavar="KEY:VALUE",
         help="TwoLinkVE-v0 arguments, e.g. genome:0017845 or stiffness:(0.4,0.5) "
         "damping:(0.7,0.8) (the hyperparameter file's env_kwargs are the defaults)",
     )
     t.add_argument("--timesteps", type=cli_positive, help="env-step budget (default: the file's)")
-    t.add_argument("--seed", type=cli_integer, default=0)
-    t.add_argument("--out", default="runs", help="parent of the run folder (default: runs)")
+    t.add_argument("--seed", type=cli_integer)
+    t.add_argument("--out", help="parent of the run folder (default: runs)")
     t.add_argument(
         "--body",
         help="the body's name, kept with the run; selects the TwoLinkVE-v0:<body> section "
@@ -84,13 +83,11 @@ def parser() -> argparse.ArgumentParser:
     )
     t.add_argument("--hyperparams", metavar="DIR", help="folder of <algo>.yml files")
     t.add_argument("--n-envs", type=cli_positive, help="sub-envs (default: the file's n_envs)")
-    t.add_argument(
-        "--eval-freq", type=cli_integer, default=50_000, help="env steps (0: at the end only)"
-    )
-    t.add_argument("--eval-episodes", type=cli_positive, default=1)
+    t.add_argument("--eval-freq", type=cli_integer, help="env steps (0: at the end only)")
+    t.add_argument("--eval-episodes", type=cli_positive)
     t.add_argument("--tensorboard", action="store_true", help="TensorBoard logs in RUN/tb")
-    t.add_argument("--vec-env", choices=("native", "dummy"), default="native")
-    t.add_argument("--torch-threads", type=cli_positive, default=1)
+    t.add_argument("--vec-env", choices=("native", "dummy"))
+    t.add_argument("--torch-threads", type=cli_positive)
 
     c = sub.add_parser("compare", help="learners x bodies x seeds on one budget")
     budget = c.add_mutually_exclusive_group(required=True)
@@ -102,7 +99,6 @@ def parser() -> argparse.ArgumentParser:
         "--arm-time-for",
         nargs="*",
         type=learner_seconds,
-        default=[],
         metavar="LEARNER=S",
         help="a learner's own arm time on the bare arm, e.g. dqn=1000 sac=1000",
     )
@@ -113,16 +109,14 @@ def parser() -> argparse.ArgumentParser:
         "--frame-skips",
         nargs="+",
         type=cli_positive,
-        default=[1],
         metavar="K",
         help="the deep learners' control steps in 1 ms steps, e.g. 1 10 (default: 1)",
     )
-    c.add_argument("--seeds", type=cli_positive, default=3, help="seeds per cell (default 3)")
+    c.add_argument("--seeds", type=cli_positive, help="seeds per cell (default 3)")
     c.add_argument(
         "--seeds-for",
         nargs="*",
         type=cell_seeds,
-        default=[],
         metavar="[BODY:]ROW=N",
         help="more seeds where the intervals ask for them, e.g. bare:ppo=10 qlearning=20; "
         "a finished folder resumed with more seeds runs only the new ones",
@@ -140,10 +134,10 @@ def parser() -> argparse.ArgumentParser:
         help="evolve run folder whose best.json gives the third body "
         "(default: the paper's best, 0007845, then not run twice)",
     )
-    c.add_argument("--learners", nargs="+", choices=LEARNERS, default=list(LEARNERS))
+    c.add_argument("--learners", nargs="+", choices=LEARNERS)
     c.add_argument("--hyperparams", metavar="DIR", help="folder of <algo>.yml files")
     c.add_argument("--eval-freq", type=cli_integer, help="env steps (default: budget/5)")
-    c.add_argument("--points", type=cli_positive, default=50, help="points per learning curve")
+    c.add_argument("--points", type=cli_positive, help="points per learning curve")
     c.add_argument(
         "--max-time",
         type=float,
@@ -157,14 +151,15 @@ def parser() -> argparse.ArgumentParser:
 
 
 def _config(cls: Any, args: argparse.Namespace) -> Any:
-    """The config dataclass ``cls`` from the flags named as its fields; a flag given as a list
-    becomes the field's dict (of ``KEY=VALUE`` pairs) or tuple."""
+    """The config dataclass ``cls`` from the flags named as its fields, a flag not given
+    taking the field's default (the one statement of it); a flag given as a list becomes the
+    field's dict (of ``KEY=VALUE`` pairs) or tuple."""
     given = {}
     for f in dataclasses.fields(cls):
-        if hasattr(args, f.name):
-            v = getattr(args, f.name)
-            if isinstance(v, list):
-                v = dict(v) if str(f.type).startswith("dict") else tuple(v)
+        v = getattr(args, f.name, None)
+        if isinstance(v, list):
+            v = dict(v) if str(f.type).startswith("dict") else tuple(v)
+        if v is not None:
             given[f.name] = v
     return cls(**given)
 

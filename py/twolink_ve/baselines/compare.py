@@ -74,7 +74,7 @@ QLEARNING = {k: DEFAULTS[k] for k in ("alpha", "gamma", "epsilon")}
 
 @dataclass
 class CompareConfig:
-    budget: int | None
+    budget: int | None = None
     """Env steps per run (simulation steps of 1 ms, all sub-envs together)."""
     seeds: int = 3
     out: str = "compare"
