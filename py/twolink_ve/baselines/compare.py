@@ -54,7 +54,6 @@ import numpy as np
 from twolink_ve import ENV_ID
 from twolink_ve._args import DEFAULTS
 from twolink_ve._core import InvalidParameterError
-from twolink_ve.baselines import hyperparams as hp
 from twolink_ve.baselines import metrics, native, train
 from twolink_ve.baselines.files import check_folder, holds_nothing, remove_temporaries, write_json
 from twolink_ve.baselines.provenance import command, provenance
@@ -304,6 +303,7 @@ def prepare(cfg: CompareConfig) -> Plan:
     plan = Plan(cfg, bodies(cfg.evolve_run))
     rows = _rows(cfg)
     plan.budgets = {(b.name, r): _budget(cfg, b.name, r) for b in plan.bodies for r in rows}
+    checked = {}
     for b in plan.bodies:
         for row in rows:
             algo, fs = split_variant(row)
@@ -311,7 +311,8 @@ def prepare(cfg: CompareConfig) -> Plan:
                 # The env checks the episode's settings (max_time) as it is made.
                 gym.make(ENV_ID, **b.env_kwargs(cfg.max_time, fs)).close()
                 continue
-            train.prepare(_train_config(plan, b, row, 0, "check"))
+            # The body's section of the algo's hyperparameters, loaded and checked once.
+            checked[algo, b.name] = train.prepare(_train_config(plan, b, row, 0, "check")).params
     seeds_for = _seeds_for(cfg, plan, rows)
     plan.settings = {
         "budget": cfg.budget,
@@ -324,9 +325,7 @@ def prepare(cfg: CompareConfig) -> Plan:
         "success_window": metrics.WINDOW,
         "qlearning": QLEARNING,
         "hyperparams": {
-            f"{a}:{b.name}": hp.load(
-                a, ENV_ID, b.name, Path(cfg.hyperparams) if cfg.hyperparams else None
-            )
+            f"{a}:{b.name}": checked[a, b.name]
             for a in learners
             if a in SB3_LEARNERS
             for b in plan.bodies
