@@ -125,7 +125,6 @@ def check_actions(algo: str, action_space: Any, env_kwargs: dict[str, Any]) -> N
 def prepare(cfg: TrainConfig) -> Prepared:
     """Checks every argument and builds nothing that lasts; raises ``InvalidParameterError``
     (a ``ValueError``) on the first bad one."""
-    choice("algo", cfg.algo, hp.ALGOS)
     # SB3 seeds NumPy's global generator, which takes 32 bits.
     seed = check_int("seed", cfg.seed, 0, 2**32 - 1)
     if not isinstance(cfg.env_kwargs, dict):
@@ -135,7 +134,7 @@ def prepare(cfg: TrainConfig) -> Prepared:
     check_int("eval_episodes", cfg.eval_episodes, 1)
     check_int("torch_threads", cfg.torch_threads, 1)
     directory = Path(cfg.hyperparams) if cfg.hyperparams else None
-    params = hp.load(cfg.algo, ENV_ID, cfg.body, directory)
+    params = hp.load(cfg.algo, ENV_ID, cfg.body, directory)  # the algo is checked here
     timesteps = check_int(
         "timesteps (env-step budget)",
         cfg.timesteps if cfg.timesteps is not None else params.get("n_timesteps", 1_000_000),
