@@ -44,9 +44,7 @@ def run(
         "env_steps": used,
         "wall_seconds": wall,
         "env_steps_per_s": used / wall if wall > 0 else None,
-        "successes": int(r["successes"]),
-        "failures": int(r["failures"]),
-        "timeouts": int(r["timeouts"]),
+        **{k: int(r[k]) for k in ("successes", "failures", "timeouts")},
     }
     if "greedy" in r:
         g = r["greedy"]
