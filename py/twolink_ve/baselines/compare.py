@@ -126,12 +126,9 @@ class Body:
     def env_kwargs(
         self, max_time: float = DEFAULTS["max_time"], frame_skip: int = DEFAULTS["frame_skip"]
     ) -> dict[str, Any]:
-        kw: dict[str, Any] = {"stiffness": list(self.stiffness), "damping": list(self.damping)}
-        if max_time != DEFAULTS["max_time"]:
-            kw["max_time"] = max_time
-        if frame_skip != DEFAULTS["frame_skip"]:
-            kw["frame_skip"] = frame_skip
-        return kw
+        kw = {"stiffness": list(self.stiffness), "damping": list(self.damping)}
+        options = {"max_time": max_time, "frame_skip": frame_skip}
+        return kw | {k: v for k, v in options.items() if v != DEFAULTS[k]}  # the defaults left out
 
     def native_learner(
         self, learner: str, max_time: float = DEFAULTS["max_time"]
