@@ -281,9 +281,6 @@ def prepare(cfg: CompareConfig) -> Plan:
             cfg.evolved_arm_time = _seconds("evolved_arm_time", cfg.evolved_arm_time)
     train.check_int("seeds", cfg.seeds, 1)
     train.check_int("points", cfg.points, 2)
-    if isinstance(cfg.max_time, bool) or not isinstance(cfg.max_time, (int, float)):
-        raise InvalidParameterError(f"invalid max_time {cfg.max_time!r}: expected seconds")
-    cfg.max_time = float(cfg.max_time)
     if cfg.eval_freq is not None:
         train.check_int("eval_freq", cfg.eval_freq, 0)
     frame_skips = tuple(cfg.frame_skips)
@@ -310,6 +307,7 @@ def prepare(cfg: CompareConfig) -> Plan:
                 continue
             # The body's section of the algo's hyperparameters, loaded and checked once.
             checked[algo, b.name] = train.prepare(_train_config(plan, b, row, 0, "check")).params
+    cfg.max_time = float(cfg.max_time)  # a number: the envs just made refuse anything else
     seeds_for = _seeds_for(cfg, plan, rows)
     plan.settings = {
         "budget": cfg.budget,
