@@ -5,14 +5,13 @@
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use twolink_env_core::{Observed, TaskParams};
+use twolink_env_core::{Observed, TaskParams, max_steps_for};
 use twolink_trainers::{
     Budget, LearnConfig, LearnReport, Learner, MAX_TRIALS, evaluate_genome, learn, learn_for,
 };
 
 use crate::config::{
-    body, count, flag, given, known_options, option, option_or, param, parse_genome, positive,
-    real, whole,
+    body, flag, given, known_options, option, option_or, param, parse_genome, positive, real, whole,
 };
 use crate::env::outcome_code;
 use crate::errors::{IntoPy, guard};
@@ -68,11 +67,17 @@ fn learn_config(
         "epsilon",
         "trials",
         "dt",
-        "max_steps",
+        "max_time",
         "integrator",
     ];
     known_options(func, options, &names)?;
     let d = LearnConfig::default();
+    // The time limit in seconds, the core's one check of it against `dt` (the default
+    // `max_steps · dt` at any dt).
+    let dt = option_or(options, "dt", d.task.dt, real)?;
+    let max_time = f64::from(d.task.max_steps) * d.task.dt;
+    let max_time = option_or(options, "max_time", max_time, real)?;
+    let max_steps = max_steps_for(max_time, dt).py_err()?;
     let trials_of = |name: &str, v: &Bound<'_, PyAny>| positive(name, v, max_trials.into());
     Ok(LearnConfig {
         alpha: option_or(options, "alpha", d.alpha, real)?,
@@ -80,8 +85,8 @@ fn learn_config(
         epsilon: option_or(options, "epsilon", d.epsilon, real)?,
         trials: option_or(options, "trials", d.trials, trials_of)?,
         task: TaskParams {
-            dt: option_or(options, "dt", d.task.dt, real)?,
-            max_steps: option_or(options, "max_steps", d.task.max_steps, count)?,
+            dt,
+            max_steps,
             start: d.task.start,
         },
         integrator: option_or(options, "integrator", d.integrator, option)?,
@@ -155,8 +160,14 @@ fn learn_py<'py>(
     })
 }
 
-/// The GA's fitness of one genome: the trainers' `evaluate_genome` (one learning run seeded
-/// from `run_seed` and the genome, or the exact one-trial short-cut when it cannot act).
+/// The GA's fitness of ``genome``, exactly as ``evolve`` computes it: one learning run
+/// from an empty table, seeded from ``run_seed`` and the genome (a genome that cannot act
+/// is simulated once and counted ``trials`` times, which is exact). Returns the same
+/// fields as :func:`learn`, plus ``genome``.
+///
+/// Every option left out (or None) is the trainers' default (Table 2): ``trials``,
+/// ``alpha``, ``gamma``, ``epsilon``, ``dt`` (s), ``max_time`` (s), ``integrator``,
+/// ``run_seed`` (0) and ``record`` (False).
 #[pyfunction]
 #[pyo3(name = "evaluate_genome", signature = (genome, *, run_seed=None, record=None,
     **options))]

@@ -233,9 +233,17 @@ class _LearnOptions(TypedDict, total=False):
     epsilon: float | None
     trials: int | None
     dt: float | None
-    max_steps: int | None
+    max_time: float | None
+    """The time limit of a trial (s), checked against ``dt``."""
     integrator: _Integrator | None
     record: bool | None
+
+class _LearnRunOptions(_LearnOptions, total=False):
+    """``learn``'s options besides the learner's own: its seed and its step budget."""
+
+    seed: int | None
+    budget: int | None
+    greedy_every: int | None
 
 def learn(
     *,
@@ -244,10 +252,7 @@ def learn(
     angles: bool | None = None,
     rates: bool | None = None,
     actions: _LearnActions | None = None,
-    seed: int | None = None,
-    budget: int | None = None,
-    greedy_every: int | None = None,
-    **options: Unpack[_LearnOptions],
+    **options: Unpack[_LearnRunOptions],
 ) -> _Report:
     """One Q-learning run from an empty table; every argument left out is the trainers'
     default (the paper's comparison learner, Table 2)."""

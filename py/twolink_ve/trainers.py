@@ -4,22 +4,28 @@ the GA's fitness, and a whole GA run, :class:`Evolution`: its loop with :meth:`E
 (fitness learned here or by a callable of one's own, e.g. on a cluster) or generation by
 generation with ask/tell, its folder :class:`RunDir`, and :func:`evaluate_genomes`.
 
-:class:`Evolution`, :class:`RunDir` and :func:`evaluate_genomes` are the native classes and
-function themselves; their arguments are read and checked there."""
+:class:`Evolution`, :class:`RunDir`, :func:`evaluate_genome` and :func:`evaluate_genomes`
+are the native classes and functions themselves; their arguments are read and checked there."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from twolink_ve import _args, _core
 from twolink_ve._core import (
     EVALUATION_KEYS,
     Evolution,
     RunDir,
+    evaluate_genome,
     evaluate_genomes,
     merge_evaluations,
 )
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
+
+    from twolink_ve._core import _LearnRunOptions
 
 __all__ = [
     "EVALUATION_KEYS",
@@ -32,8 +38,6 @@ __all__ = [
     "merge_evaluations",
     "phenotype",
 ]
-
-_D = _args.DEFAULTS
 
 
 @dataclass(frozen=True)
@@ -84,17 +88,7 @@ def learn(
     damping: tuple[float, float] | None = None,
     observe: str | None = None,
     actions: str | None = None,
-    trials: int = _D["trials"],
-    alpha: float = _D["alpha"],
-    gamma: float = _D["gamma"],
-    epsilon: float = _D["epsilon"],
-    seed: int = 0,
-    dt: float = _D["dt"],
-    max_time: float = _D["max_time"],
-    integrator: str = _D["integrator"],
-    record: bool = False,
-    budget: int | None = None,
-    greedy_every: int | None = None,
+    **options: Unpack[_LearnRunOptions],
 ) -> dict[str, Any]:
     """One Q-learning run of ``trials`` trials from an empty table (equation 3, Table 2).
 
@@ -113,52 +107,12 @@ def learn(
     deterministic evaluation; ``greedy`` then holds ``env_steps``, ``outcomes`` and
     ``lengths`` of those trials. The learning is the same as without a budget: the finished
     trials are the first trials of ``learn(trials=...)`` with the same seed.
+
+    Every option left out (or None) is the trainers' default (Table 2):
+    ``trials``, ``alpha``, ``gamma``, ``epsilon``, ``seed`` (0), ``dt`` (s), ``max_time``
+    (s), ``integrator``, ``record`` (False), ``budget`` and ``greedy_every`` (None).
     """
     kwargs, _ = _args.learner(
         stiffness=stiffness, damping=damping, genome=genome, observe=observe, actions=actions
     )
-    return _core.learn(
-        **kwargs,
-        alpha=alpha,
-        gamma=gamma,
-        epsilon=epsilon,
-        trials=trials,
-        dt=dt,
-        max_steps=_core.max_steps(max_time, dt),
-        integrator=integrator,
-        seed=seed,
-        record=record,
-        budget=budget,
-        greedy_every=greedy_every,
-    )
-
-
-def evaluate_genome(
-    genome: Any,
-    *,
-    trials: int = _D["trials"],
-    run_seed: int = 0,
-    alpha: float = _D["alpha"],
-    gamma: float = _D["gamma"],
-    epsilon: float = _D["epsilon"],
-    dt: float = _D["dt"],
-    max_time: float = _D["max_time"],
-    integrator: str = _D["integrator"],
-    record: bool = False,
-) -> dict[str, Any]:
-    """The GA's fitness of ``genome``, exactly as ``evolve`` computes it: one learning run
-    from an empty table, seeded from ``run_seed`` and the genome (a genome that cannot act
-    is simulated once and counted ``trials`` times, which is exact). Returns the same
-    fields as :func:`learn`, plus ``genome``."""
-    return _core.evaluate_genome(
-        genome,
-        run_seed=run_seed,
-        alpha=alpha,
-        gamma=gamma,
-        epsilon=epsilon,
-        trials=trials,
-        dt=dt,
-        max_steps=_core.max_steps(max_time, dt),
-        integrator=integrator,
-        record=record,
-    )
+    return _core.learn(**kwargs, **options)
