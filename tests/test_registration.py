@@ -141,10 +141,12 @@ def test_stub_is_honest() -> None:
     stub = pathlib.Path(twolink_ve.__file__).with_name("_core.pyi").read_text()
     tree = ast.parse(stub)
     names: dict[str, set[str] | None] = {}
+    typed = {"TypedDict"}  # and the stub's TypedDicts, which others extend
     for node in tree.body:
         if isinstance(node, ast.ClassDef) and any(
-            isinstance(b, ast.Name) and b.id == "TypedDict" for b in node.bases
+            isinstance(b, ast.Name) and b.id in typed for b in node.bases
         ):
+            typed.add(node.name)
             continue
         if isinstance(node, ast.ClassDef):
             names[node.name] = {
