@@ -150,12 +150,14 @@ fn two<'py>(v: &Bound<'py, PyAny>) -> Option<[Bound<'py, PyAny>; 2]> {
     items.try_into().ok()
 }
 
-/// An integer from `lo` to `hi`: a count the core stores in a fixed width, or a size the
-/// binding allots (sub-envs, threads). Not a bool, a float or a string.
-pub fn integer(name: &str, v: &Bound<'_, PyAny>, lo: u64, hi: u64) -> PyResult<u64> {
-    int::<u64>(v)
+/// An integer from `lo` to `hi` as the type `T` the core stores it in (a count, a seed, a
+/// size the binding allots): not a bool, a float or a string. The message of a value that
+/// does not fit `T` (`-1`, `2**70`) says the same range as of one that fits but is out of it.
+pub fn integer<T: TryFrom<u64>>(name: &str, v: &Bound<'_, PyAny>, lo: u64, hi: u64) -> PyResult<T> {
+    let n = int::<u64>(v)
         .filter(|n| (lo..=hi).contains(n))
-        .ok_or_else(|| bad_arg(name, v, format_args!("an integer from {lo} to {hi}")))
+        .ok_or_else(|| bad_arg(name, v, format_args!("an integer from {lo} to {hi}")))?;
+    T::try_from(n).map_err(|_| error!(Kind::Internal, "`{name}` = {n} does not fit"))
 }
 
 /// `v` as an integer of type `T`, when it is one that `T` holds and no bool (which Python
@@ -170,8 +172,7 @@ pub fn int<'a, 'py, T: FromPyObject<'a, 'py>>(v: &'a Bound<'py, PyAny>) -> Optio
 /// An integer from 0 to `hi`, the largest the core's type `T` stores (a seed, a size, a
 /// thread count): the core checks its range.
 pub fn whole<T: TryFrom<u64>>(name: &str, v: &Bound<'_, PyAny>, hi: u64) -> PyResult<T> {
-    let n = integer(name, v, 0, hi)?;
-    T::try_from(n).map_err(|_| error!(Kind::Internal, "`{name}` = {n} does not fit"))
+    integer(name, v, 0, hi)
 }
 
 /// The argument `name` as `read` reads it, or `default` when it is left out (None).
@@ -233,11 +234,9 @@ pub fn type_name(v: &Bound<'_, PyAny>) -> String {
 }
 
 /// An integer from 1 to `hi` (a count the core also checks is at least 1, up to what its
-/// type `T` or its own bound holds): the binding says the same range for a value that does
-/// not fit `T` (`-1`, `2**70`) as for one that fits but is out of range (`0`).
+/// type `T` or its own bound holds).
 pub fn positive<T: TryFrom<u64>>(name: &str, v: &Bound<'_, PyAny>, hi: u64) -> PyResult<T> {
-    let n = integer(name, v, 1, hi)?;
-    T::try_from(n).map_err(|_| error!(Kind::Internal, "`{name}` = {n} does not fit"))
+    integer(name, v, 1, hi)
 }
 
 /// A step count, stored by the core as a `u32`.
