@@ -16,7 +16,7 @@ use twolink_env_core::{
 };
 
 use crate::config::{
-    bad_arg, count, env_config, pair, param, positive, real_array, repr, shape, whole,
+    bad_arg, body, count, env_config, param, positive, real_array, repr, shape, whole,
 };
 use crate::env::{image, layout, outcome_code, state_of};
 use crate::errors::{IntoPy, Kind, err, error, exclusive, guard, shared};
@@ -73,23 +73,26 @@ fn in_index_order<'a, T: Copy, D: numpy::ndarray::Dimension>(
     }
 }
 
-/// The rows of `states` (shape `(n, 4)`) as starts, every one in `mask` checked (finite,
-/// inside the allowed box) before any is returned; the error names the first bad sub-env.
-fn start_states(
-    states: &PyReadonlyArray2<'_, f64>,
-    n: usize,
-    mask: &[bool],
-) -> PyResult<Vec<ArmState>> {
-    if states.shape() != [n, 4] {
-        return Err(error!(
+/// The start rows of `init_state`, real numbers NumPy reads in shape `(4,)` (the row of
+/// every sub-env) or `(n, 4)`, every one in `mask` checked (finite, inside the allowed box)
+/// before any is returned; the error names the first bad sub-env.
+fn start_states(init: &Bound<'_, PyAny>, n: usize, mask: &[bool]) -> PyResult<Vec<ArmState>> {
+    let py = init.py();
+    let bad = |read: &str| {
+        error!(
             Kind::State,
-            "invalid init_state of shape {:?}: expected ({n}, 4)",
-            states.shape()
-        ));
-    }
-    let rows = states.as_array();
+            "invalid init_state {}: expected real numbers of shape (4,) or ({n}, 4){read}",
+            repr(init)
+        )
+    };
+    let a = real_array(init)?.map_err(|read| bad(&format!(", not {read}")))?;
+    let rows = py
+        .import(intern!(py, "numpy"))?
+        .call_method1(intern!(py, "broadcast_to"), (a, (n, 4)))
+        .map_err(|_| bad(""))?
+        .cast_into::<PyArray2<f64>>()?;
     let mut out = Vec::with_capacity(n);
-    for (index, r) in rows.rows().into_iter().enumerate() {
+    for (index, r) in rows.readonly().as_array().rows().into_iter().enumerate() {
         let s = arm_state(r);
         if mask[index] {
             Env::check_start(&s)
@@ -171,6 +174,16 @@ pub fn matrix<T: numpy::Element>(
     PyArray1::from_vec(py, flat)
         .reshape(shape)
         .map_err(|e| err(Kind::Internal, e.to_string()))
+}
+
+/// A new `(n, 4)` float64 array of one row per sub-env (states or bodies), in sub-env order.
+fn rows(
+    py: Python<'_>,
+    rows: impl Iterator<Item = [f64; 4]>,
+) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let flat: Vec<f64> = rows.flatten().collect();
+    let n = flat.len() / 4;
+    matrix(py, flat, [n, 4])
 }
 
 /// A sub-env index as Python gives it: a whole number, whose range the batch checks (the
@@ -362,34 +375,6 @@ impl CoreBatch {
         })
     }
 
-    /// `init_state` as one start row per sub-env: real numbers NumPy reads in shape `(4,)`
-    /// (the row of every sub-env) or `(num_envs, 4)`, as a C-contiguous float64 array.
-    /// `reset_some` checks the values.
-    fn start_rows<'py>(
-        slf: &Bound<'py, Self>,
-        init: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        guard(|| {
-            let (py, n) = (slf.py(), shared(slf)?.batch.len());
-            let bad = |read: &str| {
-                error!(
-                    Kind::State,
-                    "invalid init_state {}: expected real numbers of shape (4,) or ({n}, \
-                     4){read}",
-                    repr(init)
-                )
-            };
-            let a = real_array(init)?.map_err(|read| bad(&format!(", not {read}")))?;
-            let numpy = py.import(intern!(py, "numpy"))?;
-            let rows = numpy
-                .call_method1(intern!(py, "broadcast_to"), (a, (n, 4)))
-                .map_err(|_| bad(""))?;
-            Ok(numpy
-                .call_method1(intern!(py, "ascontiguousarray"), (rows,))?
-                .cast_into::<PyArray2<f64>>()?)
-        })
-    }
-
     /// Starts sub-env `index` from `[q1, q2, dq1, dq2]`; the next `step` moves it from there.
     fn reset_to(
         slf: &Bound<'_, Self>,
@@ -414,19 +399,14 @@ impl CoreBatch {
         guard(|| {
             let mut this = exclusive(slf)?;
             let index = index_arg(index, this.batch.len())?;
-            let ([k1, k2], [c1, c2]) = (pair("stiffness", stiffness)?, pair("damping", damping)?);
-            let p = ArmParams::default()
-                .with_springs(k1, k2)
-                .with_dampers(c1, c2);
+            let p = body(Some(stiffness), Some(damping), ArmParams::default())?;
             this.batch.set_params(index, p).py_err()
         })
     }
 
     /// The raw states, shape `(num_envs, 4)`, float64 (a new array).
     fn states<'py>(slf: &Bound<'py, Self>, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let this = shared(slf)?;
-        let flat: Vec<f64> = this.batch.states().flat_map(|s| s.to_array()).collect();
-        matrix(py, flat, [this.batch.len(), 4])
+        rows(py, shared(slf)?.batch.states().map(|s| s.to_array()))
     }
 
     /// Simulated time of every sub-env since its last reset (s).
@@ -438,12 +418,8 @@ impl CoreBatch {
     /// The bodies, shape `(num_envs, 4)`: k1, k2, c1, c2.
     fn bodies<'py>(slf: &Bound<'py, Self>, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let this = shared(slf)?;
-        let flat: Vec<f64> = this
-            .batch
-            .configs()
-            .flat_map(|c| [c.params.k1, c.params.k2, c.params.c1, c.params.c2])
-            .collect();
-        matrix(py, flat, [this.batch.len(), 4])
+        let p = this.batch.configs().map(|c| c.params);
+        rows(py, p.map(|p| [p.k1, p.k2, p.c1, p.c2]))
     }
 
     /// An RGB image of sub-env `index`, shape `(height, width, 3)`.
@@ -469,20 +445,19 @@ impl CoreBatch {
 
     /// Starts a new trial now in every sub-env whose entry of `mask` is true, reseeding it
     /// first with its entry of `seeds` if given (as `TwoLinkVEEnv.reset` would), from its
-    /// row of `states` if given (shape `(num_envs, 4)`, every masked row a valid start,
-    /// checked before any sub-env changes; no start noise is drawn, as the single env's
-    /// `init_state`), and writes every sub-env's current observation into `obs`.
-    #[pyo3(signature = (mask, seeds, obs, states=None))]
+    /// row of `init` if given (the `init_state` of a reset, see [`start_states`]; every masked
+    /// row a valid start, checked before any sub-env changes; no start noise is drawn, as the
+    /// single env's `init_state`), and writes every sub-env's current observation into `obs`.
+    #[pyo3(signature = (mask, seeds, obs, init=None))]
     fn reset_some(
         slf: &Bound<'_, Self>,
         mask: PyReadonlyArray1<'_, bool>,
         seeds: Option<PyReadonlyArray1<'_, u64>>,
         obs: &Bound<'_, PyAny>,
-        states: Option<PyReadonlyArray2<'_, f64>>,
+        init: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         guard(|| {
-            let mut this = exclusive(slf)?;
-            let n = this.batch.len();
+            let n = shared(slf)?.batch.len();
             let mask = mask
                 .as_slice()
                 .map_err(|_| param("reset_mask must be C-contiguous"))?;
@@ -493,7 +468,8 @@ impl CoreBatch {
                 )));
             }
             // Every row is checked before any is applied: a bad row changes nothing.
-            let starts = states.map(|s| start_states(&s, n, mask)).transpose()?;
+            let starts = init.map(|s| start_states(s, n, mask)).transpose()?;
+            let mut this = exclusive(slf)?;
             for i in (0..n).filter(|&i| mask[i]) {
                 if let Some(seeds) = seeds {
                     let (s, steps, _, pending) = this.batch.snapshot(i).unwrap_or_default();
@@ -579,11 +555,7 @@ impl CoreBatch {
             .map(|i| this.batch.snapshot(i).unwrap_or_default())
             .collect();
         Ok((
-            matrix(
-                py,
-                snaps.iter().flat_map(|s| s.0.to_array()).collect(),
-                [n, 4],
-            )?,
+            rows(py, snaps.iter().map(|s| s.0.to_array()))?,
             PyArray1::from_iter(py, snaps.iter().map(|s| s.1)),
             PyArray1::from_iter(py, snaps.iter().map(|s| s.2)),
             PyArray1::from_iter(py, snaps.iter().map(|s| s.3)),

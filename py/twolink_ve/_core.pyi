@@ -152,7 +152,6 @@ class CoreBatch:
         terminated: npt.NDArray[np.bool_],
         truncated: npt.NDArray[np.bool_],
     ) -> None: ...
-    def start_rows(self, init: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
     def reset_to(self, index: int, state: Sequence[float] | npt.ArrayLike) -> None: ...
     def set_body(
         self, index: int, stiffness: tuple[float, float], damping: tuple[float, float]
@@ -166,7 +165,7 @@ class CoreBatch:
         mask: npt.NDArray[np.bool_],
         seeds: npt.NDArray[np.uint64] | None,
         obs: npt.NDArray[Any],
-        states: npt.NDArray[np.float64] | None = None,
+        init: npt.ArrayLike | None = None,
     ) -> None: ...
     def fill_info(
         self,

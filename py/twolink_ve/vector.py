@@ -250,21 +250,12 @@ class TwoLinkVEVectorEnv(VectorEnv):
         n = self.num_envs
         # Everything is checked before anything changes: a bad seed or start row leaves the
         # env, and its generator, as they were.
-        states = None if init is None else self._core.start_rows(init)
         per = _per_env(seed, n)
-        if seed is None and self._seeded:
-            native = None
-        else:
-            # A sub-env given None keeps its own generator once it has one, as a single env
-            # reset with seed=None does.
-            native = self._core.snapshot()[2] if self._seeded else np.zeros(n, np.uint64)
-            for i, s in enumerate(per):
-                if s is not None or not self._seeded:
-                    native[i] = _native_seed(s)
-        if states is None:
+        native = None if seed is None and self._seeded else self._native_seeds(per, range(n))
+        if init is None:
             self._core.reset(native, self._obs)
         else:  # the start rows are checked before any sub-env changes
-            self._core.reset_some(np.ones(n, np.bool_), native, self._obs, states)
+            self._core.reset_some(np.ones(n, np.bool_), native, self._obs, init)
         super().reset(seed=per[0] if isinstance(seed, Integral) else None)
         if native is not None:
             self._seeded = True
@@ -399,18 +390,23 @@ class TwoLinkVEVectorEnv(VectorEnv):
         if not self._has_reset:
             raise ResetNeeded("Call `reset()` once without a reset_mask first.")
         # Everything is checked before anything changes, as in a full reset.
-        per = _per_env(seed, n)
         mask = np.ascontiguousarray(mask)
-        seeds = self._core.snapshot()[2]  # unchanged where no new seed is given
-        for i in np.flatnonzero(mask):
-            if per[i] is not None:
-                seeds[i] = _native_seed(per[i])
-        states = None if init is None else self._core.start_rows(init)
+        seeds = self._native_seeds(_per_env(seed, n), np.flatnonzero(mask))
         # Only the masked rows start a trial: those are checked (before any sub-env changes).
-        self._core.reset_some(mask, seeds, self._obs, states)
+        self._core.reset_some(mask, seeds, self._obs, init)
         self._ended[mask] = False
         obs = self._obs.copy() if self.copy else self._obs
         return obs, self._masked_infos(None, mask)
+
+    def _native_seeds(self, per: list[int | None], reset: Iterable[int]) -> np.ndarray:
+        """The native generators' seeds after a reset of the sub-envs ``reset`` with the seeds
+        ``per``: drawn anew where a seed is given or a sub-env has none yet, else kept (as a
+        single env reset with seed=None keeps its generator)."""
+        seeds = self._core.snapshot()[2] if self._seeded else np.zeros(self.num_envs, np.uint64)
+        for i in reset:
+            if per[i] is not None or not self._seeded:
+                seeds[i] = _native_seed(per[i])
+        return seeds
 
     # -- pickling and copies ----------------------------------------------------------
 
