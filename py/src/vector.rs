@@ -16,7 +16,7 @@ use twolink_env_core::{
 };
 
 use crate::config::{
-    bad_arg, body, count, env_config, param, positive, real_array, repr, shape, whole,
+    bad_arg, body, count, env_config, int, param, positive, real_array, repr, shape,
 };
 use crate::env::{image, layout, outcome_code, state_of};
 use crate::errors::{IntoPy, Kind, err, error, exclusive, guard, shared};
@@ -189,7 +189,7 @@ fn rows(
 /// A sub-env index as Python gives it: a whole number, whose range the batch checks (the
 /// message of a negative one or of another type says the same range).
 fn index_arg(v: &Bound<'_, PyAny>, len: usize) -> PyResult<usize> {
-    whole("index", v, u64::MAX).map_err(|_| {
+    int::<usize>(v).ok_or_else(|| {
         bad_arg(
             "index",
             v,
@@ -517,13 +517,11 @@ impl CoreBatch {
                     "info buffers must hold {n} sub-envs (state of shape ({n}, 4))"
                 )));
             }
-            for (s, st) in this.batch.states().zip(state.chunks_exact_mut(4)) {
+            let subs = this.batch.states().zip(this.batch.times());
+            let out = state.chunks_exact_mut(4).zip(time).zip(outcome);
+            for (i, ((s, t), ((st, ti), oc))) in subs.zip(out).enumerate() {
                 st.copy_from_slice(&s.to_array());
-            }
-            for (t, ti) in this.batch.times().zip(time.iter_mut()) {
                 *ti = t;
-            }
-            for (i, (s, oc)) in this.batch.states().zip(outcome).enumerate() {
                 let ended = term.is_some_and(|t| t[i]);
                 let o = if ended {
                     Outcome::of(s)
