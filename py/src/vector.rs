@@ -261,26 +261,6 @@ impl CoreBatch {
         })
     }
 
-    /// Reseeds (one uint64 per sub-env, or None) and resets every sub-env, writing the start
-    /// observations into `obs`.
-    #[pyo3(signature = (seeds, obs))]
-    fn reset(
-        slf: &Bound<'_, Self>,
-        py: Python<'_>,
-        seeds: Option<PyReadonlyArray1<'_, u64>>,
-        obs: &Bound<'_, PyAny>,
-    ) -> PyResult<()> {
-        guard(|| {
-            let seeds = opt_slice(&seeds, "seeds")?;
-            let mut this = exclusive(slf)?;
-            let this = &mut *this;
-            let batch = &mut this.batch;
-            with_obs(this.cfg.obs_mode.is_integer(), obs, |o| {
-                py.detach(|| batch.reset(seeds, o)).py_err()
-            })
-        })
-    }
-
     /// Steps every sub-env (next-step autoreset) and writes into the four output arrays.
     fn step(
         slf: &Bound<'_, Self>,
@@ -443,14 +423,16 @@ impl CoreBatch {
         })
     }
 
-    /// Starts a new trial now in every sub-env whose entry of `mask` is true, reseeding it
-    /// first with its entry of `seeds` if given (as `TwoLinkVEEnv.reset` would), from its
-    /// row of `init` if given (the `init_state` of a reset, see [`start_states`]; every masked
-    /// row a valid start, checked before any sub-env changes; no start noise is drawn, as the
-    /// single env's `init_state`), and writes every sub-env's current observation into `obs`.
+    /// Starts a new trial now in every sub-env whose entry of `mask` is true (every reset of
+    /// the vector env: all, the masked or the ended ones), reseeding it first with its entry
+    /// of `seeds` if given (as `TwoLinkVEEnv.reset` would), from its row of `init` if given
+    /// (the `init_state` of a reset, see [`start_states`]; every masked row a valid start,
+    /// checked before any sub-env changes; no start noise is drawn, as the single env's
+    /// `init_state`), and writes every sub-env's current observation into `obs`.
     #[pyo3(signature = (mask, seeds, obs, init=None))]
     fn reset_some(
         slf: &Bound<'_, Self>,
+        py: Python<'_>,
         mask: PyReadonlyArray1<'_, bool>,
         seeds: Option<PyReadonlyArray1<'_, u64>>,
         obs: &Bound<'_, PyAny>,
@@ -470,22 +452,25 @@ impl CoreBatch {
             // Every row is checked before any is applied: a bad row changes nothing.
             let starts = init.map(|s| start_states(s, n, mask)).transpose()?;
             let mut this = exclusive(slf)?;
+            let this = &mut *this;
+            let (integer, batch) = (this.cfg.obs_mode.is_integer(), &mut this.batch);
+            if starts.is_none() && !mask.contains(&false) {
+                // All of them from their noise: the batch's own reset, in one pass.
+                return with_obs(integer, obs, |o| {
+                    py.detach(|| batch.reset(seeds, o)).py_err()
+                });
+            }
             for i in (0..n).filter(|&i| mask[i]) {
                 if let Some(seeds) = seeds {
-                    let (s, steps, _, pending) = this.batch.snapshot(i).unwrap_or_default();
-                    this.batch
-                        .restore(i, (s, steps, seeds[i], pending))
-                        .py_err()?;
+                    let (s, steps, _, pending) = batch.snapshot(i).unwrap_or_default();
+                    batch.restore(i, (s, steps, seeds[i], pending)).py_err()?;
                 }
                 match &starts {
-                    Some(starts) => this.batch.reset_to(i, starts[i]).py_err()?,
-                    None => this.batch.reset_one(i).py_err()?,
+                    Some(starts) => batch.reset_to(i, starts[i]).py_err()?,
+                    None => batch.reset_one(i).py_err()?,
                 }
             }
-            let batch = &this.batch;
-            with_obs(this.cfg.obs_mode.is_integer(), obs, |o| {
-                batch.observe(o).py_err()
-            })
+            with_obs(integer, obs, |o| batch.observe(o).py_err())
         })
     }
 

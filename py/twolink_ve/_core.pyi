@@ -143,7 +143,6 @@ class CoreBatch:
         threads: int | None = None,
         **options: Unpack[_EnvOptions],
     ) -> CoreBatch: ...
-    def reset(self, seeds: npt.NDArray[np.uint64] | None, obs: npt.NDArray[Any]) -> None: ...
     def step(
         self,
         actions: npt.NDArray[Any],

@@ -252,10 +252,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         # env, and its generator, as they were.
         per = _per_env(seed, n)
         native = None if seed is None and self._seeded else self._native_seeds(per, range(n))
-        if init is None:
-            self._core.reset(native, self._obs)
-        else:  # the start rows are checked before any sub-env changes
-            self._core.reset_some(np.ones(n, np.bool_), native, self._obs, init)
+        self._core.reset_some(np.ones(n, np.bool_), native, self._obs, init)
         super().reset(seed=per[0] if isinstance(seed, Integral) else None)
         if native is not None:
             self._seeded = True
