@@ -403,30 +403,19 @@ impl Table7 {
 pub struct GenomeSummary {
     /// The seven genes.
     pub genome: Genome,
-    /// Σ rewards.
-    pub fitness: i64,
-    /// Successful trials.
-    pub successes: u32,
-    /// Failed trials.
-    pub failures: u32,
-    /// Truncated trials.
-    pub timeouts: u32,
-    /// Integration steps simulated.
-    pub steps: u64,
+    /// Its figures: Σ rewards, the trials' endings and the steps simulated.
+    #[serde(flatten)]
+    pub figures: Evaluation,
     /// The phenotype (Table 7).
     pub phenotype: Table7,
 }
 
 impl GenomeSummary {
     /// The summary of `genome` with its figures.
-    pub fn new(genome: Genome, e: &Evaluation) -> Self {
+    pub fn new(genome: Genome, figures: &Evaluation) -> Self {
         Self {
             genome,
-            fitness: e.fitness,
-            successes: e.successes,
-            failures: e.failures,
-            timeouts: e.timeouts,
-            steps: e.steps,
+            figures: *figures,
             phenotype: Table7::of(&genome),
         }
     }

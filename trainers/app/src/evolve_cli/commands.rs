@@ -213,10 +213,10 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
         .map_err(failed)?;
     }
     print(&summary, args.json, || {
-        let g = &summary.summary;
+        let (g, e) = (args.genome, &summary.summary.figures);
         format!(
-            "genome {}: fitness {} over {} trials ({} successes, {} failures, {} timeouts), {} steps simulated in {:.3} s",
-            g.genome, g.fitness, cfg.trials, g.successes, g.failures, g.timeouts, g.steps, seconds
+            "genome {g}: fitness {} over {} trials ({} successes, {} failures, {} timeouts), {} steps simulated in {seconds:.3} s",
+            e.fitness, cfg.trials, e.successes, e.failures, e.timeouts, e.steps
         )
     })
 }
