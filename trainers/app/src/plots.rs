@@ -110,74 +110,74 @@ pub fn fitness_png(
     history: &[GenerationRecord],
     trials: u32,
 ) -> Result<(), OutputError> {
-    atomic_png(path, SIZE, |root| draw_fitness(root, history, trials))
-}
-
-fn draw_fitness(root: &Canvas, history: &[GenerationRecord], trials: u32) -> Drawn {
-    let biggest = history
-        .iter()
-        .map(|r| r.stats.best_fitness.abs().max(r.stats.min_fitness.abs()))
-        .max()
-        .unwrap_or(0);
-    let (scale, unit) = if biggest >= 100_000 {
-        (1e6, " (×10⁶)")
-    } else {
-        (1.0, "")
-    };
-    let n = history.len().max(1) as f64;
-    let (y0, y1) = bounds(history.iter().flat_map(|r| {
-        [
-            r.stats.best_fitness as f64 / scale,
-            r.stats.min_fitness as f64 / scale,
-        ]
-    }));
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            "Fitness per generation (cf. the paper's Fig. 4)",
-            (FONT, 26),
-        )
-        .margin(18)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.5..n + 0.5, y0..y1)?;
-    axes(
-        &mut chart,
-        "generation",
-        format!("fitness, Σ rewards over {trials} trials{unit}"),
-        16,
-    )
-    .x_label_formatter(&whole)
-    .draw()?;
-    let series = |f: &dyn Fn(&GenerationRecord) -> f64| -> Vec<(f64, f64)> {
-        history
+    atomic_png(path, SIZE, |root| {
+        let biggest = history
             .iter()
-            .map(|r| (r.stats.generation as f64, f(r) / scale))
-            .collect()
-    };
-    let band: Vec<(f64, f64)> = series(&|r| r.stats.best_fitness as f64)
-        .into_iter()
-        .chain(series(&|r| r.stats.min_fitness as f64).into_iter().rev())
-        .collect();
-    chart
-        .draw_series(std::iter::once(Polygon::new(band, BLUE_.mix(0.12))))?
-        .label("range (worst to best)")
-        .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], BLUE_.mix(0.2).filled()));
-    chart
-        .draw_series(LineSeries::new(
-            series(&|r| r.stats.best_fitness as f64),
-            ORANGE_.stroke_width(2),
-        ))?
-        .label("best")
-        .legend(line_key(ORANGE_, 2));
-    chart
-        .draw_series(LineSeries::new(
-            series(&|r| r.stats.mean_fitness),
-            BLUE_.stroke_width(3),
-        ))?
-        .label("mean")
-        .legend(line_key(BLUE_, 3));
-    legend(&mut chart, SeriesLabelPosition::LowerRight, 18)?;
-    Ok(())
+            .map(|r| r.stats.best_fitness.abs().max(r.stats.min_fitness.abs()))
+            .max()
+            .unwrap_or(0);
+        let (scale, unit) = if biggest >= 100_000 {
+            (1e6, " (×10⁶)")
+        } else {
+            (1.0, "")
+        };
+        let n = history.len().max(1) as f64;
+        let (y0, y1) = bounds(history.iter().flat_map(|r| {
+            [
+                r.stats.best_fitness as f64 / scale,
+                r.stats.min_fitness as f64 / scale,
+            ]
+        }));
+        let mut chart = ChartBuilder::on(root)
+            .caption(
+                "Fitness per generation (cf. the paper's Fig. 4)",
+                (FONT, 26),
+            )
+            .margin(18)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d(0.5..n + 0.5, y0..y1)?;
+        axes(
+            &mut chart,
+            "generation",
+            format!("fitness, Σ rewards over {trials} trials{unit}"),
+            16,
+        )
+        .x_label_formatter(&whole)
+        .draw()?;
+        let series = |f: &dyn Fn(&GenerationRecord) -> f64| -> Vec<(f64, f64)> {
+            history
+                .iter()
+                .map(|r| (r.stats.generation as f64, f(r) / scale))
+                .collect()
+        };
+        let band: Vec<(f64, f64)> = series(&|r| r.stats.best_fitness as f64)
+            .into_iter()
+            .chain(series(&|r| r.stats.min_fitness as f64).into_iter().rev())
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(band, BLUE_.mix(0.12))))?
+            .label("range (worst to best)")
+            .legend(|(x, y)| {
+                Rectangle::new([(x, y - 6), (x + 24, y + 6)], BLUE_.mix(0.2).filled())
+            });
+        chart
+            .draw_series(LineSeries::new(
+                series(&|r| r.stats.best_fitness as f64),
+                ORANGE_.stroke_width(2),
+            ))?
+            .label("best")
+            .legend(line_key(ORANGE_, 2));
+        chart
+            .draw_series(LineSeries::new(
+                series(&|r| r.stats.mean_fitness),
+                BLUE_.stroke_width(3),
+            ))?
+            .label("mean")
+            .legend(line_key(BLUE_, 3));
+        legend(&mut chart, SeriesLabelPosition::LowerRight, 18)?;
+        Ok(())
+    })
 }
 
 /// Fig. 6 / Fig. 8: angles, rates and (if any) torques of one trial against time, with the
@@ -191,76 +191,66 @@ pub fn response_png(
     let acts = samples.iter().any(|s| s.tau != [0.0, 0.0]);
     let size = (SIZE.0, if acts { 900 } else { 700 });
     atomic_png(path, size, |root| {
-        draw_response(root, acts, title, start, samples)
+        let root = root.titled(title, (FONT, 26))?;
+        let panels = root.split_evenly((if acts { 3 } else { 2 }, 1));
+        let mut rows: Vec<(f64, [f64; 4], [f64; 2])> = vec![(0.0, start, [0.0, 0.0])];
+        rows.extend(samples.iter().map(|s| (s.t, s.state.to_array(), s.tau)));
+        let t_end = rows.last().map_or(1.0, |r| r.0).max(1e-3);
+        let specs: [(&str, [usize; 2], [&str; 2]); 2] = [
+            ("joint angle (rad)", [0, 1], ["q1", "q2"]),
+            ("joint rate (rad/s)", [2, 3], ["dq1/dt", "dq2/dt"]),
+        ];
+        for (panel, (ylabel, idx, names)) in panels.iter().zip(specs) {
+            let (y0, y1) = bounds(
+                rows.iter()
+                    .flat_map(|r| [r.1[idx[0]], r.1[idx[1]], -0.12, 0.12]),
+            );
+            let mut chart = ChartBuilder::on(panel)
+                .margin(14)
+                .x_label_area_size(40)
+                .y_label_area_size(70)
+                .build_cartesian_2d(0.0..t_end, y0..y1)?;
+            axes(&mut chart, "time (s)", ylabel, 15).draw()?;
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(0.0, -0.1), (t_end, 0.1)],
+                    GREEN_.mix(0.15).filled(),
+                )))?
+                .label("target band [−0.1, 0.1)")
+                .legend(|(x, y)| {
+                    Rectangle::new([(x, y - 6), (x + 24, y + 6)], GREEN_.mix(0.3).filled())
+                });
+            for (k, (&i, color)) in idx.iter().zip([BLUE_, ORANGE_]).enumerate() {
+                chart
+                    .draw_series(LineSeries::new(
+                        rows.iter().map(|r| (r.0, r.1[i])),
+                        color.stroke_width(2),
+                    ))?
+                    .label(names[k])
+                    .legend(line_key(color, 2));
+            }
+            legend(&mut chart, SeriesLabelPosition::UpperRight, 16)?;
+        }
+        if acts {
+            let mut chart = ChartBuilder::on(&panels[2])
+                .margin(14)
+                .x_label_area_size(40)
+                .y_label_area_size(70)
+                .build_cartesian_2d(0.0..t_end, -0.55..0.55)?;
+            axes(&mut chart, "time (s)", "torque (N·m)", 15).draw()?;
+            for (j, color, name) in [(0, BLUE_, "τ1"), (1, RED_, "τ2")] {
+                chart
+                    .draw_series(LineSeries::new(
+                        rows.iter().skip(1).map(|r| (r.0, r.2[j])),
+                        color.stroke_width(1),
+                    ))?
+                    .label(name)
+                    .legend(line_key(color, 2));
+            }
+            legend(&mut chart, SeriesLabelPosition::MiddleRight, 16)?;
+        }
+        Ok(())
     })
-}
-
-fn draw_response(
-    root: &Canvas,
-    acts: bool,
-    title: &str,
-    start: [f64; 4],
-    samples: &[Sample],
-) -> Drawn {
-    let root = root.titled(title, (FONT, 26))?;
-    let panels = root.split_evenly((if acts { 3 } else { 2 }, 1));
-    let mut rows: Vec<(f64, [f64; 4], [f64; 2])> = vec![(0.0, start, [0.0, 0.0])];
-    rows.extend(samples.iter().map(|s| (s.t, s.state.to_array(), s.tau)));
-    let t_end = rows.last().map_or(1.0, |r| r.0).max(1e-3);
-    let specs: [(&str, [usize; 2], [&str; 2]); 2] = [
-        ("joint angle (rad)", [0, 1], ["q1", "q2"]),
-        ("joint rate (rad/s)", [2, 3], ["dq1/dt", "dq2/dt"]),
-    ];
-    for (panel, (ylabel, idx, names)) in panels.iter().zip(specs) {
-        let (y0, y1) = bounds(
-            rows.iter()
-                .flat_map(|r| [r.1[idx[0]], r.1[idx[1]], -0.12, 0.12]),
-        );
-        let mut chart = ChartBuilder::on(panel)
-            .margin(14)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..t_end, y0..y1)?;
-        axes(&mut chart, "time (s)", ylabel, 15).draw()?;
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(0.0, -0.1), (t_end, 0.1)],
-                GREEN_.mix(0.15).filled(),
-            )))?
-            .label("target band [−0.1, 0.1)")
-            .legend(|(x, y)| {
-                Rectangle::new([(x, y - 6), (x + 24, y + 6)], GREEN_.mix(0.3).filled())
-            });
-        for (k, (&i, color)) in idx.iter().zip([BLUE_, ORANGE_]).enumerate() {
-            chart
-                .draw_series(LineSeries::new(
-                    rows.iter().map(|r| (r.0, r.1[i])),
-                    color.stroke_width(2),
-                ))?
-                .label(names[k])
-                .legend(line_key(color, 2));
-        }
-        legend(&mut chart, SeriesLabelPosition::UpperRight, 16)?;
-    }
-    if acts {
-        let mut chart = ChartBuilder::on(&panels[2])
-            .margin(14)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..t_end, -0.55..0.55)?;
-        axes(&mut chart, "time (s)", "torque (N·m)", 15).draw()?;
-        for (j, color, name) in [(0, BLUE_, "τ1"), (1, RED_, "τ2")] {
-            chart
-                .draw_series(LineSeries::new(
-                    rows.iter().skip(1).map(|r| (r.0, r.2[j])),
-                    color.stroke_width(1),
-                ))?
-                .label(name)
-                .legend(line_key(color, 2));
-        }
-        legend(&mut chart, SeriesLabelPosition::MiddleRight, 16)?;
-    }
-    Ok(())
 }
 
 /// Fig. 7: success rate per window of trials.
@@ -269,32 +259,30 @@ pub fn success_rate_png(
     rates: &[(usize, f64)],
     window: usize,
 ) -> Result<(), OutputError> {
-    atomic_png(path, SIZE, |root| draw_success(root, rates, window))
-}
-
-fn draw_success(root: &Canvas, rates: &[(usize, f64)], window: usize) -> Drawn {
-    let n = rates.last().map_or(1, |r| r.0) as f64;
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            "Success rate of Q-learning on the bare arm (cf. the paper's Fig. 7)",
-            (FONT, 26),
+    atomic_png(path, SIZE, |root| {
+        let n = rates.last().map_or(1, |r| r.0) as f64;
+        let mut chart = ChartBuilder::on(root)
+            .caption(
+                "Success rate of Q-learning on the bare arm (cf. the paper's Fig. 7)",
+                (FONT, 26),
+            )
+            .margin(18)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..n, 0.0..1.02)?;
+        axes(
+            &mut chart,
+            "trials",
+            format!("success rate per {window} trials"),
+            16,
         )
-        .margin(18)
-        .x_label_area_size(50)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..n, 0.0..1.02)?;
-    axes(
-        &mut chart,
-        "trials",
-        format!("success rate per {window} trials"),
-        16,
-    )
-    .x_label_formatter(&whole)
-    .draw()?;
-    let pts: Vec<(f64, f64)> = rates.iter().map(|&(t, r)| (t as f64, r)).collect();
-    chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(3)))?;
-    chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE_.filled())))?;
-    Ok(())
+        .x_label_formatter(&whole)
+        .draw()?;
+        let pts: Vec<(f64, f64)> = rates.iter().map(|&(t, r)| (t as f64, r)).collect();
+        chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(3)))?;
+        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE_.filled())))?;
+        Ok(())
+    })
 }
 
 #[cfg(test)]
