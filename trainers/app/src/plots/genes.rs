@@ -66,29 +66,30 @@ fn draw(root: &Canvas, rows: &[GeneRow], title: &str) -> Drawn {
         ))?;
     }
     // The key beside the chart, where no curve can hide under it.
-    let style = TextStyle::from((FONT, 16).into_font());
-    let small = |size| TextStyle::from((FONT, size).into_font());
-    for (i, (name, colour, _)) in lines.iter().enumerate() {
-        let y = 90 + 34 * i as i32;
+    let text = |size| TextStyle::from((FONT, size).into_font());
+    // A curve's entry: its line, its name after it.
+    let entry = |name: &str, colour: RGBColor, y: i32| -> Drawn {
         key.draw(&PathElement::new(
             vec![(10, y), (40, y)],
             colour.stroke_width(3),
         ))?;
-        key.draw_text(name, &style, (48, y - 9))?;
+        Ok(key.draw_text(name, &text(16), (48, y - 9))?)
+    };
+    for (i, (name, colour, _)) in lines.iter().enumerate() {
+        entry(name, *colour, 90 + 34 * i as i32)?;
     }
     let y = 90 + 34 * 3 + 20;
-    key.draw_text("below, per gain:", &style, (10, y))?;
+    key.draw_text("below, per gain:", &text(16), (10, y))?;
     for (i, share) in [0.0, 0.1, 0.2, 0.3, 0.4, 0.5].iter().enumerate() {
         let x = 10 + 40 * i as i32;
-        key.draw(&Rectangle::new(
-            [(x, y + 26), (x + 40, y + 46)],
+        // The swatch, then its frame.
+        for style in [
             shade(*share).filled(),
-        ))?;
-        key.draw(&Rectangle::new(
-            [(x, y + 26), (x + 40, y + 46)],
             RGBColor(190, 190, 190).stroke_width(1),
-        ))?;
-        key.draw_text(&tick(share), &small(13), (x + 14, y + 50))?;
+        ] {
+            key.draw(&Rectangle::new([(x, y + 26), (x + 40, y + 46)], style))?;
+        }
+        key.draw_text(&tick(share), &text(13), (x + 14, y + 50))?;
     }
     for (i, line) in [
         "share of the population at",
@@ -97,13 +98,9 @@ fn draw(root: &Canvas, rows: &[GeneRow], title: &str) -> Drawn {
     .iter()
     .enumerate()
     {
-        key.draw_text(line, &small(14), (10, y + 70 + 18 * i as i32))?;
+        key.draw_text(line, &text(14), (10, y + 70 + 18 * i as i32))?;
     }
-    key.draw(&PathElement::new(
-        vec![(10, y + 124), (40, y + 124)],
-        ORANGE_.stroke_width(3),
-    ))?;
-    key.draw_text("mean", &style, (48, y + 115))?;
+    entry("mean", ORANGE_, y + 124)?;
 
     let panels = bottom.split_evenly((2, 2));
     let units = ["N·m·s/rad", "N·m·s/rad", "N·m/rad", "N·m/rad"];
