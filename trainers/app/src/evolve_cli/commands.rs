@@ -64,17 +64,16 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
     }
 }
 
-pub(super) fn unix_time() -> u64 {
-    SystemTime::now()
+/// `runs/<kind>__seed<S>__<unix time>` (without `__seed<S>` when there is no seed): the
+/// default folder's name, to which `-2`, `-3`, … are appended when runs started in the same
+/// second took it (each name is taken by creating its folder, so that a default never
+/// collides with another run's).
+pub(super) fn default_base(kind: &str, seed: Option<u64>) -> PathBuf {
+    let seed = seed.map_or(String::new(), |s| format!("__seed{s}"));
+    let time = SystemTime::now()
         .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs())
-}
-
-/// `runs/<kind>__seed<S>__<unix time>`: the default folder's name, to which `-2`, `-3`, …
-/// are appended when runs started in the same second took it (each name is taken by
-/// creating its folder, so that a default never collides with another run's).
-fn default_base(kind: &str, seed: u64) -> PathBuf {
-    PathBuf::from(format!("runs/{kind}__seed{seed}__{}", unix_time()))
+        .map_or(0, |d| d.as_secs());
+    PathBuf::from(format!("runs/{kind}{seed}__{time}"))
 }
 
 fn evolve(args: &RunArgs) -> Result<(), Failure> {
@@ -84,7 +83,9 @@ fn evolve(args: &RunArgs) -> Result<(), Failure> {
             let evo = Evolution::new(settings, args.threads).map_err(bad_input)?;
             let run = match &out {
                 Some(dir) => RunDir::create(dir, &settings),
-                None => RunDir::create_unique(&default_base("evolve", settings.seed), &settings),
+                None => {
+                    RunDir::create_unique(&default_base("evolve", Some(settings.seed)), &settings)
+                }
             };
             (run.map_err(folder_err)?, evo)
         }
@@ -226,7 +227,7 @@ const COMPARE_STREAM: u64 = 2 << 32;
 
 fn compare(args: &CompareArgs) -> Result<(), Failure> {
     let (cfg, seed) = learning(&args.learn)?;
-    let (dir, _lock) = claim(args.out.as_ref(), || default_base("compare", seed))?;
+    let (dir, _lock) = claim(args.out.as_ref(), || default_base("compare", Some(seed)))?;
     let start = Instant::now();
     let learner = Learner::paper_comparison();
     let report = learn(&learner, &cfg, mix(seed, COMPARE_STREAM), true).map_err(failed)?;

@@ -11,7 +11,7 @@ use twolink_trainers::landscape::{landscape_csv, passive_landscape, shares};
 use twolink_trainers::{LearnConfig, MAX_THREADS};
 
 use super::cli::whole;
-use super::commands::{Failure, claim, failed, say, unix_time};
+use super::commands::{Failure, claim, default_base, failed, say};
 
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
@@ -36,9 +36,7 @@ pub fn landscape(args: &LandscapeArgs) -> Result<(), Failure> {
         integrator: args.integrator.unwrap_or_default(),
         ..LearnConfig::default()
     };
-    let (dir, _lock) = claim(args.out.as_ref(), || {
-        PathBuf::from(format!("runs/landscape__{}", unix_time()))
-    })?;
+    let (dir, _lock) = claim(args.out.as_ref(), || default_base("landscape", None))?;
     let start = Instant::now();
     let bodies = passive_landscape(&cfg, args.threads).map_err(failed)?;
     let seconds = start.elapsed().as_secs_f64();
