@@ -29,10 +29,10 @@ fn learning(c: &mut Criterion) {
             trials,
             ..LearnConfig::default()
         };
-        let steps = learn(&learner, &cfg, 7, false).unwrap().steps;
+        let steps = learn(&learner, &cfg, 7, false).unwrap().figures.steps;
         g.throughput(Throughput::Elements(steps));
         g.bench_function(format!("native/{name}"), |b| {
-            b.iter(|| black_box(learn(&learner, &cfg, 7, false).unwrap().fitness))
+            b.iter(|| black_box(learn(&learner, &cfg, 7, false).unwrap().figures.fitness))
         });
         let anchor_steps = plain_learn(&learner, &cfg, 7, Physics::Textbook)
             .unwrap()
@@ -59,13 +59,13 @@ fn learning(c: &mut Criterion) {
     let steps: u64 = learn_all(&jobs, &cfg)
         .iter()
         .flatten()
-        .map(|r| r.steps)
+        .map(|r| r.figures.steps)
         .sum();
     g.throughput(Throughput::Elements(steps));
     g.bench_function("one_at_a_time/8_runs_1117845_table5", |b| {
         b.iter(|| {
             let runs = jobs.iter().map(|(l, seed)| learn(l, &cfg, *seed, false));
-            black_box(runs.map(|r| r.unwrap().fitness).sum::<i64>())
+            black_box(runs.map(|r| r.unwrap().figures.fitness).sum::<i64>())
         })
     });
     g.bench_function("lockstep/8_runs_1117845_table5", |b| {
@@ -74,7 +74,7 @@ fn learning(c: &mut Criterion) {
                 learn_all(&jobs, &cfg)
                     .iter()
                     .flatten()
-                    .map(|r| r.fitness)
+                    .map(|r| r.figures.fitness)
                     .sum::<i64>(),
             )
         })

@@ -103,31 +103,21 @@ pub fn evaluate_genome(
     ))
 }
 
-/// The figures of one evaluated genome, as cached and checkpointed.
+/// The figures of one learning run (a [`LearnReport`]'s), as a genome's are cached and
+/// checkpointed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Evaluation {
-    /// Σ rewards over the trials.
+    /// Σ rewards over the trials, equation (4): 100·(successes − failures).
     pub fitness: i64,
-    /// Successful trials.
+    /// Trials that reached the target.
     pub successes: u32,
-    /// Failed trials.
+    /// Trials that left the allowed region.
     pub failures: u32,
-    /// Truncated trials.
+    /// Trials truncated at `max_steps`.
     pub timeouts: u32,
-    /// Integration steps simulated.
+    /// Integration steps actually simulated (less than the trials' lengths add up to when
+    /// one trial stands for many identical ones).
     pub steps: u64,
-}
-
-impl From<&LearnReport> for Evaluation {
-    fn from(r: &LearnReport) -> Self {
-        Self {
-            fitness: r.fitness,
-            successes: r.successes,
-            failures: r.failures,
-            timeouts: r.timeouts,
-            steps: r.steps,
-        }
-    }
 }
 
 /// What one batch evaluation cost.
@@ -264,12 +254,12 @@ impl Evaluator {
         let others: Vec<Result<(Genome, Evaluation), TrainError>> = self.pool.install(|| {
             rest.par_iter()
                 .with_max_len(1)
-                .map(|g| evaluate_genome(g, &cfg, seed, false).map(|r| (*g, Evaluation::from(&r))))
+                .map(|g| evaluate_genome(g, &cfg, seed, false).map(|r| (*g, r.figures)))
                 .collect()
         });
         let fresh = learned
             .into_iter()
-            .map(|(i, r)| r.map(|r| (learners[i], Evaluation::from(&r))))
+            .map(|(i, r)| r.map(|r| (learners[i], r.figures)))
             .chain(others)
             .collect::<Result<Vec<_>, _>>()?;
         let cost = BatchCost::of(&fresh);

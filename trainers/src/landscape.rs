@@ -98,7 +98,7 @@ fn body(genome: Genome, cfg: &LearnConfig) -> Result<Body, TrainError> {
     Ok(Body {
         genome,
         ending,
-        steps: u32::try_from(report.steps).expect("one trial is at most u32::MAX steps"),
+        steps: u32::try_from(report.figures.steps).expect("one trial is at most u32::MAX steps"),
     })
 }
 

@@ -396,7 +396,7 @@ mod tests {
             .iter()
             .map(|(learner, seed)| learn(learner, &cfg, *seed, false).unwrap())
             .collect();
-        assert!(alone.iter().all(|r| r.steps > 0));
+        assert!(alone.iter().all(|r| r.figures.steps > 0));
         let got = by_lockstep(&jobs, &cfg);
         for (report, alone) in got.into_iter().zip(&alone) {
             assert_eq!(&report.unwrap(), alone);

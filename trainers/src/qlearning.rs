@@ -11,6 +11,7 @@ use twolink_env_core::{
 use twolink_env_core::simd::{self, Isa, Kernel, Path};
 
 use crate::error::{TrainError, in_range};
+use crate::fitness::Evaluation;
 use crate::qtable::{BLOCK_LEN, MAX_ACTIONS, QTable};
 
 /// Settings of one learning run (Table 2).
@@ -106,16 +107,10 @@ pub struct Sample {
 /// The summary of a learning run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LearnReport {
-    /// Sum of rewards over all trials, equation (4): 100·(successes − failures).
-    pub fitness: i64,
-    /// Trials that reached the target.
-    pub successes: u32,
-    /// Trials that left the allowed region.
-    pub failures: u32,
-    /// Trials truncated at `max_steps`.
-    pub timeouts: u32,
-    /// Integration steps actually simulated.
-    pub steps: u64,
+    /// The run's fitness, equation (4), its trials by ending and the integration steps
+    /// actually simulated: the report's serde form, field by field.
+    #[serde(flatten)]
+    pub figures: Evaluation,
     /// Outcome of each trial, in order (`Running` marks a timeout).
     #[serde(skip)]
     pub outcomes: Vec<Outcome>,
@@ -167,11 +162,13 @@ impl LearnReport {
         let count = |o: Outcome| outcomes.iter().filter(|&&x| x == o).count() as u32;
         let (successes, failures) = (count(Outcome::Success), count(Outcome::Failure));
         Self {
-            fitness: 100 * (i64::from(successes) - i64::from(failures)),
-            successes,
-            failures,
-            timeouts: outcomes.len() as u32 - successes - failures,
-            steps,
+            figures: Evaluation {
+                fitness: 100 * (i64::from(successes) - i64::from(failures)),
+                successes,
+                failures,
+                timeouts: outcomes.len() as u32 - successes - failures,
+                steps,
+            },
             outcomes,
             lengths,
             last_trial,
@@ -617,7 +614,7 @@ mod tests {
         };
         for learner in &learners {
             let chosen = learn(learner, &cfg, 7, true).unwrap();
-            assert!(chosen.steps > 0);
+            assert!(chosen.figures.steps > 0);
             // Every path the CPU runs: the same report.
             for path in simd::available() {
                 let r = learn_on_path(path, learner, &cfg, 7, true).unwrap();

@@ -21,16 +21,23 @@ fn a_budget_run_is_a_prefix_of_a_run_of_trials() {
     assert_eq!(full.lengths.len(), 300);
     assert_eq!(
         full.lengths.iter().map(|&k| u64::from(k)).sum::<u64>(),
-        full.steps
+        full.figures.steps
     );
-    for steps in [1, 999, 10_000, full.steps / 3, full.steps - 1, full.steps] {
+    for steps in [
+        1,
+        999,
+        10_000,
+        full.figures.steps / 3,
+        full.figures.steps - 1,
+        full.figures.steps,
+    ] {
         let budget = Budget {
             steps,
             greedy_every: None,
         };
         let cut = learn_for(&learner, &cfg(u32::MAX), 5, &budget).unwrap();
         let n = cut.outcomes.len();
-        assert_eq!(cut.steps, steps, "budget {steps}");
+        assert_eq!(cut.figures.steps, steps, "budget {steps}");
         assert_eq!(cut.outcomes[..], full.outcomes[..n], "budget {steps}");
         assert_eq!(cut.lengths[..], full.lengths[..n], "budget {steps}");
         // Every trial that fits is finished; the next one did not.
@@ -54,7 +61,7 @@ fn a_budget_run_is_a_prefix_of_a_run_of_trials() {
     .unwrap();
     assert_eq!(capped.outcomes[..], full.outcomes[..40]);
     assert_eq!(
-        capped.steps,
+        capped.figures.steps,
         full.lengths[..40]
             .iter()
             .map(|&k| u64::from(k))

@@ -24,7 +24,7 @@ fn assert_learns_as_plain(
     let native = learn(learner, cfg, seed, true).unwrap();
     let plain = plain_learn(learner, cfg, seed, Physics::Native).unwrap();
     assert_eq!(native.outcomes, plain.outcomes, "{what}");
-    assert_eq!(native.steps, plain.steps, "{what}");
+    assert_eq!(native.figures.steps, plain.steps, "{what}");
     let last = native.last_trial.as_ref().unwrap().last().unwrap().state;
     assert_eq!(last, plain.last, "{what}");
     native
@@ -75,8 +75,8 @@ fn learners_that_never_see_a_reward_equal_the_plain_statement() {
             ..LearnConfig::default()
         };
         let native = assert_learns_as_plain(&learner, &cfg, 5, genes);
-        assert_eq!(native.successes, 0, "genome {genes}");
-        assert_eq!(native.failures > 0, some_fail, "genome {genes}");
+        assert_eq!(native.figures.successes, 0, "genome {genes}");
+        assert_eq!(native.figures.failures > 0, some_fail, "genome {genes}");
     }
 }
 
@@ -98,8 +98,12 @@ fn the_passive_short_cut_is_exact() {
         let full = learn(&learner, &cfg, genome_seed(3, &genome), false).unwrap();
         let short = evaluate_genome(&genome, &cfg, 3, false).unwrap();
         assert_eq!(full.outcomes, short.outcomes, "{genes}");
-        assert_eq!(full.fitness, short.fitness, "{genes}");
-        assert_eq!(short.steps * 40, full.steps, "{genes}: steps of one trial");
+        assert_eq!(full.figures.fitness, short.figures.fitness, "{genes}");
+        assert_eq!(
+            short.figures.steps * 40,
+            full.figures.steps,
+            "{genes}: steps of one trial"
+        );
     }
 }
 
@@ -107,20 +111,24 @@ fn the_passive_short_cut_is_exact() {
 fn reference_numbers_of_the_evolved_and_the_still_body() {
     let cfg = LearnConfig::default();
     let best = evaluate_genome(&Genome::PAPER_BEST, &cfg, 0, true).unwrap();
-    assert_eq!(best.fitness, 2_000_000);
+    assert_eq!(best.figures.fitness, 2_000_000);
     assert_eq!(
-        (best.successes, best.failures, best.timeouts),
+        (
+            best.figures.successes,
+            best.figures.failures,
+            best.figures.timeouts
+        ),
         (20_000, 0, 0)
     );
-    assert_eq!(best.steps, 2_800);
+    assert_eq!(best.figures.steps, 2_800);
     let trial = best.last_trial.unwrap();
     assert_eq!(trial.len(), 2_800);
     assert!((trial.last().unwrap().t - 2.8).abs() < 1e-9);
     assert_eq!(Outcome::of(&trial.last().unwrap().state), Outcome::Success);
 
     let still = evaluate_genome(&"0000000".parse().unwrap(), &cfg, 0, false).unwrap();
-    assert_eq!(still.fitness, 0);
-    assert_eq!(still.timeouts, 20_000);
+    assert_eq!(still.figures.fitness, 0);
+    assert_eq!(still.figures.timeouts, 20_000);
 }
 
 #[test]
@@ -130,7 +138,10 @@ fn the_comparison_learner_learns_fast_then_plateaus() {
     let cfg = LearnConfig::default();
     let r = learn(&Learner::paper_comparison(), &cfg, 0, false).unwrap();
     let rate = r.success_rate(1000);
-    eprintln!("success rate per 1000 trials: {rate:?}; {} steps", r.steps);
+    eprintln!(
+        "success rate per 1000 trials: {rate:?}; {} steps",
+        r.figures.steps
+    );
     assert!(rate[0].1 < 0.4, "first 1000 trials: {}", rate[0].1);
     assert!(
         (0.4..0.85).contains(&rate[1].1),
@@ -140,13 +151,13 @@ fn the_comparison_learner_learns_fast_then_plateaus() {
     let late: f64 = rate[10..].iter().map(|x| x.1).sum::<f64>() / 10.0;
     assert!((0.7..0.95).contains(&late), "trials 10 001–20 000: {late}");
     assert!(
-        (30_000_000..55_000_000).contains(&r.steps),
+        (30_000_000..55_000_000).contains(&r.figures.steps),
         "{} steps",
-        r.steps
+        r.figures.steps
     );
     assert_eq!(
-        r.fitness,
-        100 * (i64::from(r.successes) - i64::from(r.failures))
+        r.figures.fitness,
+        100 * (i64::from(r.figures.successes) - i64::from(r.figures.failures))
     );
 }
 
@@ -161,7 +172,10 @@ fn observed_subsets_set_the_table_size() {
         let g: Genome = genes.parse().unwrap();
         let r = evaluate_genome(&g, &cfg, 1, false).unwrap();
         assert_eq!(r.outcomes.len(), 5);
-        assert_eq!(r.successes + r.failures + r.timeouts, 5);
+        assert_eq!(
+            r.figures.successes + r.figures.failures + r.figures.timeouts,
+            5
+        );
     }
 }
 

@@ -300,7 +300,7 @@ impl RunDir {
         };
         let report = evaluate_genome(&best, &s.learning, s.seed, true)?;
         let file = BestFile {
-            summary: GenomeSummary::new(best, &(&report).into()),
+            summary: GenomeSummary::new(best, &report.figures),
             generation: evo.history().len(),
             seed: s.seed,
         };

@@ -129,7 +129,7 @@ fn the_shipped_paper_config_is_the_papers_settings() {
 #[test]
 fn fitness_computed_elsewhere_gives_the_same_run() {
     // What a cluster driver does: evaluate the new genomes itself, then hand them over.
-    use twolink_trainers::{BatchCost, Evaluation, evaluate_genome};
+    use twolink_trainers::{BatchCost, evaluate_genome};
     let whole = run(small(), 2);
     let s = small();
     let mut outside = Evolution::new(s, 1).unwrap();
@@ -142,7 +142,7 @@ fn fitness_computed_elsewhere_gives_the_same_run() {
             .iter()
             .map(|g| {
                 let r = evaluate_genome(g, &s.learning, s.seed, false).unwrap();
-                (*g, Evaluation::from(&r))
+                (*g, r.figures)
             })
             .collect();
         let cost = BatchCost {
@@ -158,7 +158,7 @@ fn fitness_computed_elsewhere_gives_the_same_run() {
 
 #[test]
 fn ask_and_tell_give_the_same_run_in_any_order() {
-    use twolink_trainers::{Evaluation, evaluate_genome};
+    use twolink_trainers::evaluate_genome;
     let whole = run(small(), 2);
     let s = small();
     let mut driven = Evolution::new(s, 1).unwrap();
@@ -174,7 +174,7 @@ fn ask_and_tell_give_the_same_run_in_any_order() {
             .iter()
             .map(|g| {
                 let r = evaluate_genome(g, &s.learning, s.seed, false).unwrap();
-                (*g, Evaluation::from(&r))
+                (*g, r.figures)
             })
             .collect();
         known.reverse();
@@ -187,7 +187,7 @@ fn ask_and_tell_give_the_same_run_in_any_order() {
 
 #[test]
 fn tell_refuses_evaluations_that_do_not_fit_the_question() {
-    use twolink_trainers::{Evaluation, evaluate_genome};
+    use twolink_trainers::evaluate_genome;
     let s = small();
     let mut evo = Evolution::new(s, 1).unwrap();
     let asked = evo.ask();
@@ -195,7 +195,7 @@ fn tell_refuses_evaluations_that_do_not_fit_the_question() {
         .iter()
         .map(|g| {
             let r = evaluate_genome(g, &s.learning, s.seed, false).unwrap();
-            (*g, Evaluation::from(&r))
+            (*g, r.figures)
         })
         .collect();
     let missing = evo.tell(known[1..].to_vec(), 0.0).unwrap_err().to_string();
@@ -226,7 +226,7 @@ fn tell_refuses_evaluations_that_do_not_fit_the_question() {
 
 #[test]
 fn tell_refuses_a_wall_time_or_a_fitness_that_cannot_be() {
-    use twolink_trainers::{Evaluation, evaluate_genome};
+    use twolink_trainers::evaluate_genome;
     let s = small();
     let mut evo = Evolution::new(s, 1).unwrap();
     let known: Vec<_> = evo
@@ -234,7 +234,7 @@ fn tell_refuses_a_wall_time_or_a_fitness_that_cannot_be() {
         .iter()
         .map(|g| {
             let r = evaluate_genome(g, &s.learning, s.seed, false).unwrap();
-            (*g, Evaluation::from(&r))
+            (*g, r.figures)
         })
         .collect();
     for seconds in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1.0] {

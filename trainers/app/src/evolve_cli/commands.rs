@@ -195,7 +195,7 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
     let report = evaluate_genome(&args.genome, &cfg, seed, args.out.is_some()).map_err(failed)?;
     let seconds = start.elapsed().as_secs_f64();
     let summary = RunSummary {
-        summary: GenomeSummary::new(args.genome, &(&report).into()),
+        summary: GenomeSummary::new(args.genome, &report.figures),
         seed,
         trials: cfg.trials,
         seconds,
@@ -264,7 +264,7 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
     let summary = CompareSummary {
         genome: None,
         learner: "bare arm, all four variables observed, Table 8 actions",
-        figures: Evaluation::from(&report),
+        figures: report.figures,
         seed,
         trials: cfg.trials,
         window: args.window,
@@ -276,10 +276,10 @@ fn compare(args: &CompareArgs) -> Result<(), Failure> {
         format!(
             "compare: {} trials, {} successes, {} failures, {} timeouts, {} steps in {:.3} s → {}",
             cfg.trials,
-            report.successes,
-            report.failures,
-            report.timeouts,
-            report.steps,
+            report.figures.successes,
+            report.figures.failures,
+            report.figures.timeouts,
+            report.figures.steps,
             seconds,
             dir.display()
         )
