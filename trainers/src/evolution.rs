@@ -74,33 +74,6 @@ pub struct GenerationRecord {
     pub seconds: f64,
 }
 
-/// One value of a [`GenerationRecord`], as `generations.csv` writes it and Python reads it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Column {
-    /// A count or a generation number.
-    Count(u64),
-    /// A fitness (Σ rewards).
-    Fitness(i64),
-    /// A mean fitness, written as Rust prints an `f64`.
-    Mean(f64),
-    /// A genome, written as its seven digits.
-    Genome(Genome),
-    /// A wall time (s), written to the millisecond.
-    Seconds(f64),
-}
-
-impl std::fmt::Display for Column {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Count(n) => write!(f, "{n}"),
-            Self::Fitness(n) => write!(f, "{n}"),
-            Self::Mean(x) => write!(f, "{x}"),
-            Self::Genome(g) => write!(f, "{g}"),
-            Self::Seconds(s) => write!(f, "{s:.3}"),
-        }
-    }
-}
-
 impl GenerationRecord {
     /// The columns of `generations.csv`, in order: the one statement of its schema, which
     /// the CSV writer and the checks of a resumed run read. Python's rows are the record's
@@ -139,22 +112,23 @@ impl GenerationRecord {
         )
     }
 
-    /// The row's values, in the order of [`GenerationRecord::COLUMNS`].
-    pub fn values(&self) -> [Column; 11] {
+    /// The row's values as `generations.csv` writes them, in the order of
+    /// [`GenerationRecord::COLUMNS`]: numbers and the genome as Rust prints them, the wall
+    /// time to the millisecond.
+    pub fn values(&self) -> [String; 11] {
         let s = &self.stats;
-        let count = |n: usize| Column::Count(n as u64);
         [
-            count(s.generation),
-            Column::Mean(s.mean_fitness),
-            Column::Fitness(s.best_fitness),
-            Column::Fitness(s.min_fitness),
-            Column::Genome(s.best_genome),
-            count(s.learners),
-            count(s.unique_genomes),
-            count(self.evaluations),
-            count(self.learning_runs),
-            Column::Count(self.steps),
-            Column::Seconds(self.seconds),
+            s.generation.to_string(),
+            s.mean_fitness.to_string(),
+            s.best_fitness.to_string(),
+            s.min_fitness.to_string(),
+            s.best_genome.to_string(),
+            s.learners.to_string(),
+            s.unique_genomes.to_string(),
+            self.evaluations.to_string(),
+            self.learning_runs.to_string(),
+            self.steps.to_string(),
+            format!("{:.3}", self.seconds),
         ]
     }
 }

@@ -21,7 +21,7 @@ mod simd;
 
 pub use error::{GenomeError, TrainError};
 pub use evolution::{
-    CHECKPOINT_VERSION, Checkpoint, Column, Evaluate, Evolution, EvolveSettings, GenerationRecord,
+    CHECKPOINT_VERSION, Checkpoint, Evaluate, Evolution, EvolveSettings, GenerationRecord,
 };
 pub use fitness::{
     BatchCost, Evaluation, Evaluator, MAX_THREADS, MAX_TRIALS, evaluate_genome, genome_seed,

@@ -353,8 +353,7 @@ pub fn generations_csv(history: &[GenerationRecord]) -> String {
     let mut s = GenerationRecord::COLUMNS.join(",");
     s.push('\n');
     for r in history {
-        let cells: Vec<String> = r.values().iter().map(ToString::to_string).collect();
-        s.push_str(&cells.join(","));
+        s.push_str(&r.values().join(","));
         s.push('\n');
     }
     s
