@@ -450,6 +450,11 @@ def test_a_row_at_ten_milliseconds_runs_and_resumes_apart(
         ({"budget": 100, "evolved_arm_time": 1.0}, "go with arm_time"),
         ({"budget": 100, "frame_skips": (0,)}, "frame skip"),
         ({"budget": 100, "frame_skips": ()}, "frame_skips is empty"),
+        (
+            {"budget": 100, "learners": ("qlearning", "passive"), "frame_skips": (10,)},
+            r"nothing to run: qlearning and passive run at frame skip 1 only, "
+            r"frame_skips = \(10,\)",
+        ),
         ({"budget": 2**64}, "budget"),
         ({"budget": 100, "max_time": 1e300}, "max_time"),
         ({"budget": 100, "learners": ("qlearning",), "max_time": -1.0}, "max_time"),
@@ -459,7 +464,7 @@ def test_bad_budgets_are_refused_before_any_work(
     kwargs: dict, message: str, tmp_path: Path
 ) -> None:
     out = tmp_path / "bad"
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(InvalidParameterError, match=message):
         compare.prepare(
             compare.CompareConfig(out=str(out), **{"learners": ("passive",), **kwargs})
         )

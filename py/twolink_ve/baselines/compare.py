@@ -296,6 +296,11 @@ def prepare(cfg: CompareConfig) -> Plan:
     cfg.learners = learners
     plan = Plan(cfg, bodies(cfg.evolve_run))
     rows = _rows(cfg)
+    if not rows:
+        raise InvalidParameterError(
+            f"nothing to run: {' and '.join(learners)} run at frame skip 1 only, frame_skips"
+            f" = {cfg.frame_skips}: expected 1 among the frame skips or a deep learner"
+        )
     plan.budgets = {(b.name, r): _budget(cfg, b.name, r) for b in plan.bodies for r in rows}
     checked = {}
     for b in plan.bodies:
