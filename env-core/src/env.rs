@@ -106,7 +106,7 @@ impl Env {
         let (lo, hi) = FAILURE_BOX;
         for (name, value) in ArmState::NAMES.iter().zip(state.to_array()) {
             if !(lo..hi).contains(&value) {
-                return Err(EnvError::StateOutOfRange {
+                return Err(EnvError::InvalidState {
                     name,
                     value,
                     expected: "a start inside the allowed box, from -0.9 (included) to 0.7 \
@@ -192,7 +192,7 @@ impl Env {
         }
         let reach = one_step_reach(self.arm.params(), task.dt, self.arm.integrator())?;
         if steps == 0 || Outcome::of(state) != outcome || !within_reach(state, reach) {
-            return Err(EnvError::StateOutOfRange {
+            return Err(EnvError::InvalidState {
                 name: "q1",
                 value: state.q1,
                 expected: "a state that the recorded outcome and step count can have left \

@@ -70,23 +70,16 @@ pub enum EnvError {
         /// `max_time / dt`.
         steps: f64,
     },
-    /// A state variable is NaN or infinite.
-    #[error("invalid state variable `{name}` = {}: expected a finite number", shown(*.value))]
+    /// A state variable that is NaN or infinite, or outside the range where it must lie: a
+    /// start outside the allowed box, or a restored state that the trial it claims to be in
+    /// cannot have reached.
+    #[error("invalid state variable `{name}` = {}: expected {expected}", shown(*.value))]
     InvalidState {
         /// `q1`, `q2`, `dq1` or `dq2`.
         name: &'static str,
         /// The value given.
         value: f64,
-    },
-    /// A state variable outside the range where it must lie: a start outside the allowed
-    /// box, or a restored state that the trial it claims to be in cannot have reached.
-    #[error("invalid state variable `{name}` = {}: expected {expected}", shown(*.value))]
-    StateOutOfRange {
-        /// `q1`, `q2`, `dq1` or `dq2`.
-        name: &'static str,
-        /// The value given.
-        value: f64,
-        /// The allowed range in words.
+        /// What was expected in words.
         expected: &'static str,
     },
     /// A restored step count beyond the trial's length.

@@ -56,7 +56,12 @@ impl ArmState {
     pub fn validate(&self) -> Result<()> {
         for (name, value) in Self::NAMES.iter().zip(self.to_array()) {
             if !value.is_finite() {
-                return Err(EnvError::InvalidState { name, value });
+                let expected = "a finite number";
+                return Err(EnvError::InvalidState {
+                    name,
+                    value,
+                    expected,
+                });
             }
         }
         Ok(())

@@ -137,9 +137,7 @@ fn env_kind(e: &EnvError) -> Kind {
         | EnvError::WrongObsType { .. }
         | EnvError::MismatchedConfig { .. }
         | EnvError::IndexOutOfRange { .. } => Kind::Parameter,
-        EnvError::InvalidState { .. }
-        | EnvError::StateOutOfRange { .. }
-        | EnvError::StepsOutOfRange { .. } => Kind::State,
+        EnvError::InvalidState { .. } | EnvError::StepsOutOfRange { .. } => Kind::State,
         EnvError::InvalidAction { .. } | EnvError::InvalidTorque { .. } => Kind::Action,
     }
 }
