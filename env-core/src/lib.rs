@@ -49,7 +49,7 @@ pub use modes::{ActionMode, EnvConfig, ObsMode};
 pub use observation::{BIN_EDGES, Observed, bin};
 pub use params::ArmParams;
 pub use reading::Reading;
-pub use render::{Frame, IMAGE_SIDE, check_image_size, render};
+pub use render::{Frame, IMAGE_SIDE, render};
 pub use rng::splitmix64;
 pub use state::ArmState;
 pub use task::{FAILURE_REWARD, Outcome, SUCCESS_REWARD, TaskParams, max_steps_for};

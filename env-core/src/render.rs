@@ -98,20 +98,14 @@ fn arc(
 /// The sides an image of [`render`] may have, in pixels.
 pub const IMAGE_SIDE: std::ops::RangeInclusive<usize> = 16..=4096;
 
-/// Refuses an image size of [`render`] outside [`IMAGE_SIDE`] (16 to 4096 pixels a side).
-pub fn check_image_size(width: usize, height: usize) -> Result<()> {
+/// Draws the arm of `params` in `state` on a `width × height` image (each 16..=4096
+/// pixels). The base sits at the centre; the target pose (q1 = q2 = 0) is shown in green
+/// along the +x axis. A side outside [`IMAGE_SIDE`] is refused.
+pub fn render(params: &ArmParams, state: &ArmState, width: usize, height: usize) -> Result<Frame> {
     for (name, v) in [("width", width), ("height", height)] {
         let expected = "an image size from 16 to 4096 pixels";
         finite_and(IMAGE_SIDE.contains(&v), name, v as f64, expected)?;
     }
-    Ok(())
-}
-
-/// Draws the arm of `params` in `state` on a `width × height` image (each 16..=4096
-/// pixels). The base sits at the centre; the target pose (q1 = q2 = 0) is shown in green
-/// along the +x axis.
-pub fn render(params: &ArmParams, state: &ArmState, width: usize, height: usize) -> Result<Frame> {
-    check_image_size(width, height)?;
     state.validate()?;
     let rgb = BACKGROUND.repeat(width * height);
     let mut f = Frame { width, height, rgb };
