@@ -409,20 +409,29 @@ fn a_rows_values_are_its_fields_in_the_order_of_the_columns() {
         Some(GenerationRecord::COLUMNS.join(",").as_str())
     );
     let third: Vec<&str> = lines.nth(2).unwrap().split(',').collect();
+    // Each cell read by its column's name, so that a column named in the wrong place
+    // (COLUMNS and values() out of step) fails here even though the header is COLUMNS.
+    let cell = |name: &str| {
+        let i = GenerationRecord::COLUMNS.iter().position(|c| *c == name);
+        third[i.unwrap_or_else(|| panic!("no column {name}"))].to_string()
+    };
     let s = &r.stats;
     let expected = [
-        s.generation.to_string(),
-        s.mean_fitness.to_string(),
-        s.best_fitness.to_string(),
-        s.min_fitness.to_string(),
-        s.best_genome.to_string(),
-        s.learners.to_string(),
-        s.unique_genomes.to_string(),
-        r.evaluations.to_string(),
-        r.learning_runs.to_string(),
-        r.steps.to_string(),
-        format!("{:.3}", r.seconds),
+        ("generation", s.generation.to_string()),
+        ("mean_fitness", s.mean_fitness.to_string()),
+        ("best_fitness", s.best_fitness.to_string()),
+        ("min_fitness", s.min_fitness.to_string()),
+        ("best_genome", s.best_genome.to_string()),
+        ("learners", s.learners.to_string()),
+        ("unique_genomes", s.unique_genomes.to_string()),
+        ("evaluations", r.evaluations.to_string()),
+        ("learning_runs", r.learning_runs.to_string()),
+        ("steps", r.steps.to_string()),
+        ("seconds", format!("{:.3}", r.seconds)),
     ];
-    assert_eq!(third, expected);
+    assert_eq!(third.len(), expected.len());
+    for (name, value) in expected {
+        assert_eq!(cell(name), value, "column {name}");
+    }
     assert!(r.log_line(6).starts_with("generation 3/6: mean "));
 }
