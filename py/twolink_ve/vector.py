@@ -61,15 +61,9 @@ SNAPSHOT = (
 what it needs to continue exactly (the core checks their values)."""
 
 
-def _native_seed(seed: int | None) -> int:
-    """The core's generator seed drawn from Gymnasium's generator for ``seed``."""
-    return int(seeding.np_random(seed)[0].integers(0, 2**63))
-
-
 def _alone(method: Callable[..., Any]) -> Callable[..., Any]:
-    """``method``, which makes several native calls, with the env to itself: a call while
-    another thread is inside one is refused, as each native call refuses it, so that no
-    other call lands between them."""
+    """``method`` holding the env's token, so that no other thread's call lands between its
+    native calls."""
 
     @functools.wraps(method)
     def call(self: TwoLinkVEVectorEnv, *args: Any, **kwargs: Any) -> Any:
@@ -86,22 +80,12 @@ def _alone(method: Callable[..., Any]) -> Callable[..., Any]:
     return call
 
 
-def _autoreset_mode(value: Any) -> AutoresetMode:
-    """An :class:`AutoresetMode` from itself or its value (``"NextStep"``, …)."""
-    try:
-        return AutoresetMode(value)
-    except ValueError:
-        raise InvalidParameterError(
-            f"invalid parameter `autoreset_mode` = {value!r}: expected one of "
-            f"{', '.join(repr(m.value) for m in AutoresetMode)} or a gymnasium AutoresetMode"
-        ) from None
-
-
 class TwoLinkVEVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`twolink_ve.TwoLinkVEEnv` stepped natively.
 
     ``gym.make_vec("TwoLinkVE-v0", num_envs=N, vectorization_mode="vector_entry_point")``
-    builds one. It takes the single env's arguments (see its docstring) plus:
+    builds one. Its arguments, spaces, info keys, rendering (``"rgb_array"`` only, per
+    sub-env), metadata and errors are the single env's (see its docstring), plus:
 
     * ``stiffness``, ``damping``: a pair for every sub-env, or arrays of shape
       ``(num_envs, 2)`` giving each sub-env its own body (N·m/rad, N·m·s/rad);
@@ -117,7 +101,6 @@ class TwoLinkVEVectorEnv(VectorEnv):
       after ``max_time``); the sub-envs truncate at the earlier of this and ``max_time``,
       and, as Gymnasium's ``TimeLimit``, flag the limit's step truncated even when it
       terminates.
-
     * ``autoreset_mode``: what happens to a sub-env whose trial ended, one of Gymnasium's
       :class:`gymnasium.vector.AutoresetMode` (or its value): ``"NextStep"`` (the default)
       — the next ``step`` ignores its action and returns its reset observation, reward 0
@@ -128,26 +111,19 @@ class TwoLinkVEVectorEnv(VectorEnv):
       entry per sub-env) resets the masked ones, and stepping an ended sub-env before that
       raises ``gymnasium.error.ResetNeeded``. TorchRL needs ``"SameStep"`` or
       ``"Disabled"``. The mode is ``metadata["autoreset_mode"]`` and ``autoreset_mode``;
-    * ``infos``: return the sub-envs' infos (default ``True``): ``state`` (``(num_envs, 4)``
-      float64 [q1, q2, q̇1, q̇2], rad, rad/s), ``time`` (float64, s since the trial began)
-      and ``outcome`` (int64 :class:`twolink_ve.Outcome` codes), each with its Gymnasium
-      ``_key`` mask, the same as ``SyncVectorEnv`` of single envs returns. ``infos=False``
-      returns ``{}`` (apart from the same-step final observations), a little faster;
-    * ``render_fps``: frames drawn per simulated second by ``render`` (see the single env's
-      Rendering section; default: a new frame on every call).
+    * ``infos``: return the infos (default ``True``), as ``SyncVectorEnv`` of single envs
+      does; ``infos=False`` returns ``{}`` (apart from the same-step final observations), a
+      little faster.
 
     Seeds: ``reset(seed=s)`` seeds sub-env i as ``TwoLinkVEEnv.reset(seed=s + i)`` would, so
-    the vector env matches N single envs step for step in every autoreset mode.
-    ``metadata["render_fps"]`` is the env's own rate, 1 / (dt · frame_skip) steps per
-    simulated second. Pickling, ``copy.copy`` and ``copy.deepcopy`` make an independent
-    env that continues exactly as the original would (noise generators included).
+    the vector env matches N single envs step for step in every autoreset mode. Pickling,
+    ``copy.copy`` and ``copy.deepcopy`` make an independent env that continues exactly as
+    the original would (noise generators included).
 
     Actions may come in any memory layout: a Fortran-ordered ``(num_envs, 2)`` array (what
     ``np.array([tau1, tau2]).T`` gives) or a strided view is read row by row, sub-env ``i``
     always getting row ``i``. A reset (``init_state`` rows, seeds, masks) checks everything
-    before anything changes, so a refused reset leaves the env as it was. An env is not
-    shared between threads: a call while another thread is inside one raises
-    ``TwoLinkError``.
+    before anything changes, so a refused reset leaves the env as it was.
     """
 
     metadata = {
@@ -180,7 +156,13 @@ class TwoLinkVEVectorEnv(VectorEnv):
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         infos: bool = True,
     ) -> None:
-        mode = _autoreset_mode(autoreset_mode)
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise InvalidParameterError(
+                f"invalid parameter `autoreset_mode` = {autoreset_mode!r}: expected one of "
+                f"{', '.join(repr(m.value) for m in AutoresetMode)} or a gymnasium AutoresetMode"
+            ) from None
         if render_mode is not None:
             _args.choice("render_mode", render_mode, self.metadata["render_modes"])
         kwargs, genes = _args.learner(
@@ -371,8 +353,6 @@ class TwoLinkVEVectorEnv(VectorEnv):
     def _reset_masked(
         self, seed: int | list[int | None] | None, mask: Any, init: Any
     ) -> tuple[Any, dict[str, Any]]:
-        """``reset(options={"reset_mask": mask, "init_state": init})``: resets the masked
-        sub-envs only."""
         n = self.num_envs
         if (
             not isinstance(mask, np.ndarray)
@@ -402,7 +382,7 @@ class TwoLinkVEVectorEnv(VectorEnv):
         seeds = self._core.snapshot()[2] if self._seeded else np.zeros(self.num_envs, np.uint64)
         for i in reset:
             if per[i] is not None or not self._seeded:
-                seeds[i] = _native_seed(per[i])
+                seeds[i] = int(seeding.np_random(per[i])[0].integers(0, 2**63))
         return seeds
 
     # -- pickling and copies ----------------------------------------------------------
@@ -451,9 +431,8 @@ class TwoLinkVEVectorEnv(VectorEnv):
 
     @_alone
     def render(self) -> tuple[np.ndarray, ...] | None:
-        """One RGB image per sub-env (``render_mode="rgb_array"``). With ``render_fps=f``,
-        a sub-env's image is drawn anew only once 1/f simulated seconds have passed since its
-        last one (or its trial restarted); otherwise the same read-only array is returned."""
+        """One RGB image per sub-env (``render_mode="rgb_array"``), each drawn as
+        :meth:`TwoLinkVEEnv.render` draws (``render_fps`` included)."""
         if self.render_mode is None:
             return None
         size, n = self._render_size, self.num_envs
