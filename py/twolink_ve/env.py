@@ -27,12 +27,9 @@ _WINDOW_FPS = 50.0
 
 
 class Outcome(enum.IntEnum):
-    """The codes of ``info["outcome"]``: how the trial stands after a step.
-
-    ``info["outcome"]`` itself is a plain ``int`` (an ``int64`` array on the vector paths),
-    so it batches like any number; compare it with these names or decode it with
-    ``Outcome(code).name``.
-    """
+    """The codes of ``info["outcome"]``, how the trial stands after a step: a plain ``int``
+    (``int64`` arrays on the vector paths) that batches like any number; compare it with
+    these names or decode it with ``Outcome(code).name``."""
 
     RUNNING = 0
     """Neither success nor failure yet (also after a reset)."""
@@ -46,14 +43,12 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
     r"""
     ## Description
 
-    A planar two-link arm moving on a horizontal plane (no gravity), after Yoshioka & Ito,
-    *Role of properties of real world in evolution and learning — verification using
-    two-link manipulator that has viscosity and elasticity*. Each joint may carry a linear
-    spring (stiffness k, rest angle 0) and a linear viscous damper (damping c). The task is
-    to bring both joints from q1 = q2 = π/6 rad, at rest, into the target box around
-    q = q̇ = 0 without leaving the allowed box. The paper evolves the body (k, c), what the
-    learner observes and whether it acts; its best body (genome ``0007845``) reaches the
-    target with no torque at all.
+    A planar two-link arm moving on a horizontal plane (no gravity), after Yoshioka & Ito
+    (References). Each joint may carry a linear spring (stiffness k, rest angle 0) and a
+    linear viscous damper (damping c). The task is to bring both joints from q1 = q2 = π/6
+    rad, at rest, into the target box around q = q̇ = 0 without leaving the allowed box. The
+    paper evolves the body (k, c), what the learner observes and whether it acts; its best
+    body (genome ``0007845``) reaches the target with no torque at all.
 
     The default is the paper's *comparison task* (section VII-4): the bare arm (k = c = 0),
     all four variables observed through the bins of Table 4, and the nine actions of Table 8.
@@ -111,15 +106,14 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
     a base-10 number, first variable most significant: with all four observed,
     s = 1000·b(q1) + 100·b(q2) + 10·b(q̇1) + b(q̇2) ∈ 0..10 000. With nothing observed the
     index is always 0 (``Discrete(1)``), and the discrete and continuous modes hold one
-    constant 0. The continuous Box's bounds are true bounds, for every integrator and every
-    accepted ``dt``, and nothing is clipped: every observation before the end of a trial lies
-    inside the allowed box [−0.9, 0.7), and the terminal one leaves it by at most one
-    simulation step, which the core bounds from the body, ``dt``, the integrator and the
-    torque limit (with twice the margin). For RK4 the bound follows each of its four stages,
-    which may leave the box, so it widens quickly with ``dt`` (for the bare arm at dt = 1 ms,
-    angles within about [−0.90, 0.70] rad and rates within about [−1.6, 1.4] rad/s under
-    either integrator). A body and ``dt`` for which one step could leave the float32 range
-    are refused.
+    constant 0. The continuous Box's bounds are true bounds (nothing is clipped) for every
+    integrator and accepted ``dt``: observations before a trial's end lie inside the allowed
+    box [−0.9, 0.7), the terminal one leaves it by at most one simulation step, which the
+    core bounds from the body, ``dt``, the integrator and the torque limit (with twice the
+    margin); for RK4 the bound follows its four stages, which may leave the box, so it
+    widens quickly with ``dt`` (bare arm, dt = 1 ms, either integrator: angles within about
+    [−0.90, 0.70] rad, rates [−1.6, 1.4] rad/s). A body and ``dt`` whose one step could
+    leave the float32 range are refused.
 
     ## Rewards
 
@@ -141,14 +135,14 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
 
     Termination: success or failure (see Rewards). With ``frame_skip`` > 1 the episode ends at
     the first success or failure inside the skip. Truncation: after ``max_time`` simulated
-    seconds (default 10 s = 10 000 steps, a truncation). The registration adds no
+    seconds (default 10 s = 10 000 steps). The registration adds no
     ``TimeLimit``: ``max_time`` is the one length of an episode on every path (pass
     ``max_episode_steps`` to ``gym.make`` for a limit of env steps as well).
 
     ``info`` holds ``"state"`` (the raw state, float64 [q1, q2, q̇1, q̇2], rad and rad/s),
-    ``"time"`` (float, simulated seconds since reset) and ``"outcome"`` (an ``int``:
-    :class:`twolink_ve.Outcome` ``RUNNING`` 0, ``SUCCESS`` 1 or ``FAILURE`` 2), after
-    ``reset`` and after every ``step``. Every path returns these keys in its library's
+    ``"time"`` (float, simulated seconds since reset) and ``"outcome"`` (an ``int``, a
+    :class:`twolink_ve.Outcome` code), after ``reset`` and after every ``step``. Every path
+    returns these keys in its library's
     convention: Gymnasium's vector envs (``SyncVectorEnv`` and the native
     ``TwoLinkVEVectorEnv``) as arrays with ``_key`` masks, SB3's vector envs as one dict per
     sub-env. ``step`` before the first ``reset``, and ``step`` after a trial ended
@@ -191,18 +185,18 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
     ## Rendering
 
     ``metadata["render_fps"]`` is the env's own rate, 1 / (dt · frame_skip) env steps per
-    simulated second (1 000 by default), so a recorder that takes one frame per step —
-    Gymnasium's ``RecordVideo``, SB3's ``VecVideoRecorder``, rl-zoo3's ``record_video`` —
-    plays in real time. A frame of 500 × 500 pixels is 750 kB, so a 10 s trial at one frame
-    per 1 ms step would hold 7.5 GB. With ``render_fps=f`` the ``"rgb_array"`` mode draws a
-    new frame only once at least 1/f simulated seconds have passed since the last one (and at
-    the start of every trial); in between ``render()`` returns the last frame again, the same
-    read-only array, which a recorder stores as one more reference, not one more image:
-    ``render_fps=25`` holds 250 images (about 190 MB at 500 × 500) for a 10 s trial, and the
-    video still plays in real time (at the step rate, each image repeated). SB3's
-    ``DummyVecEnv`` copies every frame it tiles, so there use a small ``render_size`` (or
-    ``frame_skip``), or the native ``NativeVecEnv``, which keeps the repeats shared. The
-    ``"human"`` window shows at most ``render_fps`` (default 50) frames per simulated second.
+    simulated second (1 000 by default), so a recorder that takes one frame per step
+    (Gymnasium's ``RecordVideo``, SB3's ``VecVideoRecorder``, rl-zoo3's ``record_video``)
+    plays in real time. A 500 × 500 frame is 750 kB: a 10 s trial at a frame per 1 ms step
+    would hold 7.5 GB. With ``render_fps=f``, ``"rgb_array"`` draws a new frame only once
+    1/f simulated seconds have passed since the last one (and at each trial's start); in
+    between ``render()`` returns the last frame, the same read-only array, which a recorder
+    stores as one more reference, not one more image: ``render_fps=25`` holds 250 images
+    (about 190 MB at 500 × 500) for a 10 s trial, still played in real time (each image
+    repeated). SB3's ``DummyVecEnv`` copies every frame it tiles, so there use a small
+    ``render_size`` (or ``frame_skip``), or the native ``NativeVecEnv``, which keeps the
+    repeats shared. The ``"human"`` window shows at most ``render_fps`` (default 50) frames
+    per simulated second.
 
     ## Assumptions and corrections
 
