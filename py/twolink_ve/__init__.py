@@ -10,14 +10,8 @@ dampers of Yoshioka & Ito, on a Rust core.
     env = gym.make("TwoLinkVE-v0", genome="0007845")    # the evolved body of Table 7
     envs = gym.make_vec("TwoLinkVE-v0", num_envs=4096, vectorization_mode="vector_entry_point")
 
-The native trainers are here too: :func:`learn` and :func:`evaluate_genome` run the
-paper's learning, :class:`Evolution` its GA (``run()`` every generation, the fitness learned
-here or by a callable of one's own, e.g. on Ray; or ``ask()`` and ``tell()`` one by one) and
-:class:`RunDir` writes its run folder (``create``, ``open``, checkpoints); see
-:mod:`twolink_ve.trainers`.
-
-``info["outcome"]`` on every path is an integer code named by :class:`Outcome`
-(``RUNNING`` 0, ``SUCCESS`` 1, ``FAILURE`` 2).
+The native trainers are here too (:func:`learn`, :func:`evaluate_genome`, :class:`Evolution`,
+:class:`RunDir`): see :mod:`twolink_ve.trainers`.
 
 Every error raised by the package derives from :class:`TwoLinkError`; bad arguments,
 actions, states and genomes also derive from ``ValueError``.
@@ -72,9 +66,7 @@ __all__ = [
 ]
 
 ENV_ID = "TwoLinkVE-v0"
-"""The registered id. It has no ``max_episode_steps``: an episode ends after the env's own
-``max_time`` (T_max, 10 s by default), whatever ``dt`` and ``frame_skip`` are, as the native
-learner's trials do. ``gym.make(ENV_ID, max_episode_steps=N)`` adds a ``TimeLimit`` too."""
+"""The registered id, without ``max_episode_steps`` (see ``TwoLinkVEEnv``'s Episode End)."""
 
 if ENV_ID not in registry:
     register(

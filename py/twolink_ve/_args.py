@@ -1,9 +1,6 @@
-"""Arguments shared by the single and the vector env that only Python knows: ``observe``,
-``genome`` (and what it may not be combined with), seeds, flags and reset options.
-
-The native constructors read the type of every other argument and the core checks its
-range, with messages that name the value and the allowed range; an argument left out takes
-the core's default (:data:`DEFAULTS`).
+"""The arguments only Python checks: the envs' ``observe``, ``genome`` (and what it may not
+be combined with), seeds, flags and reset options, and the CLIs' integers. The native side
+reads and checks every other argument; one left out takes the core's default (``DEFAULTS``).
 """
 
 from __future__ import annotations
@@ -17,7 +14,6 @@ import numpy as np
 from twolink_ve._core import InvalidParameterError, defaults, genome_phenotype
 
 DEFAULTS = defaults()
-"""The core's default of every env and learner argument (``dt``, ``max_time``, ``gamma``…)."""
 
 OBSERVE = {
     "all": (True, True),
@@ -42,12 +38,10 @@ def cli_integer(text: str, lo: int = 0) -> int:
 
 
 def cli_positive(text: str) -> int:
-    """A command-line integer of at least 1."""
     return cli_integer(text, 1)
 
 
 def choice(name: str, value: Any, allowed: Sequence[str]) -> str:
-    """``value`` if it is one of ``allowed``, else an error naming both."""
     if not isinstance(value, str) or value not in allowed:
         names = ", ".join(repr(a) for a in allowed)
         raise InvalidParameterError(f"invalid {name} {value!r}: expected one of {names}")

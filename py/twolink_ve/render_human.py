@@ -1,8 +1,6 @@
-"""The ``"human"`` render mode: a pygame window showing the frames the core draws.
-
-Only pygame's display is initialised: ``pygame.init()`` would also start audio, which on a
-machine without sound prints ALSA and XDG errors (even inside Gymnasium's ``check_env``).
-"""
+"""The ``"human"`` render mode: a pygame window showing the core's frames. Only pygame's
+display is initialised: ``pygame.init()`` would also start audio, which on a machine without
+sound prints ALSA and XDG errors (even inside Gymnasium's ``check_env``)."""
 
 from __future__ import annotations
 

@@ -1,11 +1,8 @@
-"""Python access to the native trainers (``twolink-trainers``): the same code paths as the
-``evolve`` binary, run with the GIL released, returning plain data — single learning runs,
-the GA's fitness, and a whole GA run, :class:`Evolution`: its loop with :meth:`Evolution.run`
-(fitness learned here or by a callable of one's own, e.g. on a cluster) or generation by
-generation with ask/tell, its folder :class:`RunDir`, and :func:`evaluate_genomes`.
-
-:class:`Evolution`, :class:`RunDir`, :func:`evaluate_genome` and :func:`evaluate_genomes`
-are the native classes and functions themselves; their arguments are read and checked there."""
+"""The native trainers (``twolink-trainers``), the ``evolve`` binary's code paths run with the
+GIL released and returning plain data: :func:`learn` (one learning run), :func:`evaluate_genome`
+and :func:`evaluate_genomes` (the GA's fitness), :class:`Evolution` (a whole GA run) and
+:class:`RunDir` (its folder), the last four the native items themselves, which read and
+check their arguments."""
 
 from __future__ import annotations
 
