@@ -205,7 +205,6 @@ class TwoLinkVEVectorEnv(VectorEnv):
         self._term = np.zeros(n, dtype=np.bool_)
         self._trunc = np.zeros(n, dtype=np.bool_)
         self._continuous = layout["n_actions"] is None
-        self._seeded = False
         self._has_reset = False
         self.autoreset_mode = mode
         self.metadata = {
@@ -227,21 +226,42 @@ class TwoLinkVEVectorEnv(VectorEnv):
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         init = _args.init_state(options, RESET_OPTIONS)
-        if options and "reset_mask" in options:
-            return self._reset_masked(seed, options["reset_mask"], init)
         n = self.num_envs
-        # Everything is checked before anything changes: a bad seed or start row leaves the
-        # env, and its generator, as they were.
-        per = _per_env(seed, n)
-        native = None if seed is None and self._seeded else self._native_seeds(per, range(n))
-        self._core.reset_some(np.ones(n, np.bool_), native, self._obs, init)
-        super().reset(seed=per[0] if isinstance(seed, Integral) else None)
-        if native is not None:
-            self._seeded = True
-        self._has_reset = True
-        self._ended[:] = False
-        self._frames = None
+        options = options or {}
+        masked = "reset_mask" in options
+        mask = options["reset_mask"] if masked else np.ones(n, np.bool_)
+        if masked:
+            if (
+                not isinstance(mask, np.ndarray)
+                or mask.shape != (n,)
+                or mask.dtype != np.bool_
+                or not mask.any()
+            ):
+                raise InvalidParameterError(
+                    f"invalid reset_mask {mask!r}: expected a NumPy bool array of shape ({n},) "
+                    "with at least one true entry"
+                )
+            if not self._has_reset:
+                raise ResetNeeded("Call `reset()` once without a reset_mask first.")
+            mask = np.ascontiguousarray(mask)
+        # Everything is checked before anything changes: a bad seed, mask or start row leaves
+        # the env, and its generator, as they were. Only the masked rows start a trial.
+        per, native = _per_env(seed, n), None
+        if seed is not None or not self._has_reset:
+            # Drawn anew where a seed is given or a sub-env has none yet, else kept (as a
+            # single env's reset with seed=None keeps its generator).
+            native = self._core.snapshot()[2] if self._has_reset else np.zeros(n, np.uint64)
+            for i in np.flatnonzero(mask):
+                if per[i] is not None or not self._has_reset:
+                    native[i] = int(seeding.np_random(per[i])[0].integers(0, 2**63))
+        self._core.reset_some(mask, native, self._obs, init)
+        self._ended[mask] = False
         obs = self._obs.copy() if self.copy else self._obs
+        if masked:
+            return obs, self._masked_infos(None, mask)
+        super().reset(seed=per[0] if isinstance(seed, Integral) else None)
+        self._has_reset = True
+        self._frames = None
         return obs, self._infos(None, fresh=self.copy)
 
     def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -349,41 +369,6 @@ class TwoLinkVEVectorEnv(VectorEnv):
             _final_info=done.copy(),
         )
         return infos
-
-    def _reset_masked(
-        self, seed: int | list[int | None] | None, mask: Any, init: Any
-    ) -> tuple[Any, dict[str, Any]]:
-        n = self.num_envs
-        if (
-            not isinstance(mask, np.ndarray)
-            or mask.shape != (n,)
-            or mask.dtype != np.bool_
-            or not mask.any()
-        ):
-            raise InvalidParameterError(
-                f"invalid reset_mask {mask!r}: expected a NumPy bool array of shape ({n},) "
-                "with at least one true entry"
-            )
-        if not self._has_reset:
-            raise ResetNeeded("Call `reset()` once without a reset_mask first.")
-        # Everything is checked before anything changes, as in a full reset.
-        mask = np.ascontiguousarray(mask)
-        seeds = self._native_seeds(_per_env(seed, n), np.flatnonzero(mask))
-        # Only the masked rows start a trial: those are checked (before any sub-env changes).
-        self._core.reset_some(mask, seeds, self._obs, init)
-        self._ended[mask] = False
-        obs = self._obs.copy() if self.copy else self._obs
-        return obs, self._masked_infos(None, mask)
-
-    def _native_seeds(self, per: list[int | None], reset: Iterable[int]) -> np.ndarray:
-        """The native generators' seeds after a reset of the sub-envs ``reset`` with the seeds
-        ``per``: drawn anew where a seed is given or a sub-env has none yet, else kept (as a
-        single env reset with seed=None keeps its generator)."""
-        seeds = self._core.snapshot()[2] if self._seeded else np.zeros(self.num_envs, np.uint64)
-        for i in reset:
-            if per[i] is not None or not self._seeded:
-                seeds[i] = int(seeding.np_random(per[i])[0].integers(0, 2**63))
-        return seeds
 
     # -- pickling and copies ----------------------------------------------------------
 
