@@ -135,18 +135,17 @@ class TwoLinkVEEnv(gym.Env[Any, Any]):
 
     Termination: success or failure (see Rewards). With ``frame_skip`` > 1 the episode ends at
     the first success or failure inside the skip. Truncation: after ``max_time`` simulated
-    seconds (default 10 s = 10 000 steps). The registration adds no
-    ``TimeLimit``: ``max_time`` is the one length of an episode on every path (pass
-    ``max_episode_steps`` to ``gym.make`` for a limit of env steps as well).
+    seconds (default 10 s = 10 000 steps). The registration adds no ``TimeLimit``:
+    ``max_time`` is the one length of an episode on every path (pass ``max_episode_steps``
+    to ``gym.make`` for a limit of env steps as well).
 
     ``info`` holds ``"state"`` (the raw state, float64 [q1, q2, q̇1, q̇2], rad and rad/s),
     ``"time"`` (float, simulated seconds since reset) and ``"outcome"`` (an ``int``, a
     :class:`twolink_ve.Outcome` code), after ``reset`` and after every ``step``. Every path
-    returns these keys in its library's
-    convention: Gymnasium's vector envs (``SyncVectorEnv`` and the native
-    ``TwoLinkVEVectorEnv``) as arrays with ``_key`` masks, SB3's vector envs as one dict per
-    sub-env. ``step`` before the first ``reset``, and ``step`` after a trial ended
-    (terminated, or truncated by ``max_time``) until the next ``reset``, raise
+    returns these keys in its library's convention: Gymnasium's vector envs (``SyncVectorEnv``
+    and the native ``TwoLinkVEVectorEnv``) as arrays with ``_key`` masks, SB3's vector envs
+    as one dict per sub-env. ``step`` before the first ``reset``, and ``step`` after a trial
+    ended (terminated, or truncated by ``max_time``) until the next ``reset``, raise
     ``gymnasium.error.ResetNeeded``: past its end the physics would leave the task (and
     within a few thousand steps diverge).
 
