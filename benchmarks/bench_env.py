@@ -12,13 +12,10 @@ Single env, through ``gym.make`` (OrderEnforcing, PassiveEnvChecker; Gymnasium's
 add a TimeLimit, which TwoLinkVE-v0 does not need): ``TwoLinkVE-v0`` against ``Acrobot-v1``
 (also a two-link arm) and against a no-op env with the same spaces and wrappers (the floor
 any Python env pays); with continuous torques and state (what SAC and TD3 use) against
-``Pendulum-v1``.
-
-Vector env, 1 … 65 536 sub-envs: the native vector env (``copy=False``: preallocated arrays;
-``copy=True``: Gymnasium's default; ``infos=False``: without the ``state``/``time``/``outcome``
-info arrays, the A/B of their cost in the same run; continuous torques and state) against
-``SyncVectorEnv`` of ``Acrobot-v1``, CartPole-v1's own NumPy vector env and EnvPool's
-``Acrobot-v1`` (if installed).
+``Pendulum-v1``. Vector envs, 1 … 65 536 sub-envs: the native one (``copy=False``,
+``copy=True``, ``infos=False`` for the cost of the info arrays in the same run, continuous)
+against ``SyncVectorEnv`` of ``Acrobot-v1``, CartPole-v1's own NumPy vector env and
+EnvPool's ``Acrobot-v1`` (if installed).
 """
 
 from __future__ import annotations
@@ -46,7 +43,6 @@ except ImportError:
     envpool = None
 SIZES = [1, 4, 16, 64, 256, 1024, 4096, 16384, 65536]
 CONTINUOUS = {"actions": "continuous", "obs_mode": "continuous"}
-"""Torques and state as SAC or TD3 use them; Pendulum-v1 is their classic anchor."""
 CONT = "TwoLinkVE-v0 (continuous torques and state)"
 
 
@@ -340,13 +336,9 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
         lines.append(f"| {n:,} | " + " | ".join(cells) + " |")
     lines += [
         "",
-        "Native vector env: one native call per batch with the GIL released, writing into",
-        f"preallocated arrays; batches of at least {twolink_ve._core.PARALLEL_MIN:,} sub-envs"
-        f" are shared between {cores()} threads (the calling thread and its workers), and"
-        " steps run on the calling thread alone while sharing does not pay (a busy"
-        " machine). `copy=True` (the default, like Gymnasium's vector envs) writes into"
-        " fresh arrays each step. Every native row but the `infos=False` one returns the"
-        " `state`, `time` and `outcome` info arrays (with their `_key` masks) each step.",
+        "Native vector env: one native call per batch with the GIL released, on"
+        f" {cores()} threads from {twolink_ve._core.PARALLEL_MIN:,} sub-envs; `threads`,"
+        " `copy` and `infos` as `TwoLinkVEVectorEnv`'s docstring says.",
         "",
     ]
     (a.out / "env_speed.md").write_text("\n".join(lines))

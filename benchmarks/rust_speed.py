@@ -2,37 +2,17 @@
 """Speed of the native paths, measured in one run and written to a results file.
 
     python3 benchmarks/rust_speed.py [--quick] [--paper-run DIR] [--out FILE]
-    python3 benchmarks/rust_speed.py --ab REV [--rounds N] [--out FILE]
+    python3 benchmarks/rust_speed.py --ab REV [--rounds N] [--same-build] [--out FILE]
 
-Measures, side by side on this machine:
-
-* one physics step (criterion): latency of one arm stepping serially, throughput of eight
-  independent arms, and the textbook anchor (matrices, a linear solve, libm trig); and the
-  throughput of the arm with the trial's classification, a floor under any learner's step,
-  one by one and in lockstep (`Arms4`, with the state index);
-* one learning step (criterion) with 9 and 100 actions, beside the plain anchor that scans
-  the Q-row every step with textbook physics ("a naive compiled implementation"); and eight
-  runs learned four at a time in lockstep, as the GA learns them, against one at a time;
-* `evolve eval --genome 1,1,1,7,8,4,5` and `evolve compare` at the paper's 20 000 trials;
-* the paper's first generation (100 individuals) at 2 000 trials on 1 and on 2 threads,
-  in pairs run back to back (the speed-up, and a check that every run gives the same
-  results: exit 1 if not);
-* a small evolve run, and how its cost grows with trials and with the population;
-* with --paper-run DIR, the figures of a finished paper-scale run folder (learning runs,
-  steps, wall time per generation).
-
-With --ab REV, only the build comparison: this tree built for the baseline target (no
-target-cpu flag; the hot loops choose AVX2 + FMA at run time) against commit REV built for
-x86-64-v3, each in its own CARGO_TARGET_DIR under target/ab/, measured in turns (`evolve eval
---genome 1,1,1,7,8,4,5`, `evolve compare`, the GA's lockstep learning step, the 4 096-env
-batch step) with the baseline build's forced portable path (TWOLINK_SIMD=portable) beside
-them; every variant's results are compared. It writes the section "Baseline build against
-x86-64-v3" of the results file and leaves the rest as it is. With --same-build, REV is built
-for the baseline target as well, and the section is "This tree against an earlier commit, the
-same build": the A/B of a change of the code.
-
-Only the standard library is used; cargo builds what is needed. Results go to
-benchmarks/results/rust_speed.md (or --out).
+Measures on this machine, in one run: one physics step and one learning step (criterion,
+each beside its anchor); whole learning runs (`evolve eval`, `evolve compare` at the paper's
+20 000 trials); a generation on 1 and on 2 threads (exit 1 if their results differ) and how a
+small run's cost grows with trials and population; with --paper-run DIR, the figures of a
+finished paper-scale run folder. With --ab REV, only the build comparison (REV built for
+x86-64-v3, under target/ab/), which writes its own section of the results file and leaves
+the rest as it is (exit 1 if the variants' results differ). The results file
+(benchmarks/results/rust_speed.md, or --out) says what each row measures. Only the standard
+library is used; cargo builds what is needed.
 """
 
 from __future__ import annotations
@@ -252,9 +232,8 @@ def ab_criterion(exe: Path, ids: list[str], seconds: float, env: dict) -> dict[s
 
 
 def ab_results(evolve: Path, env: dict, tmp: Path) -> str:
-    """What a variant computes: the eval and compare reports (wall times taken out), the
-    last trial of each, and a small evolution's generations.csv and best.json (run in the
-    new folder `tmp`)."""
+    """What a variant computes (listed in the section's "Results:"), run in the new folder
+    `tmp`; wall times taken out."""
     tmp.mkdir()
     parts = []
     for name, args in [
@@ -279,9 +258,7 @@ def ab_results(evolve: Path, env: dict, tmp: Path) -> str:
 
 
 def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool = False) -> int:
-    """The build comparison (see the module's text); writes its section of `out_file`. With
-    `same_build`, commit `rev` is built for the baseline target too: the A/B of a change of
-    the code, not of the build."""
+    """The build comparison of --ab (and --same-build); writes its section of `out_file`."""
     load_start = os.getloadavg()
     short = machine.output("git", "rev-parse", "--short", rev).strip()
     ab_dir = machine.ROOT / "target" / "ab"
@@ -335,14 +312,11 @@ def ab(rev: str, rounds: int, seconds: float, out_file: Path, same_build: bool =
         f"{machine.load_span(load_start, load_end)}. "
         f"Toolchain: {machine.version('rustc', '--version')}; release profile (fat LTO).",
         "",
-        a_is + "B is this tree built for the baseline x86-64 "
-        "target (no target-cpu flag: the wheel's build); its learner, lockstep GA and batch "
-        "kernel find AVX2 + FMA at run time. C is B with the portable path forced "
-        "(`TWOLINK_SIMD=portable`: what a CPU without AVX2 runs; every `mul_add` is then the "
-        "C library's `fma`). Each in its own CARGO_TARGET_DIR; the three measured in turns, "
-        f"{rounds} rounds, each round in another order; the median of the rounds, and the "
-        "ratio of the fastest rounds too (on a machine shared with other work, the fastest "
-        "round is the one least disturbed).",
+        a_is + "B is this tree built for the baseline x86-64 target (the wheel's build: the "
+        "run-time choice of docs/PERFORMANCE.md); C is B with the portable path forced "
+        "(`TWOLINK_SIMD=portable`). Each in its own CARGO_TARGET_DIR; the three measured in "
+        f"turns, {rounds} rounds, each round in another order; the median of the rounds, and "
+        "the ratio of the fastest rounds too (on a shared machine, the least disturbed).",
         "",
         f"| what | {a_col} | B: baseline | B ÷ A | B ÷ A, fastest rounds | C: portable | C ÷ A |",
         "|---|---|---|---|---|---|---|",
