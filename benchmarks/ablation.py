@@ -3,14 +3,11 @@
     python3 benchmarks/ablation.py [--seeds 0 1 2] [--generations 20] [--population 20]
                                    [--trials 2000] [--threads 2] [--out DIR] [--evolve PATH]
 
-Runs `evolve --learning MODE --seed S` for every mode (free: gene 3 evolves, as in the paper;
-off: held at 0, bodies only; on: held at 1, every individual learns) and seed into
-`DIR/runs/MODE__seedS`, then writes `DIR/README.md` (the table) and `DIR/fitness.png` (mean
-and best fitness per generation of each mode: the mean over seeds, with a band from the
-lowest to the highest seed). It is resumable: a run folder that exists is continued with
-`evolve --resume` (a finished run finishes at once and only redraws its figures), so a
-killed script loses at most the generation in progress. Only the standard library is used;
-the figure is drawn by the `fitness_bands` example of the trainers crate.
+Runs `evolve --learning MODE --seed S` for every mode and seed into `DIR/runs/MODE__seedS`,
+then writes `DIR/README.md` (the table, and what the modes and columns are), `DIR/curves.csv`
+and `DIR/fitness.png` (drawn by the app crate's `fitness_bands` example). It resumes as
+`machine.evolve_into` says, so a killed script loses at most the generation in progress. Only
+the standard library is used.
 """
 
 from __future__ import annotations

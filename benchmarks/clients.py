@@ -5,23 +5,15 @@
 Builds the wheel (as ``pip install .`` does) unless ``--wheel`` gives one, installs it with
 the ``[baselines]`` extra and rl-zoo3, TorchRL and moviepy from the package index into a fresh
 venv outside the source tree (``--venv DIR``: into that one instead, e.g. the one
-``scripts/wheel_check --keep`` left), and runs, each in its own process from a folder outside
-the tree, at tiny budgets:
-
-* rl-zoo3 ``train`` (PPO, rl-zoo3's default hyperparameters with a tiny rollout), ``enjoy``
-  and ``record_video`` on ``TwoLinkVE-v0`` with ``--gym-packages twolink_ve``;
-* TorchRL: ``GymEnv("TwoLinkVE-v0")`` through ``check_env_specs`` and a rollout (the single
-  env), and ``GymWrapper`` over the native vector env (``vectorization_mode=
-  "vector_entry_point"``) with a short rollout;
-* Stable-Baselines3: PPO on the native VecEnv
-  (``twolink_ve.baselines.vec_env.NativeVecEnv``) and ``VecVideoRecorder`` over it.
-
-What each did — pass or FAIL with the error's last lines, seconds, frames and video length
-where there is a video — goes to ``benchmarks/results/clients.md`` with the versions and the
-machine. A failing client is reported, never hidden; the script's exit status is 0 when the
-report was written, whatever the clients did. To spare a second download of PyTorch the fresh
-venv sees the third-party packages of the interpreter running this script (a ``.pth`` line,
-after its own site-packages); twolink_ve itself comes from the wheel, which is checked.
+``scripts/wheel_check --keep`` left), and runs at tiny budgets, each in its own process from a
+folder outside the tree: rl-zoo3's ``train``, ``enjoy`` and ``record_video`` on
+``TwoLinkVE-v0``, TorchRL's ``GymEnv`` and ``GymWrapper`` (over the native vector env), and
+Stable-Baselines3's PPO and ``VecVideoRecorder`` on the native VecEnv. The report
+(``benchmarks/results/clients.md``, or ``--out``) gives what each did, with the versions and the
+machine: a failing client is reported, never hidden, and the exit status is 0 when the report
+was written. To spare a second download of PyTorch the fresh venv sees the third-party
+packages of the interpreter running this script (a ``.pth`` line, after its own
+site-packages); twolink_ve itself comes from the wheel, which is checked.
 """
 
 from __future__ import annotations

@@ -6,11 +6,8 @@
 
 ``PYTHON_A`` and ``PYTHON_B`` are the interpreters of two venvs, each with its own build of
 ``twolink_ve`` installed (e.g. today's main and a branch). Each round runs
-``benchmarks/bench_env.py`` (the single env against Acrobot-v1 and the no-op floor; the
-native vector env at ``--sizes``) once under each, in alternating order, so that drift of a
-shared machine's speed falls on both. The table has the median of the rounds of every row,
-the ratio B ÷ A of the medians and of the fastest rounds, and each side's single env against
-Acrobot-v1 measured in the same round. Written to ``benchmarks/results/env_speed_ab.md``.
+``benchmarks/bench_env.py`` once under each, in turns; the results file
+(``benchmarks/results/env_speed_ab.md``, or ``--out``) says what its table holds.
 """
 
 from __future__ import annotations

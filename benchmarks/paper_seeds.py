@@ -4,13 +4,11 @@
                                       [--table-only]
 
 Runs `evolve --seed S` with the paper's settings (100 generations x 100 individuals x
-20 000 trials) into `benchmarks/results/evolve_paper_seedS` for every seed, then writes
-`benchmarks/results/paper_seeds.md`: per seed the best genome, whether it learns, its
-fitness, the generation from which the best individual stays learning-free and the run's
-cost. A folder that holds a checkpoint is continued with `evolve --resume` (a finished run
-only redraws its figures), so the script can be killed and started again at any point and
-loses at most the generation in progress. `--table-only` writes the table from the folders
-as they are (an unfinished run is marked so). Only the standard library is used.
+20 000 trials) into `benchmarks/results/evolve_paper_seedS` for every seed, then writes the
+table of what each found to `benchmarks/results/paper_seeds.md`. It resumes as
+`machine.evolve_into` says, so it can be killed and started again at any point and loses at
+most the generation in progress. `--table-only` writes the table from the folders as they are
+(an unfinished run is marked so). Only the standard library is used.
 """
 
 from __future__ import annotations

@@ -5,23 +5,13 @@ binary, in the same run, written to a results file.
     .venv/bin/python benchmarks/ray_overhead.py [--generations N] [--population N]
         [--trials N] [--seed S] [--repeat N] [--binary PATH] [--out FILE]
 
-Runs, one after the other on this machine, with the paper's settings
-(benchmarks/configs/paper.toml; by default generation 1 only, from seed 0):
-
-* the native binary: ``target/release/evolve --generations 1 ...``;
-* the Python driver: ``python -m twolink_ve.evolve --executor ray --generations 1 ...``, on a
-  Ray instance it starts itself (loopback only) with its default batching (here one task
-  using both cores).
-
-The pair is run ``--repeat`` times, the order swapped from one pair to the next so that a
-change of load hits both. It reports for each command the wall time of the generation (the
-``seconds`` column of generations.csv: the learning, plus for Ray the scheduling and the
-transfer of the batches and their answers) and of the whole command (process start, Ray's
-start and stop, the final files), the ratios Ray ÷ native of each pair and their medians
-(target ≤ 1.2), whether every run wrote the same generations.csv, and the machine and its
-load. A tiny run (20 individuals, 200 trials) beside it shows the fixed costs alone. Needs the
-package with the [ray] extra in this interpreter; cargo builds the binary if it is missing.
-Results go to benchmarks/results/ray_overhead.md (or --out).
+Runs the native binary (``target/release/evolve``) and the Python driver (``python -m
+twolink_ve.evolve --executor ray``, on a Ray instance it starts itself) on the same
+generation(s) of benchmarks/configs/paper.toml (by default generation 1, seed 0), ``--repeat``
+pairs in turns, and a tiny generation for the fixed costs alone. The results file
+(benchmarks/results/ray_overhead.md, or --out) says what each figure is; the script exits 1
+if the runs' generations.csv differ. Needs the package with the [ray] extra in this
+interpreter; cargo builds the binary if it is missing.
 """
 
 from __future__ import annotations
