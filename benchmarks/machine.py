@@ -47,8 +47,7 @@ def utc_now() -> str:
 
 
 def load_span(start: Sequence[float], end: Sequence[float]) -> str:
-    """The 1-minute load average at the start and at the end of a measurement, from two
-    `os.getloadavg()`."""
+    """The 1-minute load average at the start and the end, from two `os.getloadavg()`."""
     return f"load average (1 min) {start[0]:.2f} at the start and {end[0]:.2f} at the end"
 
 
@@ -81,8 +80,7 @@ def write_whole(path: Path, text: str) -> None:
 
 
 def output(*cmd: str, **kw) -> str:
-    """The standard output of `cmd` run in the repository; raises when it fails (unless
-    `check=False`)."""
+    """The stdout of `cmd` run in the repository; raises when it fails (unless `check=False`)."""
     return subprocess.run(
         cmd, **{"check": True, "capture_output": True, "text": True, "cwd": ROOT, **kw}
     ).stdout
@@ -116,7 +114,6 @@ def example(name: str, *args: str, **kw) -> subprocess.CompletedProcess:
 
 
 def generations(run: Path) -> list[dict]:
-    """The rows of a run folder's `generations.csv`."""
     with open(run / "generations.csv", newline="") as f:
         return list(csv.DictReader(f))
 

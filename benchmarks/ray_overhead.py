@@ -33,8 +33,6 @@ CONFIG = machine.ROOT / "benchmarks" / "configs" / "paper.toml"
 
 @dataclass
 class Run:
-    """One command's figures."""
-
     name: str
     generation_s: float
     wall_s: float

@@ -86,10 +86,9 @@ def evolve_wall(extra: list[str]) -> tuple[float, int, str]:
 
 
 def sampled_step_cost(run: Path, n: int, seed: int) -> list[tuple[str, int, float]]:
-    """This build's ns per step on one thread for `n` of the run's learning genomes, drawn
-    with probability proportional to their steps, so that the plain mean of the results
-    estimates the run's mean cost per step. Each is learned in full (`evolve eval` with the
-    run's seed and trials): the first trials of a run cost more per step than the rest."""
+    """ns per step on one thread of `n` of the run's learning genomes, drawn by their steps (so
+    the plain mean estimates the run's) and learned in full (`evolve eval` with the run's seed
+    and trials: a run's first trials cost more per step than the rest)."""
     cp = json.loads((run / "checkpoint.json").read_text())
     learners = [(g, f["steps"]) for g, f in cp["known"] if g[2] == 1]
     if not learners:
@@ -113,11 +112,9 @@ def schedule_bound(run: Path) -> str:
 def paper_run_summary(
     run: Path, step_ns: float, lock_gain: float, floors: dict[str, float]
 ) -> list[str]:
-    """The figures of a paper-scale run folder; `step_ns` is this build's wall time per
-    learning step on one thread (from `evolve eval`) and `lock_gain` how much faster runs
-    learn four at a time in lockstep (criterion), for the projected whole-run time; `floors`
-    the costs of what every learner's step does before any learning (criterion), for what a
-    10-minute run would need."""
+    """The figures of a paper-scale run folder, projected with `step_ns` (this build's ns per
+    learning step on one thread, `evolve eval`), `lock_gain` (lockstep's speed-up) and
+    `floors` (the per-arm cost of a learner's step before any learning, criterion)."""
     rows = machine.generations(run)
     best = (run / "best.json").exists()
     total_s = sum(float(r["seconds"]) for r in rows)
