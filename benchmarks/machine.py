@@ -1,6 +1,4 @@
-"""What the benchmarks share: the machine a benchmark ran on, for its results file; the
-repository's paths, cargo and the `evolve` binary's run folders; the writing of a results file
-(standard library only, so that the benchmarks run with any Python 3)."""
+"""What the benchmarks share (standard library only, so that they run with any Python 3)."""
 
 from __future__ import annotations
 
