@@ -336,9 +336,9 @@ def write(rows: list[Row], a: argparse.Namespace) -> None:
         lines.append(f"| {n:,} | " + " | ".join(cells) + " |")
     lines += [
         "",
-        "Native vector env: one native call per batch with the GIL released, on"
-        f" {cores()} threads from {twolink_ve._core.PARALLEL_MIN:,} sub-envs; `threads`,"
-        " `copy` and `infos` as `TwoLinkVEVectorEnv`'s docstring says.",
+        "Native vector env: one native call per batch with the GIL released, batches of at"
+        f" least {twolink_ve._core.PARALLEL_MIN:,} sub-envs shared between {cores()} threads;"
+        " `threads`, `copy` and `infos` as `TwoLinkVEVectorEnv`'s docstring says.",
         "",
     ]
     (a.out / "env_speed.md").write_text("\n".join(lines))
