@@ -1,16 +1,7 @@
-"""``report``: the compare folder's cells aggregated over seeds into ``report.md``,
-``learning_curves.png``, ``profiles.png`` and ``cells.csv``.
-
-Statistics (``stats.py``): per cell, the interquartile mean (IQM) and the mean of the final
-training success rate and of the greedy-evaluation success, each with a 95 % percentile
-bootstrap interval; per body, the probability that one learner's run beats another's;
-performance profiles (the fraction of runs above each success level) and sample-efficiency
-curves (IQM success against arm time), with bootstrap bands. Env steps to first success and
-to 90 % success are censored (a seed may never get there within the budget), so they are
-given as the median over seeds, counting a seed that never got there as later than any that
-did, with how many seeds got there. Every bootstrap is seeded from the body, the learner and
-the measure, so the report re-renders byte-identically from the same cells. A hand-written
-``notes.md`` in the folder, if present, is copied to the top of the report.
+"""``report``: the compare folder's cells aggregated over seeds (:mod:`stats`) into
+``report.md``, ``learning_curves.png``, ``profiles.png`` and ``cells.csv``; what each table
+and figure shows, the report says itself (:func:`write`). A hand-written ``notes.md`` in the
+folder, if present, is copied to the top of the report.
 """
 
 from __future__ import annotations
@@ -519,6 +510,9 @@ def _versions(meta: dict[str, Any]) -> str:
 
 
 def write(out: Path) -> Path:
+    """Writes the report files of the compare folder ``out``; returns report.md's path.
+    Raises ``InvalidParameterError`` for a folder that is not a compare's or holds no
+    finished cell."""
     from twolink_ve.baselines.compare import cells_of, load_cells, read_meta
 
     out = Path(out)

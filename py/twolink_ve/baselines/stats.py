@@ -1,24 +1,15 @@
-"""Interval estimates for a handful of runs per cell, as the deep-RL literature reports them.
+"""Interval estimates for a handful of runs per cell, as Agarwal et al. (NeurIPS 2021)
+recommend for deep RL.
 
 A *cell* is one learner on one body over several seeds; a *score* is one number per run (a
 final success rate, a greedy-evaluation success). With five or ten runs a Student-t interval
 of the mean is too wide to read and assumes a shape the scores do not have (they pile up at 0
-and 1), so the report gives, as Agarwal et al. (NeurIPS 2021) recommend:
-
-* the **interquartile mean** (IQM): the mean of the middle half of the runs, sorted (a quarter
-  of the runs, rounded down, dropped at each end) — robust to one lucky or unlucky seed, yet
-  using more runs than the median;
-* **percentile bootstrap intervals**, stratified: each replicate resamples the runs of every
-  body (the stratum) with replacement, separately, and recomputes the statistic; the interval
-  is the 2.5th and 97.5th percentiles of the replicates;
-* the **probability of improvement** P(X > Y) of learner X over learner Y on a body: the
-  chance that a random run of X scores higher than a random run of Y, ties counting half (the
-  Mann–Whitney statistic divided by the number of pairs), averaged over bodies;
-* **performance profiles**: for each threshold τ the fraction of runs whose score exceeds τ;
-* **sample-efficiency curves**: the IQM over runs at each point of the learning curve.
-
-Every bootstrap draws from one ``numpy.random.Generator`` (PCG64) seeded by the caller, in a
-fixed order, so a report re-rendered from the same cells is byte-identical.
+and 1), so the report gives the interquartile mean (robust to one lucky or unlucky seed, yet
+using more runs than the median) with stratified percentile bootstrap intervals (a body is a
+stratum), the probability of improvement, performance profiles and IQM learning curves, each
+defined at its function. Every bootstrap draws from one ``numpy.random.Generator`` (PCG64)
+seeded by the caller, in a fixed order, so a report re-rendered from the same cells is
+byte-identical.
 """
 
 from __future__ import annotations
@@ -72,7 +63,8 @@ def bootstrap(
     reps: int = REPS,
 ) -> Interval:
     """``statistic`` of all runs pooled over the strata (bodies), with its stratified
-    percentile bootstrap 95 % interval.
+    percentile bootstrap 95 % interval: each replicate resamples the runs of every stratum
+    with replacement, apart, and the interval is the 2.5th and 97.5th percentiles.
 
     ``statistic`` maps an array of shape ``(..., n)`` to the statistic along the last axis
     (``iqm`` or ``np.mean`` with ``axis=-1``); strata are visited in sorted order."""
@@ -86,15 +78,12 @@ def bootstrap(
 def _resampled(
     strata: list[np.ndarray], statistic: Callable, rng: np.random.Generator, reps: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``statistic`` of the pooled runs and the 2.5th and 97.5th percentiles of its
-    replicates, each replicate resampling every stratum apart, in order."""
     draws = [s[rng.integers(0, len(s), size=(reps, len(s)))] for s in strata]
     lo, hi = np.percentile(statistic(np.concatenate(draws, axis=1)), [2.5, 97.5], axis=0)
     return statistic(np.concatenate(strata)), lo, hi
 
 
 def _poi(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """P(X > Y) + ½ P(X = Y) over all pairs, along the last axis of x and y."""
     gt = (x[..., :, None] > y[..., None, :]).mean(axis=(-2, -1))
     eq = (x[..., :, None] == y[..., None, :]).mean(axis=(-2, -1))
     return gt + 0.5 * eq
@@ -107,8 +96,10 @@ def probability_of_improvement(
     rng: np.random.Generator,
     reps: int = REPS,
 ) -> Interval:
-    """P(X > Y) averaged over the bodies both learners ran on, with a stratified bootstrap
-    interval (the runs of X and of Y resampled apart, body by body)."""
+    """P(X > Y), the chance that a random run of X scores higher than a random run of Y, ties
+    counting half (the Mann–Whitney statistic over the number of pairs), averaged over the
+    bodies both learners ran on, with a stratified bootstrap interval (the runs of X and of Y
+    resampled apart, body by body)."""
     bodies = sorted(b for b in x.keys() & y.keys() if len(x[b]) and len(y[b]))
     if not bodies:
         return _NAN

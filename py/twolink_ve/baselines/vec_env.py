@@ -12,12 +12,9 @@ resets on the *next* step instead, so :class:`NativeVecEnv` resets finished sub-
   and the start observation (computed natively by that single env) is returned.
 
 Nothing of the physics or the task is computed here. The result matches ``DummyVecEnv``
-over ``gym.make("TwoLinkVE-v0", ...)`` step for step (tests/test_baselines_vec_env.py),
-``infos`` included: each ``infos[i]`` holds the single env's ``state``, ``time`` and
-``outcome`` of that step (of the step that ended the trial, for a finished sub-env) with
-SB3's ``TimeLimit.truncated`` and ``terminal_observation``; ``reset_infos[i]`` those of the
-start. Pickling, ``copy.copy`` and ``copy.deepcopy`` make an independent VecEnv that
-continues exactly as the original would.
+over ``gym.make("TwoLinkVE-v0", ...)`` step for step, ``infos`` and ``reset_infos``
+included (tests/test_baselines_vec_env.py). Pickling, ``copy.copy`` and ``copy.deepcopy``
+make an independent VecEnv that continues exactly as the original would.
 """
 
 from __future__ import annotations
@@ -78,13 +75,8 @@ def check_env_kwargs(env_kwargs: Any, exclude: tuple[str, ...] = ()) -> dict[str
 
 class NativeVecEnv(VecEnv):
     """``n_envs`` sub-envs of ``TwoLinkVE-v0`` with the keyword arguments ``env_kwargs``
-    (those of :class:`twolink_ve.TwoLinkVEEnv`), as one SB3 ``VecEnv``.
-
-    ``threads`` are the native worker threads (used only for batches of 2048 sub-envs or
-    more; results do not depend on it). ``max_episode_steps`` is a limit of env steps as
-    ``gym.make(..., max_episode_steps=N)`` adds it (default: none; an episode ends after the
-    env's ``max_time``).
-    """
+    (those of :class:`twolink_ve.TwoLinkVEEnv`), as one SB3 ``VecEnv``; ``threads`` (default
+    1) and ``max_episode_steps`` as :class:`twolink_ve.TwoLinkVEVectorEnv` takes them."""
 
     def __init__(
         self,
