@@ -25,14 +25,19 @@ MAX_TRIALS = 2**32 - 1
 
 
 def run(
-    learner: dict[str, Any], seed: int, budget: int, greedy_every: int | None = None
+    learner: dict[str, Any],
+    seed: int,
+    budget: int | None,
+    greedy_every: int | None = None,
+    trials: int = MAX_TRIALS,
 ) -> tuple[Episodes, dict[str, Any]]:
-    """The learner's episodes within ``budget`` env steps and the run's facts: trials,
-    env steps used, wall time of the learning run (seconds), env steps/s and, with
-    ``greedy_every``, the greedy evaluations (``env_steps``, ``success_rate``)."""
+    """The learner's episodes within ``budget`` env steps (None: ``trials`` whole trials)
+    and the run's facts: trials, env steps used, wall time of the learning run (seconds),
+    env steps/s and, with ``greedy_every``, the greedy evaluations (``env_steps``,
+    ``success_rate``)."""
     t0 = time.perf_counter()
     r = twolink_ve.learn(
-        **learner, trials=MAX_TRIALS, seed=seed, budget=budget, greedy_every=greedy_every
+        **learner, trials=trials, seed=seed, budget=budget, greedy_every=greedy_every
     )
     wall = time.perf_counter() - t0
     outcomes = np.asarray(r["outcomes"])

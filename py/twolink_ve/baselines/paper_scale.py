@@ -18,9 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-import twolink_ve
 from twolink_ve._args import cli_positive
-from twolink_ve.baselines import metrics
+from twolink_ve.baselines import metrics, native
 from twolink_ve.baselines.compare import QLEARNING, bodies
 from twolink_ve.baselines.files import check_folder, write_file, write_json
 from twolink_ve.baselines.provenance import command, provenance
@@ -29,24 +28,19 @@ from twolink_ve.baselines.stats import mean_t_interval
 
 
 def one(learner: dict, seed: int, trials: int, points: int) -> dict:
-    t0 = time.perf_counter()
-    full = twolink_ve.learn(**learner, trials=trials, seed=seed)
-    wall = time.perf_counter() - t0
-    success = np.asarray(full["outcomes"]) == 1
-    # ends[n - 1]: the env steps taken by the end of trial n.
-    ends = np.cumsum(np.asarray(full["lengths"], dtype=np.int64))
-    ep = metrics.Episodes.listed(ends, success)
-    ninety_steps = metrics.steps_to_rate(ep, int(ends[-1]))
+    ep, info = native.run(learner, seed, None, trials=trials)
+    success, steps = ep.success, info["env_steps"]
+    ninety_steps = metrics.steps_to_rate(ep, steps)
     checkpoints = sorted({max(1, round(trials * k / points)) for k in range(1, points + 1)})
-    at = [int(ends[n - 1]) for n in checkpoints]
+    at = [ep.end_of(n - 1) for n in checkpoints]
     return {
         "seed": seed,
-        "steps": int(full["steps"]),
-        "wall_seconds": wall,
+        "steps": steps,
+        "wall_seconds": info["wall_seconds"],
         "success_first_1000": float(success[:1000].mean()),
         "success_1001_2000": float(success[1000:2000].mean()) if trials > 1000 else None,
         "success_last_1000": float(success[-1000:].mean()),
-        "first_success_steps": metrics.first_success(ep, int(ends[-1])),
+        "first_success_steps": metrics.first_success(ep, steps),
         "ninety_trial": None if ninety_steps is None else ep.count_by(ninety_steps),
         "ninety_steps": ninety_steps,
         "curve_trials": checkpoints,
