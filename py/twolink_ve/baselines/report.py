@@ -381,7 +381,6 @@ def equal_arm_time(bare: dict[str, dict[str, Any]], horizon: float) -> list[str]
 
 
 def _budget(settings: dict[str, Any]) -> str:
-    """The budget in words: env steps at 1 ms, or arm time per body and learner."""
     if settings.get("arm_time") is None:
         return f"{settings['budget']:,} env steps of 1 ms"
     per = "".join(f", {k} {v:g} s" for k, v in settings["arm_time_for"].items())
@@ -500,7 +499,6 @@ def _more_seeds(settings: dict[str, Any]) -> str:
 
 
 def _versions(meta: dict[str, Any]) -> str:
-    """The package versions and the git commit a sitting ran with, in words."""
     v = meta["versions"]
     return (
         f"twolink-ve {v.get('twolink-ve')}, stable-baselines3 {v.get('stable-baselines3')}, "
