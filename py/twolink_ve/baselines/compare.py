@@ -133,9 +133,8 @@ class Body:
     def native_learner(
         self, learner: str, max_time: float = DEFAULTS["max_time"]
     ) -> dict[str, Any]:
-        """The arguments of ``twolink_ve.learn`` for a native row on this body: the paper's
-        tabular learner (``qlearning``: all four variables, the Table 8 actions) or the
-        body alone (``passive``: no sensors, no torque)."""
+        """The arguments of ``twolink_ve.learn`` for a native row on this body: ``qlearning``
+        or ``passive`` (no sensors, no torque), as the module doc says."""
         if learner == "passive":
             spec = {"observe": "none", "actions": "none"}
         else:

@@ -52,7 +52,6 @@ _ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "Lea
 
 
 PACKAGED = "hyperparameters"
-"""Folder of the packaged files, inside ``twolink_ve.baselines``."""
 
 
 def default_dir() -> Traversable:

@@ -12,8 +12,6 @@ runs of the same name, started in the same second) receives:
 * ``model.zip`` — the trained model; ``tb/`` — TensorBoard logs with ``--tensorboard``;
 * ``summary.json`` — written last: the run's measures (``metrics.py``), wall time, env
   steps/s. A folder without it is an unfinished run.
-
-Every argument is checked before any work starts (:func:`prepare`).
 """
 
 from __future__ import annotations
