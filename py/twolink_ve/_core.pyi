@@ -45,8 +45,6 @@ class _EnvOptions(TypedDict, total=False):
     start_noise: float | None
 
 class _Defaults(TypedDict):
-    """The core's default of every env and learner argument."""
-
     stiffness: tuple[float, float]
     damping: tuple[float, float]
     angles: bool
@@ -65,22 +63,18 @@ class _Defaults(TypedDict):
     trials: int
 
 class _Info(TypedDict):
-    """``info`` of the single env after a reset or a step."""
+    """``info`` of the single env after a reset or a step, as ``TwoLinkVEEnv`` states it."""
 
     state: npt.NDArray[np.float64]
-    """The raw state [q1, q2, dq1, dq2] (rad, rad/s)."""
     time: float
-    """Simulated time since the reset (s)."""
     outcome: int
-    """0 running, 1 success, 2 failure (``twolink_ve.Outcome``)."""
 
 def _panic_for_tests() -> None:
     """Panics inside the binding's panic guard: raises InternalError."""
 
 def defaults() -> _Defaults:
-    """The core's defaults of every env and learner argument, for the Python signatures to read
-    instead of restating them: ``max_time`` is ``max_steps · dt`` (s). A new dict on every
-    call."""
+    """The core's default of every env and learner argument, for the Python signatures to read
+    (``max_time`` is ``max_steps · dt``, s); a new dict on every call."""
 
 class _Layout(TypedDict):
     """What the Python envs build their spaces and rates from."""
@@ -203,25 +197,20 @@ def genome_phenotype(
 _LearnActions = Literal["table8", "table5", "none"]
 
 class _Report(TypedDict, total=False):
-    """What a learning run returns (``learn``, ``evaluate_genome``)."""
+    """What a learning run returns, as ``twolink_ve.learn`` states it (``evaluate_genome``
+    adds ``genome``, its seven digits)."""
 
     fitness: int
-    """Σ rewards over the trials (equation 4)."""
     successes: int
     failures: int
     timeouts: int
     steps: int
     """Env steps simulated."""
     outcomes: npt.NDArray[np.uint8]
-    """Per trial: 0 timeout, 1 success, 2 failure."""
     lengths: npt.NDArray[np.uint32]
-    """Per trial, in env steps."""
     greedy: dict[str, npt.NDArray[Any]]
-    """With ``greedy_every``: ``env_steps``, ``outcomes`` and ``lengths`` of the greedy trials."""
     last_trial: dict[str, npt.NDArray[np.float64]] | None
-    """With ``record=True``: ``t`` (s), ``state`` (n, 4), ``tau`` (n, 2) in N·m."""
     genome: str
-    """``evaluate_genome`` only: the genome's seven digits."""
 
 class _LearnOptions(TypedDict, total=False):
     """The options of every learning run (None: the trainers' default, Table 2)."""
@@ -277,8 +266,6 @@ EVALUATION_KEYS: list[str]
 """The keys of an evaluations dict: ``genomes`` (n, 7) and one integer per genome each."""
 
 class _Evaluations(TypedDict):
-    """The fitness of a batch of genomes, one row or value per genome."""
-
     genomes: npt.NDArray[np.int64]
     fitness: npt.NDArray[np.int64]
     successes: npt.NDArray[np.int64]
