@@ -1,7 +1,5 @@
-"""``python -m twolink_ve.evolve``: the ``evolve`` binary's run, with its flags, its run
-folder and its exit codes (2 for bad input, nothing written; 1 for a failure while running),
-the fitness evaluations done here or on a Ray cluster; and the binary's other commands
-(``eval``, ``compare``, ``landscape``), run by its own code in this process."""
+"""``python -m twolink_ve.evolve`` (see :mod:`twolink_ve.evolve` and ``ABOUT``), with the
+binary's exit codes: 2 for bad input (nothing written), 1 for a failure while running."""
 
 from __future__ import annotations
 
@@ -29,17 +27,13 @@ from twolink_ve.trainers import Evolution, RunDir
 PROG = "python -m twolink_ve.evolve"
 ABOUT = (
     "Evolve the springs, dampers and Q-learner of a two-link arm (Yoshioka & Ito): the native "
-    "`evolve` run, with the same flags and the same run folder (generations.csv, genes.csv, "
-    "genes.png, best.json, response.csv, fitness.png, response.png, response.gif, "
-    "config.toml, checkpoint.json), the fitness evaluations done in this process "
-    "(--executor local) or in tasks on a Ray cluster (--executor ray). The same seed gives "
-    "the same generations.csv with either, on any number of workers. The binary's other "
-    "commands run as they do there: `COMMAND --help`."
+    "`evolve` run, with its flags and its run folder (the README lists the files), the fitness "
+    "learned in this process (--executor local) or in Ray tasks (--executor ray); the same "
+    "seed gives the same generations.csv with either, on any number of workers. The binary's "
+    "other commands run as they do there: `COMMAND --help`."
 )
 RAY_ONLY = ("address", "task_cpus", "batches")
 COMMANDS = dict(evolve_commands())
-"""The binary's commands besides the run, with their descriptions: run by its own code, in
-this process."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -83,8 +77,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def executor_help() -> str:
-    """The executors' flags as ``--help`` lists them, after the native flags and in their
-    layout."""
+    """The commands and the executors' flags, for ``--help`` after the native flags."""
     lines = [
         "Commands (the binary's, run by its code; `COMMAND --help` for their flags):",
         *(f"      {name:<19}  {about}" for name, about in COMMANDS.items()),
@@ -98,8 +91,7 @@ def executor_help() -> str:
 
 
 def _note(msg: str) -> None:
-    """A line for the user on stderr: a closed or full stderr (``2>&1 | head``) loses the
-    line, never the run."""
+    """A line on stderr; a closed or full stderr (``2>&1 | head``) loses it, never the run."""
     with contextlib.suppress(OSError):
         print(msg, file=sys.stderr, flush=True)
 
@@ -116,9 +108,8 @@ def _report_retries(executor: Any, say: Any) -> None:
 
 
 def _command(argv: list[str]) -> int:
-    """One of the binary's commands, by its code. It writes to the process's stdout and
-    stderr (file descriptors 1 and 2, not ``sys.stdout``), and Ctrl-C ends it at once, as
-    it ends the binary: Python's handler would wait for the native call to return."""
+    """Ctrl-C ends a command at once, as it ends the binary: Python's handler would wait for
+    the native call to return."""
     for stream in (sys.stdout, sys.stderr):  # what Python printed comes first
         with contextlib.suppress(OSError, ValueError):
             stream.flush()
@@ -129,7 +120,7 @@ def _command(argv: list[str]) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Runs the command line ``argv``; returns the exit code. The binary's commands
     (``eval``, ``compare``, ``landscape``, ``help``) write to the process's stdout and stderr
-    directly, as the binary does."""
+    (file descriptors 1 and 2, not ``sys.stdout``), as the binary does."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and (argv[0] in COMMANDS or argv[0] == "help"):
         return _command(argv)

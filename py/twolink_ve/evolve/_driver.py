@@ -1,6 +1,4 @@
-"""A run driven from Python: the native run's one generation loop (:meth:`Evolution.run`),
-an executor learning the genomes it does not know yet, the folder saved after each
-generation."""
+"""The run of :mod:`twolink_ve.evolve`: :func:`drive`."""
 
 from __future__ import annotations
 

@@ -1,6 +1,4 @@
-"""Where a generation's genomes are learned: in this process (``local``) or in Ray tasks
-(``ray``). Either returns evaluations keyed by genome, so the run never depends on how the
-genomes were split or in which order the answers came back."""
+"""The executors of :mod:`twolink_ve.evolve`: where a generation's genomes are learned."""
 
 from __future__ import annotations
 
@@ -49,10 +47,9 @@ CONNECT_TIMEOUT = 10.0
 def check_reachable(
     address: str, timeout: float = CONNECT_TIMEOUT, given_as: str = "--address "
 ) -> None:
-    """Raises :class:`RayUnreachableError` naming ``address`` (``HOST:PORT`` or
-    ``ray://HOST:PORT``) as it was given (``given_as``: the flag, or ``RAY_ADDRESS=``) when
-    no connection to it opens within ``timeout`` seconds, instead of Ray's own retries,
-    which take minutes. ``auto`` and other forms are left to Ray."""
+    """Raises :class:`RayUnreachableError`, naming ``address`` after ``given_as`` (the flag or
+    ``RAY_ADDRESS=``), when it is blank or ``HOST:PORT`` (``ray://`` or not) opens no
+    connection within ``timeout`` s, where Ray retries for minutes; other forms are Ray's."""
     import socket
 
     if not address.strip():
@@ -141,8 +138,7 @@ def _kill_self() -> None:
 
 
 def _evaluate_task(genomes: np.ndarray, settings: str, threads: int, die: bool) -> dict:
-    """The body of a Ray task: one batch on the node's cores, the GIL released. With ``die``
-    (the test hook) the worker kills itself while the batch is being computed."""
+    """A Ray task; with ``die`` (``KILL_HOOK``) its worker kills itself mid-batch."""
     if die:
         timer = threading.Timer(0.05, _kill_self)
         timer.daemon = True
@@ -180,9 +176,8 @@ def _kill_plan() -> tuple[int, int, int] | None:
 
 
 def import_ray(start_local: bool) -> Any:
-    """Ray, or :class:`RayMissingError` saying how to install it. When the run is to start
-    its own instance, the instance is kept on the loopback address and sends no usage
-    statistics (both must be set before Ray's first import)."""
+    """Ray, or :class:`RayMissingError` saying how to install it. An instance the run starts
+    is kept on the loopback address and sends no usage statistics (set before Ray's import)."""
     if start_local and "ray" not in sys.modules:
         os.environ.setdefault(LOOPBACK, "0")
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
