@@ -12,9 +12,7 @@ use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBool, PyByteArray, PyBytes, PyDict, PyString};
-use twolink_env_core::{
-    ArmParams, ArmState, EnvConfig, EnvError, IMAGE_SIDE, Observed, TaskParams,
-};
+use twolink_env_core::{ArmParams, EnvConfig, EnvError, IMAGE_SIDE};
 use twolink_trainers::{Genome, LearnConfig};
 
 use crate::errors::{IntoPy, Kind, err, error, guard};
@@ -244,29 +242,17 @@ pub fn count(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u32> {
     positive(name, v, u64::from(u32::MAX))
 }
 
-/// The options of every env constructor besides the body, as `**options` passes them; one
-/// left out, or None, is the core's default.
-const OPTIONS: [&str; 9] = [
-    "angles",
-    "rates",
-    "obs_mode",
-    "actions",
-    "integrator",
-    "dt",
-    "max_steps",
-    "frame_skip",
-    "start_noise",
-];
-
-/// Option `name` of `options` as `read` reads it, or `default` when it is left out.
-pub fn option_or<T>(
-    options: Option<&Bound<'_, PyDict>>,
+/// Option `name` = `v` into `slot` as `read` reads it; None keeps the default there.
+pub fn set<T>(
+    slot: &mut T,
     name: &str,
-    default: T,
+    v: &Bound<'_, PyAny>,
     read: impl FnOnce(&str, &Bound<'_, PyAny>) -> PyResult<T>,
-) -> PyResult<T> {
-    let v = options.map(|o| o.get_item(name)).transpose()?.flatten();
-    given(name, v.filter(|v| !v.is_none()).as_ref(), default, read)
+) -> PyResult<bool> {
+    if !v.is_none() {
+        *slot = read(name, v)?;
+    }
+    Ok(true)
 }
 
 /// The body of `stiffness` and `damping` (pairs of real numbers, N·m/rad and N·m·s/rad),
@@ -281,54 +267,54 @@ pub fn body(
     Ok(default.with_springs(k1, k2).with_dampers(c1, c2))
 }
 
-/// Refuses an option of `options` not in `known` as Python refuses a keyword argument
-/// `func` does not take: a `TypeError`, "`func`() got an unexpected keyword argument …".
-pub fn known_options(
+/// Reads each option of the `**options` given to `func` with `read(name, value)`, which
+/// returns false for a name it does not know (each known name is written once, in its
+/// `read`): that one is refused as Python refuses a keyword argument `func` does not take, a
+/// `TypeError`, "`func`() got an unexpected keyword argument …", even as None.
+pub fn read_options(
     func: &str,
     options: Option<&Bound<'_, PyDict>>,
-    known: &[&str],
+    mut read: impl FnMut(&str, &Bound<'_, PyAny>) -> PyResult<bool>,
 ) -> PyResult<()> {
-    for name in options.into_iter().flat_map(|o| o.keys()) {
-        if !known.contains(&name.extract::<String>()?.as_str()) {
+    for (k, v) in options.into_iter().flat_map(|o| o.iter()) {
+        if !read(&k.extract::<String>()?, &v)? {
             return Err(PyTypeError::new_err(format!(
                 "{func}() got an unexpected keyword argument {}",
-                repr(&name)
+                repr(&k)
             )));
         }
     }
     Ok(())
 }
 
-/// The validated configuration of a body and the [`OPTIONS`] given to `func`; any other
-/// option is refused by [`known_options`].
+/// The validated configuration of a body and the options given to `func`, each left out
+/// (or None) the core's default: the names of `_EnvOptions` in the stub.
 pub fn env_config(
     func: &str,
     stiffness: Option<&Bound<'_, PyAny>>,
     damping: Option<&Bound<'_, PyAny>>,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<EnvConfig> {
-    known_options(func, options, &OPTIONS)?;
     let boolean = |_: &str, v: &Bound<'_, PyAny>| v.extract::<bool>();
     let d = EnvConfig::default();
-    let cfg = EnvConfig {
+    let mut c = EnvConfig {
         params: body(stiffness, damping, d.params)?,
-        task: TaskParams {
-            dt: option_or(options, "dt", d.task.dt, real)?,
-            max_steps: option_or(options, "max_steps", d.task.max_steps, count)?,
-            start: ArmState::PAPER_START,
-        },
-        integrator: option_or(options, "integrator", d.integrator, option)?,
-        observed: Observed {
-            angles: option_or(options, "angles", d.observed.angles, boolean)?,
-            rates: option_or(options, "rates", d.observed.rates, boolean)?,
-        },
-        obs_mode: option_or(options, "obs_mode", d.obs_mode, option)?,
-        action_mode: option_or(options, "actions", d.action_mode, option)?,
-        frame_skip: option_or(options, "frame_skip", d.frame_skip, count)?,
-        start_noise: option_or(options, "start_noise", d.start_noise, real)?,
+        ..d
     };
+    read_options(func, options, |n, v| match n {
+        "angles" => set(&mut c.observed.angles, n, v, boolean),
+        "rates" => set(&mut c.observed.rates, n, v, boolean),
+        "obs_mode" => set(&mut c.obs_mode, n, v, option),
+        "actions" => set(&mut c.action_mode, n, v, option),
+        "integrator" => set(&mut c.integrator, n, v, option),
+        "dt" => set(&mut c.task.dt, n, v, real),
+        "max_steps" => set(&mut c.task.max_steps, n, v, count),
+        "frame_skip" => set(&mut c.frame_skip, n, v, count),
+        "start_noise" => set(&mut c.start_noise, n, v, real),
+        _ => Ok(false),
+    })?;
     // Name the keyword argument beside the core's field name (k1 is `stiffness[0]`…).
-    if let Err(e) = cfg.params.validate() {
+    if let Err(e) = c.params.validate() {
         let arg = match &e {
             EnvError::InvalidParameter { name, .. } => match *name {
                 "k1" | "k2" => " (from `stiffness` = (k1, k2), N·m/rad)",
@@ -339,8 +325,8 @@ pub fn env_config(
         };
         return Err(param(format!("{e}{arg}")));
     }
-    cfg.validate().py_err()?;
-    Ok(cfg)
+    c.validate().py_err()?;
+    Ok(c)
 }
 
 /// Parses a genome given as a string ("0007845", "0,0,0,7,8,4,5") or a sequence of ints.

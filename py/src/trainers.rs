@@ -5,13 +5,13 @@
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use twolink_env_core::{Observed, TaskParams, max_steps_for};
+use twolink_env_core::{Observed, max_steps_for};
 use twolink_trainers::{
     Budget, LearnConfig, LearnReport, Learner, MAX_TRIALS, evaluate_genome, learn, learn_for,
 };
 
 use crate::config::{
-    body, flag, given, known_options, option, option_or, param, parse_genome, positive, real, whole,
+    body, flag, given, option, param, parse_genome, positive, read_options, real, set, whole,
 };
 use crate::env::outcome_code;
 use crate::errors::{IntoPy, guard};
@@ -61,36 +61,23 @@ fn learn_config(
     options: Option<&Bound<'_, PyDict>>,
     max_trials: u32,
 ) -> PyResult<LearnConfig> {
-    let names = [
-        "alpha",
-        "gamma",
-        "epsilon",
-        "trials",
-        "dt",
-        "max_time",
-        "integrator",
-    ];
-    known_options(func, options, &names)?;
-    let d = LearnConfig::default();
+    let mut c = LearnConfig::default();
     // The time limit in seconds, the core's one check of it against `dt` (the default
     // `max_steps · dt` at any dt).
-    let dt = option_or(options, "dt", d.task.dt, real)?;
-    let max_time = f64::from(d.task.max_steps) * d.task.dt;
-    let max_time = option_or(options, "max_time", max_time, real)?;
-    let max_steps = max_steps_for(max_time, dt).py_err()?;
+    let mut max_time = f64::from(c.task.max_steps) * c.task.dt;
     let trials_of = |name: &str, v: &Bound<'_, PyAny>| positive(name, v, max_trials.into());
-    Ok(LearnConfig {
-        alpha: option_or(options, "alpha", d.alpha, real)?,
-        gamma: option_or(options, "gamma", d.gamma, real)?,
-        epsilon: option_or(options, "epsilon", d.epsilon, real)?,
-        trials: option_or(options, "trials", d.trials, trials_of)?,
-        task: TaskParams {
-            dt,
-            max_steps,
-            start: d.task.start,
-        },
-        integrator: option_or(options, "integrator", d.integrator, option)?,
-    })
+    read_options(func, options, |n, v| match n {
+        "alpha" => set(&mut c.alpha, n, v, real),
+        "gamma" => set(&mut c.gamma, n, v, real),
+        "epsilon" => set(&mut c.epsilon, n, v, real),
+        "trials" => set(&mut c.trials, n, v, trials_of),
+        "dt" => set(&mut c.task.dt, n, v, real),
+        "max_time" => set(&mut max_time, n, v, real),
+        "integrator" => set(&mut c.integrator, n, v, option),
+        _ => Ok(false),
+    })?;
+    c.task.max_steps = max_steps_for(max_time, c.task.dt).py_err()?;
+    Ok(c)
 }
 
 /// A seed, 0 when left out.

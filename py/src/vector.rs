@@ -602,17 +602,12 @@ impl CoreBatch {
     #[getter]
     fn obs_bounds(slf: &Bound<'_, Self>) -> PyResult<Vec<(f64, f64)>> {
         let this = shared(slf)?;
-        let mut out: Vec<(f64, f64)> = Vec::new();
-        for c in this.batch.configs() {
-            let b = c.obs_bounds().py_err()?;
-            if out.is_empty() {
-                out = b;
-            } else {
-                for (o, n) in out.iter_mut().zip(b) {
-                    *o = (o.0.min(n.0), o.1.max(n.1));
-                }
-            }
-        }
-        Ok(out)
+        let all = this.batch.configs().map(|c| c.obs_bounds());
+        let all: Vec<Vec<(f64, f64)>> = all.collect::<Result<_, _>>().py_err()?;
+        let widest = |a: Vec<(f64, f64)>, b: Vec<(f64, f64)>| {
+            let pairs = a.into_iter().zip(b);
+            pairs.map(|(o, n)| (o.0.min(n.0), o.1.max(n.1))).collect()
+        };
+        Ok(all.into_iter().reduce(widest).unwrap_or_default())
     }
 }
