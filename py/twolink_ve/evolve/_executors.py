@@ -92,12 +92,14 @@ class Retry:
     attempt: int
     reason: str
 
-    def __str__(self) -> str:
+    def _lost(self) -> str:
         return (
             f"generation {self.generation}: batch {self.batch} of {self.batches} "
-            f"({self.genomes} genomes) lost its worker ({self.reason}); "
-            f"sent again (retry {self.attempt})"
+            f"({self.genomes} genomes) lost its worker"
         )
+
+    def __str__(self) -> str:
+        return f"{self._lost()} ({self.reason}); sent again (retry {self.attempt})"
 
 
 def split(genomes: np.ndarray, batches: int) -> list[np.ndarray]:
@@ -310,16 +312,13 @@ class RayExecutor:
         try:
             results[i] = ray.get(ref)
         except self._lost as e:
-            reason = type(e).__name__
-            if attempt >= self.max_retries:
-                raise BatchLostError(
-                    f"generation {generation}: batch {i + 1} of {len(parts)} "
-                    f"({len(parts[i])} genomes) lost its worker "
-                    f"{'once' if attempt == 0 else f'{attempt + 1} times'} "
-                    f"({reason}), more than --max-retries {self.max_retries} allows"
-                ) from None
             attempt += 1
-            retry = Retry(generation, i + 1, len(parts), len(parts[i]), attempt, reason)
+            retry = Retry(generation, i + 1, len(parts), len(parts[i]), attempt, type(e).__name__)
+            if attempt > self.max_retries:
+                raise BatchLostError(
+                    f"{retry._lost()} {'once' if attempt == 1 else f'{attempt} times'} "
+                    f"({retry.reason}), more than --max-retries {self.max_retries} allows"
+                ) from None
             self.retries.append(retry)
             self._log(str(retry))
             again = self._submit(parts[i], settings, generation, i, attempt)
