@@ -241,8 +241,7 @@ def learn(
     actions: _LearnActions | None = None,
     **options: Unpack[_LearnRunOptions],
 ) -> _Report:
-    """One Q-learning run from an empty table; every argument left out is the trainers'
-    default (the paper's comparison learner, Table 2)."""
+    """One Q-learning run from an empty table (by default the paper's comparison learner)."""
 
 def evaluate_genome(
     genome: str | Sequence[int],
