@@ -471,7 +471,7 @@ impl PyEvolution {
     ) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
             let evaluations = evaluations_from(evaluations)?;
-            let seconds = seconds.map_or(Ok(0.0), |v| real("seconds", v))?;
+            let seconds = given("seconds", seconds, 0.0, real)?;
             let row = self.evo()?.tell(evaluations, seconds).py_err()?.clone();
             row_dict(py, &row)
         })

@@ -3,8 +3,6 @@
 //! codes; the Python driver adds only its executors' flags. Its other commands (`eval`,
 //! `compare`, `landscape`) are the binary's own code, run here (`evolve_command`).
 
-use std::error::Error;
-
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use twolink_ve_app::output;
@@ -12,15 +10,6 @@ use twolink_ve_app::run_flags::{self, RunRequest};
 
 use crate::config::param;
 use crate::errors::guard;
-
-/// An error and its causes on one line, `error: cause: cause`, as `evolve` prints them.
-fn chain(e: &dyn Error) -> String {
-    let causes = std::iter::successors(Some(e), |&e| e.source());
-    causes
-        .map(ToString::to_string)
-        .collect::<Vec<_>>()
-        .join(": ")
-}
 
 /// Parses `args` as `evolve`'s flags of a run. Flags that do not parse, `--help` and
 /// `--version` give `{"exit": code, "message": text, "stderr": bool}`: clap's text, to
@@ -48,7 +37,10 @@ pub fn parse_run_flags<'py>(
                 return Ok(d);
             }
         };
-        let request = flags.request().map_err(|e| param(chain(&e)))?;
+        // The error and its causes on one line, `error: cause: cause`, as `evolve` prints it.
+        let request = flags
+            .request()
+            .map_err(|e| param(format!("{:#}", anyhow::Error::new(e))))?;
         d.set_item("threads", flags.threads)?;
         d.set_item("quiet", flags.quiet)?;
         match request {
