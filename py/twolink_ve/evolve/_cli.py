@@ -29,8 +29,7 @@ ABOUT = (
     "Evolve the springs, dampers and Q-learner of a two-link arm (Yoshioka & Ito): the native "
     "`evolve` run, with its flags and its run folder (the README lists the files), the fitness "
     "learned in this process (--executor local) or in Ray tasks (--executor ray); the same "
-    "seed gives the same generations.csv with either, on any number of workers. The binary's "
-    "other commands run as they do there: `COMMAND --help`."
+    "seed gives the same generations.csv with either, on any number of workers."
 )
 RAY_ONLY = ("address", "task_cpus", "batches")
 COMMANDS = dict(evolve_commands())
