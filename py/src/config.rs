@@ -243,7 +243,7 @@ pub fn count(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u32> {
 }
 
 /// Option `name` = `v` into `slot` as `read` reads it; None keeps the default there.
-pub fn set<T>(
+pub fn read_into<T>(
     slot: &mut T,
     name: &str,
     v: &Bound<'_, PyAny>,
@@ -302,15 +302,15 @@ pub fn env_config(
         ..d
     };
     read_options(func, options, |n, v| match n {
-        "angles" => set(&mut c.observed.angles, n, v, boolean),
-        "rates" => set(&mut c.observed.rates, n, v, boolean),
-        "obs_mode" => set(&mut c.obs_mode, n, v, option),
-        "actions" => set(&mut c.action_mode, n, v, option),
-        "integrator" => set(&mut c.integrator, n, v, option),
-        "dt" => set(&mut c.task.dt, n, v, real),
-        "max_steps" => set(&mut c.task.max_steps, n, v, count),
-        "frame_skip" => set(&mut c.frame_skip, n, v, count),
-        "start_noise" => set(&mut c.start_noise, n, v, real),
+        "angles" => read_into(&mut c.observed.angles, n, v, boolean),
+        "rates" => read_into(&mut c.observed.rates, n, v, boolean),
+        "obs_mode" => read_into(&mut c.obs_mode, n, v, option),
+        "actions" => read_into(&mut c.action_mode, n, v, option),
+        "integrator" => read_into(&mut c.integrator, n, v, option),
+        "dt" => read_into(&mut c.task.dt, n, v, real),
+        "max_steps" => read_into(&mut c.task.max_steps, n, v, count),
+        "frame_skip" => read_into(&mut c.frame_skip, n, v, count),
+        "start_noise" => read_into(&mut c.start_noise, n, v, real),
         _ => Ok(false),
     })?;
     // Name the keyword argument beside the core's field name (k1 is `stiffness[0]`…).

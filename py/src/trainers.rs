@@ -11,7 +11,7 @@ use twolink_trainers::{
 };
 
 use crate::config::{
-    body, flag, given, option, param, parse_genome, positive, read_options, real, set, whole,
+    body, flag, given, option, param, parse_genome, positive, read_into, read_options, real, whole,
 };
 use crate::env::outcome_code;
 use crate::errors::{IntoPy, guard};
@@ -67,13 +67,13 @@ fn learn_config(
     let mut max_time = f64::from(c.task.max_steps) * c.task.dt;
     let trials_of = |name: &str, v: &Bound<'_, PyAny>| positive(name, v, max_trials.into());
     read_options(func, options, |n, v| match n {
-        "alpha" => set(&mut c.alpha, n, v, real),
-        "gamma" => set(&mut c.gamma, n, v, real),
-        "epsilon" => set(&mut c.epsilon, n, v, real),
-        "trials" => set(&mut c.trials, n, v, trials_of),
-        "dt" => set(&mut c.task.dt, n, v, real),
-        "max_time" => set(&mut max_time, n, v, real),
-        "integrator" => set(&mut c.integrator, n, v, option),
+        "alpha" => read_into(&mut c.alpha, n, v, real),
+        "gamma" => read_into(&mut c.gamma, n, v, real),
+        "epsilon" => read_into(&mut c.epsilon, n, v, real),
+        "trials" => read_into(&mut c.trials, n, v, trials_of),
+        "dt" => read_into(&mut c.task.dt, n, v, real),
+        "max_time" => read_into(&mut max_time, n, v, real),
+        "integrator" => read_into(&mut c.integrator, n, v, option),
         _ => Ok(false),
     })?;
     c.task.max_steps = max_steps_for(max_time, c.task.dt).py_err()?;
