@@ -15,14 +15,14 @@ use twolink_trainers::{Genome, Job, LearnConfig, Learner, learn, learn_all};
 
 fn learning(c: &mut Criterion) {
     let mut g = c.benchmark_group("learning_step");
-    let p = "1117845".parse::<Genome>().unwrap().phenotype();
+    let ga_learner = "1117845".parse::<Genome>().unwrap().phenotype();
     let cases = [
         (
             "9_actions_bare_arm_table8",
             Learner::paper_comparison(),
             2_000,
         ),
-        ("100_actions_1117845_table5", p.learner(), 600),
+        ("100_actions_1117845_table5", ga_learner, 600),
     ];
     for (name, learner, trials) in cases {
         let cfg = LearnConfig {
@@ -50,7 +50,7 @@ fn learning(c: &mut Criterion) {
     }
     // Eight learning runs of a GA learner: one after another, and four at a time in
     // lockstep as the GA runs them (same reports).
-    let learner = p.learner();
+    let learner = ga_learner;
     let cfg = LearnConfig {
         trials: 600,
         ..LearnConfig::default()

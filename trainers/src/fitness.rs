@@ -74,8 +74,7 @@ pub fn evaluate_genome(
     check_trials(cfg.trials)?;
     let p = genome.phenotype();
     if genome.learns() {
-        let learner = p.learner();
-        return learn(&learner, cfg, genome_seed(run_seed, genome), record);
+        return learn(&p, cfg, genome_seed(run_seed, genome), record);
     }
     let mut arm = Arm::new(p.body, cfg.task, cfg.integrator)?;
     let mut samples = Vec::new();
@@ -248,7 +247,7 @@ impl Evaluator {
         let (learners, rest): (Vec<Genome>, Vec<Genome>) = todo.iter().partition(|g| g.learns());
         let jobs: Vec<Job> = learners
             .iter()
-            .map(|g| (g.phenotype().learner(), genome_seed(seed, g)))
+            .map(|g| (g.phenotype(), genome_seed(seed, g)))
             .collect();
         let learned = lockstep::learn_jobs(Some(&self.pool), &jobs, &cfg);
         let others: Vec<Result<(Genome, Evaluation), TrainError>> = self.pool.install(|| {

@@ -32,28 +32,6 @@ pub const ALLELES: [u8; GENOME_LEN] = [2, 2, 2, 10, 10, 10, 10];
 #[serde(try_from = "Vec<i64>", into = "Vec<i64>")]
 pub struct Genome([u8; GENOME_LEN]);
 
-/// What a genome builds: the body and the learner's view of it (the paper's Table 7).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Phenotype {
-    /// Which variables the learner observes.
-    pub observed: Observed,
-    /// The action set: Table 5 when gene 3 is set, else no actuation.
-    pub actions: ActionSet,
-    /// The arm with the genome's dampers and springs.
-    pub body: ArmParams,
-}
-
-impl Phenotype {
-    /// The learner this phenotype is: its body, what it observes and how it acts.
-    pub const fn learner(&self) -> Learner {
-        Learner {
-            body: self.body,
-            observed: self.observed,
-            actions: self.actions,
-        }
-    }
-}
-
 impl Genome {
     /// The paper's best individual of generation 100 (Fig. 5): no state, no action,
     /// c = (0.7, 0.8), k = (0.4, 0.5).
@@ -105,10 +83,12 @@ impl Genome {
             .fold(0u32, |acc, (&g, n)| acc * u32::from(n) + u32::from(g))
     }
 
-    /// The body and learner set-up this genome encodes.
-    pub fn phenotype(&self) -> Phenotype {
+    /// What this genome builds, the learner of the paper's Table 7: the arm with the
+    /// genome's dampers and springs, the variables it observes, and the Table 5 action set
+    /// when gene 3 is set, else no actuation.
+    pub fn phenotype(&self) -> Learner {
         let g = self.0.map(f64::from);
-        Phenotype {
+        Learner {
             observed: Observed {
                 angles: self.0[0] == 1,
                 rates: self.0[1] == 1,

@@ -27,7 +27,7 @@ pub use fitness::{
     BatchCost, Evaluation, Evaluator, MAX_THREADS, MAX_TRIALS, evaluate_genome, genome_seed,
 };
 pub use ga::{Ga, GaConfig, GenerationStats, Learning, MAX_POPULATION, MAX_SETTING};
-pub use genome::{ALLELES, GENOME_LEN, Genome, Phenotype};
+pub use genome::{ALLELES, GENOME_LEN, Genome};
 pub use lockstep::{Job, learn_all};
 pub use qlearning::{
     Budget, GreedyTrial, LearnConfig, LearnReport, Learner, Sample, learn, learn_for,

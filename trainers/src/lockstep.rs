@@ -36,8 +36,7 @@ pub(crate) type Done = (usize, Result<LearnReport, TrainError>);
 ///
 /// ```
 /// use twolink_trainers::{Genome, LearnConfig, learn, learn_all};
-/// let p = "1117845".parse::<Genome>().unwrap().phenotype();
-/// let learner = p.learner();
+/// let learner = "1117845".parse::<Genome>().unwrap().phenotype();
 /// let cfg = LearnConfig { trials: 50, ..LearnConfig::default() };
 /// let jobs: Vec<_> = (0..5).map(|seed| (learner, seed)).collect();
 /// let reports = learn_all(&jobs, &cfg);
@@ -387,8 +386,7 @@ mod tests {
         .iter()
         .enumerate()
         .map(|(i, g)| {
-            let p = Genome::new(*g).unwrap().phenotype();
-            let learner = p.learner();
+            let learner = Genome::new(*g).unwrap().phenotype();
             (learner, 1000 + i as u64)
         })
         .collect();
@@ -421,7 +419,7 @@ mod tests {
         let jobs: Vec<Job> = [[1, 1, 1, 7, 8, 4, 5], [0, 1, 1, 3, 2, 9, 1]]
             .iter()
             .flat_map(|g| {
-                let learner = Genome::new(*g).unwrap().phenotype().learner();
+                let learner = Genome::new(*g).unwrap().phenotype();
                 [(learner, 1), (learner, 2)]
             })
             .collect();

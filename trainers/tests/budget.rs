@@ -107,8 +107,7 @@ fn greedy_trials_are_placed_like_sb3_evaluations_and_learn_nothing() {
 #[test]
 fn the_greedy_trial_of_a_body_that_cannot_act_is_its_passive_trial() {
     for genes in ["0000000", "0007845", "0009999", "0003311"] {
-        let p = genes.parse::<Genome>().unwrap().phenotype();
-        let learner = p.learner();
+        let learner = genes.parse::<Genome>().unwrap().phenotype();
         let budget = Budget {
             steps: 30_000,
             greedy_every: Some(30_000),
@@ -135,12 +134,7 @@ fn the_lockstep_learner_reports_the_same_lengths() {
     let jobs: Vec<Job> = genomes
         .iter()
         .enumerate()
-        .map(|(i, g)| {
-            (
-                g.parse::<Genome>().unwrap().phenotype().learner(),
-                i as u64 + 1,
-            )
-        })
+        .map(|(i, g)| (g.parse::<Genome>().unwrap().phenotype(), i as u64 + 1))
         .collect();
     let c = cfg(150);
     for ((learner, seed), report) in jobs.iter().zip(learn_all(&jobs, &c)) {

@@ -40,8 +40,7 @@ fn native_learner_equals_the_plain_statement_of_the_algorithm() {
         ("1112290", 300),
     ];
     for (genes, trials) in cases {
-        let p = genes.parse::<Genome>().unwrap().phenotype();
-        let learner = p.learner();
+        let learner = genes.parse::<Genome>().unwrap().phenotype();
         let cfg = LearnConfig {
             trials,
             ..LearnConfig::default()
@@ -69,7 +68,7 @@ fn learners_that_never_see_a_reward_equal_the_plain_statement() {
         ("0012817", 60, true),
     ];
     for (genes, trials, some_fail) in cases {
-        let learner = genes.parse::<Genome>().unwrap().phenotype().learner();
+        let learner = genes.parse::<Genome>().unwrap().phenotype();
         let cfg = LearnConfig {
             trials,
             ..LearnConfig::default()
@@ -94,8 +93,7 @@ fn the_passive_short_cut_is_exact() {
             trials: 40,
             ..LearnConfig::default()
         };
-        let learner = p.learner();
-        let full = learn(&learner, &cfg, genome_seed(3, &genome), false).unwrap();
+        let full = learn(&p, &cfg, genome_seed(3, &genome), false).unwrap();
         let short = evaluate_genome(&genome, &cfg, 3, false).unwrap();
         assert_eq!(full.outcomes, short.outcomes, "{genes}");
         assert_eq!(full.figures.fitness, short.figures.fitness, "{genes}");
