@@ -9,7 +9,6 @@ use crate::integrator::Integrator;
 use crate::observation::{N_BINS, Observed};
 use crate::params::ArmParams;
 use crate::reach::one_step_reach;
-use crate::state::ArmState;
 use crate::task::{FAILURE_BOX, TaskParams};
 
 /// `Display` for option enums: each is written as its canonical `name()`.
@@ -212,10 +211,5 @@ impl EnvConfig {
             out.push((0.0, 0.0));
         }
         Ok(out)
-    }
-
-    /// Names of the observed raw variables, in observation order.
-    pub fn observed_names(&self) -> Vec<&'static str> {
-        self.observed.pick(ArmState::NAMES)
     }
 }
