@@ -109,10 +109,7 @@ impl Arm {
 
     /// Starts a trial from `state` (validated: every variable finite) at step 0.
     pub fn reset_to(&mut self, state: ArmState) -> Result<()> {
-        state.validate()?;
-        self.state = state;
-        self.steps = 0;
-        Ok(())
+        self.restore(state, 0)
     }
 
     /// Puts the arm in `state` (validated) at step `steps` of a trial: restores a snapshot
