@@ -6,7 +6,7 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use twolink_env_core::Arm;
+use twolink_env_core::{Arm, simd};
 
 use crate::error::TrainError;
 use crate::genome::Genome;
@@ -249,7 +249,7 @@ impl Evaluator {
             .iter()
             .map(|g| (g.phenotype(), genome_seed(seed, g)))
             .collect();
-        let learned = lockstep::learn_jobs(Some(&self.pool), &jobs, &cfg);
+        let learned = lockstep::learn_jobs(simd::chosen(), Some(&self.pool), &jobs, &cfg);
         let others: Vec<Result<(Genome, Evaluation), TrainError>> = self.pool.install(|| {
             rest.par_iter()
                 .with_max_len(1)

@@ -43,25 +43,16 @@ pub(crate) type Done = (usize, Result<LearnReport, TrainError>);
 /// assert_eq!(reports[3], learn(&learner, &cfg, 3, false));
 /// ```
 pub fn learn_all(jobs: &[Job], cfg: &LearnConfig) -> Vec<Result<LearnReport, TrainError>> {
-    learn_jobs(None, jobs, cfg)
+    learn_jobs(simd::chosen(), None, jobs, cfg)
         .into_iter()
         .map(|(_, r)| r)
         .collect()
 }
 
-/// [`learn_all`] on every thread of `pool` (on the calling thread without one), each
-/// report with its job's index, in job order.
+/// [`learn_all`] on the instruction path `path` (the portable one if this CPU cannot run
+/// it: the same reports on every path) and on every thread of `pool` (on the calling
+/// thread without one), each report with its job's index, in job order.
 pub(crate) fn learn_jobs(
-    pool: Option<&rayon::ThreadPool>,
-    jobs: &[Job],
-    cfg: &LearnConfig,
-) -> Vec<Done> {
-    learn_jobs_on_path(simd::chosen(), pool, jobs, cfg)
-}
-
-/// [`learn_jobs`] on the instruction path `path` (the portable one if this CPU cannot run
-/// it): the same reports on every path.
-pub(crate) fn learn_jobs_on_path(
     path: Path,
     pool: Option<&rayon::ThreadPool>,
     jobs: &[Job],
@@ -401,7 +392,7 @@ mod tests {
         }
         // On every instruction path the CPU can run, the same reports.
         for path in simd::available() {
-            let got = learn_jobs_on_path(path, None, &jobs, &cfg);
+            let got = learn_jobs(path, None, &jobs, &cfg);
             for ((_, report), alone) in got.into_iter().zip(&alone) {
                 assert_eq!(&report.unwrap(), alone, "{path:?}");
             }
