@@ -170,14 +170,10 @@ pub struct GenerationStats {
 impl GenerationStats {
     /// Figures of a population and its fitness (same order).
     pub fn of(generation: usize, population: &[Genome], fitness: &[i64]) -> Self {
-        let (mut best, mut best_i, mut min) = (i64::MIN, 0, i64::MAX);
-        for (i, &f) in fitness.iter().enumerate() {
-            if f > best {
-                best = f;
-                best_i = i;
-            }
-            min = min.min(f);
-        }
+        // The best is the first of the highest fitness, as in the elites' order of `breed`.
+        let (best_i, &best) = (fitness.iter().enumerate())
+            .min_by_key(|&(i, &f)| (std::cmp::Reverse(f), i))
+            .unwrap_or((0, &i64::MIN));
         let mut unique = population.to_vec();
         unique.sort_unstable();
         unique.dedup();
@@ -185,7 +181,7 @@ impl GenerationStats {
             generation,
             mean_fitness: fitness.iter().map(|&f| f as f64).sum::<f64>() / fitness.len() as f64,
             best_fitness: best,
-            min_fitness: min,
+            min_fitness: fitness.iter().copied().min().unwrap_or(i64::MAX),
             best_genome: population[best_i],
             learners: population.iter().filter(|g| g.learns()).count(),
             unique_genomes: unique.len(),
