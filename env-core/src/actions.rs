@@ -10,36 +10,29 @@ use crate::error::{EnvError, Result, by_name};
 /// Torque levels of Table 5 for each joint (N·m). Ten values, as printed: 0.5 is absent.
 pub const TABLE5_TORQUES: [f64; 10] = [-0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4];
 
-/// The nine joint torque pairs (τ1, τ2) of Table 8 (N·m), in the paper's order.
-pub const TABLE8_TORQUES: [[f64; 2]; 9] = [
-    [0.0, 0.0],
-    [0.0, 0.3],
-    [0.0, -0.3],
-    [0.3, 0.0],
-    [0.3, 0.3],
-    [0.3, -0.3],
-    [-0.3, 0.0],
-    [-0.3, 0.3],
-    [-0.3, -0.3],
-];
-
-/// Bound of continuous torques: each joint's torque is clipped to
-/// `[−TORQUE_LIMIT, TORQUE_LIMIT]` (N·m), the largest magnitude in Table 5.
-pub const TORQUE_LIMIT: f64 = 0.5;
-
-const fn table5_pairs() -> [[f64; 2]; 100] {
-    let mut out = [[0.0; 2]; 100];
+/// Every pair `[levels[a / N], levels[a % N]]` of `N` torque levels, `a` from 0 to `N² − 1`.
+const fn pairs<const N: usize, const P: usize>(levels: [f64; N]) -> [[f64; 2]; P] {
+    assert!(P == N * N);
+    let mut out = [[0.0; 2]; P];
     let mut a = 0;
-    while a < 100 {
-        out[a] = [TABLE5_TORQUES[a / 10], TABLE5_TORQUES[a % 10]];
+    while a < P {
+        out[a] = [levels[a / N], levels[a % N]];
         a += 1;
     }
     out
 }
 
+/// The nine joint torque pairs (τ1, τ2) of Table 8 (N·m), in the paper's order: every pair
+/// of 0, 0.3 and −0.3, τ1 first, from (0, 0), (0, 0.3), (0, −0.3) to (−0.3, −0.3).
+pub const TABLE8_TORQUES: [[f64; 2]; 9] = pairs([0.0, 0.3, -0.3]);
+
+/// Bound of continuous torques: each joint's torque is clipped to
+/// `[−TORQUE_LIMIT, TORQUE_LIMIT]` (N·m), the largest magnitude in Table 5.
+pub const TORQUE_LIMIT: f64 = 0.5;
+
 /// All 100 joint actions of Table 5: action `a = 10·i1 + i2` has
 /// `τ1 = TABLE5_TORQUES[i1]`, `τ2 = TABLE5_TORQUES[i2]`.
-pub const TABLE5_PAIRS: [[f64; 2]; 100] = table5_pairs();
+pub const TABLE5_PAIRS: [[f64; 2]; 100] = pairs(TABLE5_TORQUES);
 
 const ZERO_PAIRS: [[f64; 2]; 1] = [[0.0, 0.0]];
 
