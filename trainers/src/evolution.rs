@@ -38,10 +38,8 @@ impl EvolveSettings {
         self.ga.validate()?;
         self.learning.validate()?;
         crate::fitness::check_trials(self.learning.trials)?;
-        // The start must be one the env accepts: the env's own check (inside the allowed
-        // box), on an env of the default task, whose start is replaced.
-        let mut env = twolink_env_core::Env::new(twolink_env_core::EnvConfig::default())?;
-        env.reset_to(self.learning.task.start)?;
+        // The start must be one the env accepts (inside the allowed box): the env's own check.
+        twolink_env_core::Env::check_start(&self.learning.task.start)?;
         // Every body the GA can build must take a step of `dt`: checked on the stiffest and
         // most damped (every gain 0.9), which bounds them all, before a run begins rather
         // than at the first genome that cannot.
