@@ -195,6 +195,32 @@ def test_bad_input_is_refused_before_anything_is_written(
     assert not out.exists()
 
 
+def test_without_out_both_take_the_same_default_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No --out: runs/evolve__seed<S>__<unix time> in the working folder, the same rule in the
+    binary and the module, and a name another run took gets -2 appended."""
+    binary = native_binary()
+    if binary is None:
+        pytest.skip("no evolve binary: run `cargo test` or `cargo build --bin evolve` first")
+    monkeypatch.chdir(tmp_path)
+    now = int(time.time())
+    taken = {f"evolve__seed3__{t}" for t in range(now - 1, now + 60)}
+    for name in taken:  # every second the runs below can start in is taken already
+        (tmp_path / "runs" / name).mkdir(parents=True)
+        (tmp_path / "runs" / name / "keep.txt").write_text("mine")
+    assert main([*SMALL, "--quiet"]) == 0
+    subprocess.run([binary, *SMALL, "--quiet"], check=True)
+    made = sorted({p.name for p in (tmp_path / "runs").iterdir()} - taken)
+    assert len(made) == 2, made
+    for name in made:
+        base, _, n = name.rpartition("-")
+        assert base in taken and n in ("2", "3"), name
+        assert (tmp_path / "runs" / name / "generations.csv").exists()
+    for name in taken:
+        assert [p.name for p in (tmp_path / "runs" / name).iterdir()] == ["keep.txt"]
+
+
 def test_an_existing_run_folder_is_not_overwritten(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

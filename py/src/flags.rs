@@ -6,6 +6,7 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use twolink_ve_app::output;
+use twolink_ve_app::run_dir::default_base;
 use twolink_ve_app::run_flags::{self, RunRequest};
 
 use crate::config::param;
@@ -15,7 +16,8 @@ use crate::errors::guard;
 /// `--version` give `{"exit": code, "message": text, "stderr": bool}`: clap's text, to
 /// print as it is, and its exit code (2 for bad flags). Flags that parse give `threads`,
 /// `quiet` and either `resume` (a folder) or `settings` (the TOML text of the new run's
-/// `config.toml`), `seed` and `out` (a folder or None). Settings out of range or an
+/// `config.toml`), `out` (a folder: `--out`'s, or the default's base name) and `unique`
+/// (whether `out` is the default's base, to which `-2`, `-3`, … may be appended). Settings out of range or an
 /// unreadable config file raise `InvalidParameterError`.
 #[pyfunction]
 #[pyo3(signature = (args, *, prog, about, after_help))]
@@ -48,8 +50,9 @@ pub fn parse_run_flags<'py>(
             RunRequest::New { settings, out } => {
                 d.set_item("resume", py.None())?;
                 d.set_item("settings", output::settings_toml(&settings))?;
-                d.set_item("seed", settings.seed)?;
-                d.set_item("out", out)?;
+                d.set_item("unique", out.is_none())?;
+                let base = || default_base("evolve", Some(settings.seed));
+                d.set_item("out", out.unwrap_or_else(base))?;
             }
         }
         Ok(d)

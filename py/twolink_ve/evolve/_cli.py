@@ -8,7 +8,6 @@ import contextlib
 import signal
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 from twolink_ve._args import cli_integer, cli_positive
@@ -161,11 +160,8 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 # The executor learns the genomes, not the run itself: one thread.
                 evolution = Evolution.from_settings(flags["settings"], threads=1)
-                out, default = flags["out"], flags["out"] is None
-                if default:
-                    out = Path(f"runs/evolve__seed{flags['seed']}__{int(time.time())}")
-                else:
-                    RunDir.check(out)  # a taken folder is refused before Ray starts
+                if not flags["unique"]:
+                    RunDir.check(flags["out"])  # a taken folder is refused before Ray starts
             if args.executor == "ray":
                 executor = RayExecutor(
                     address=args.address,
@@ -177,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 executor = LocalExecutor(flags["threads"])
             if flags["resume"] is None:
-                run = RunDir.create(out, evolution, unique=default)
+                run = RunDir.create(flags["out"], evolution, unique=flags["unique"])
         except (RayMissingError, RayUnreachableError) as e:
             _error(str(e))
             return 2

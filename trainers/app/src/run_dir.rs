@@ -16,6 +16,18 @@ use twolink_trainers::{
 use crate::output::{self, DirLock, GenomeSummary, OutputError, refused};
 use crate::{plots, run_figures};
 
+/// `runs/<kind>__seed<S>__<unix time>` (without `__seed<S>` when there is no seed): the
+/// default folder's name, to which `-2`, `-3`, … are appended when runs started in the same
+/// second took it (each name is taken by creating its folder, so that a default never
+/// collides with another run's).
+pub fn default_base(kind: &str, seed: Option<u64>) -> PathBuf {
+    let seed = seed.map_or(String::new(), |s| format!("__seed{s}"));
+    let time = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    PathBuf::from(format!("runs/{kind}{seed}__{time}"))
+}
+
 /// Failure of a run: bad settings or a file that could not be written.
 #[derive(Debug, Error)]
 pub enum RunError {

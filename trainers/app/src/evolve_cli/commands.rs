@@ -2,10 +2,10 @@
 
 use std::ops::ControlFlow;
 use std::path::PathBuf;
-use std::time::{Instant, SystemTime, UNIX_EPOCH};
+use std::time::Instant;
 
 use crate::output::{self, DirLock, GenomeSummary};
-use crate::run_dir::{RunDir, RunError};
+use crate::run_dir::{RunDir, RunError, default_base};
 use crate::{plots, run_figures};
 use anyhow::Context;
 use serde::Serialize;
@@ -62,18 +62,6 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Some(Command::Compare(a)) => compare(&a),
         Some(Command::Landscape(a)) => super::landscape::landscape(&a),
     }
-}
-
-/// `runs/<kind>__seed<S>__<unix time>` (without `__seed<S>` when there is no seed): the
-/// default folder's name, to which `-2`, `-3`, … are appended when runs started in the same
-/// second took it (each name is taken by creating its folder, so that a default never
-/// collides with another run's).
-pub(super) fn default_base(kind: &str, seed: Option<u64>) -> PathBuf {
-    let seed = seed.map_or(String::new(), |s| format!("__seed{s}"));
-    let time = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    PathBuf::from(format!("runs/{kind}{seed}__{time}"))
 }
 
 fn evolve(args: &RunArgs) -> Result<(), Failure> {

@@ -11,7 +11,8 @@ use twolink_trainers::landscape::{landscape_csv, passive_landscape, shares};
 use twolink_trainers::{LearnConfig, MAX_THREADS};
 
 use super::cli::whole;
-use super::commands::{Failure, claim, default_base, failed, say};
+use super::commands::{Failure, claim, failed, say};
+use crate::run_dir::default_base;
 
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
