@@ -212,6 +212,28 @@ def test_a_generation_given_up_on_a_joined_cluster_cancels_its_tasks(
     assert ray.is_initialized(), "a Ray session the driver did not start is left running"
 
 
+def test_ctrl_c_as_the_last_task_comes_back_is_not_lost(cluster: None) -> None:
+    # Ctrl-C that lands while the generation's last answer is read (after the loop's last
+    # check) still stops the run: the generation is given up, not finished as if no key
+    # was pressed.
+    from twolink_ve.evolve._executors import RayExecutor
+    from twolink_ve.trainers import Evolution
+
+    evolution = Evolution(seed=3, population=12, generations=2, trials=3000)
+    executor = RayExecutor(batches=1, task_cpus=1)
+    collect = executor._collect
+
+    def collect_then_ctrl_c(*args) -> None:
+        collect(*args)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    executor._collect = collect_then_ctrl_c  # type: ignore[method-assign]
+    with pytest.raises(KeyboardInterrupt):
+        executor.evaluate(evolution.ask(), evolution.settings_toml, evolution.generation)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    executor.close()
+
+
 def test_an_unreachable_cluster_in_ray_address_is_named_quickly(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:

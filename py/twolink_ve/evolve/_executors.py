@@ -287,6 +287,10 @@ class RayExecutor:
                         raise KeyboardInterrupt
                     if done:
                         self._collect(done[0], pending, parts, results, settings, generation)
+            # Ctrl-C that came after the loop's last look (as the last answer was read), once
+            # Python's own handler is back for any later one.
+            if interrupted.is_set():
+                raise KeyboardInterrupt
         finally:
             if pending:  # only after a failure or Ctrl-C: the generation is given up
                 self._give_up(pending)
