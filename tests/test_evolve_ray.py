@@ -228,9 +228,10 @@ def test_ctrl_c_as_the_last_task_comes_back_is_not_lost(cluster: None) -> None:
         os.kill(os.getpid(), signal.SIGINT)
 
     executor._collect = collect_then_ctrl_c  # type: ignore[method-assign]
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN where the suite runs in the background
     with pytest.raises(KeyboardInterrupt):
         executor.evaluate(evolution.ask(), evolution.settings_toml, evolution.generation)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) == before, "the caller's handler is back"
     executor.close()
 
 
