@@ -17,8 +17,8 @@ use crate::errors::guard;
 /// print as it is, and its exit code (2 for bad flags). Flags that parse give `threads`,
 /// `quiet` and either `resume` (a folder) or `settings` (the TOML text of the new run's
 /// `config.toml`), `out` (a folder: `--out`'s, or the default's base name) and `unique`
-/// (whether `out` is the default's base, to which `-2`, `-3`, … may be appended). Settings out of range or an
-/// unreadable config file raise `InvalidParameterError`.
+/// (whether `out` is the default's base, to which `-2`, `-3`, … may be appended). Settings
+/// out of range or an unreadable config file raise `InvalidParameterError`.
 #[pyfunction]
 #[pyo3(signature = (args, *, prog, about, after_help))]
 pub fn parse_run_flags<'py>(
